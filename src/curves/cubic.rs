@@ -1,0 +1,213 @@
+//! C² interpolating cubic splines with non-uniform knots, natural (open) or periodic (cyclic),
+//! for vector-valued data of any dimension.
+
+use crate::error::{Error, Result, try_vec};
+
+/// A C² cubic spline through values `y_i ∈ R^dim` at strictly increasing knots `u_i`.
+///
+/// Open splines are natural (zero second derivative at both ends). Periodic splines take the
+/// period's end `u_N` as one extra knot at which the curve returns to `y_0`.
+#[derive(Debug, Clone)]
+pub struct CubicSpline {
+    dim: usize,
+    knots: Vec<f64>,
+    /// Values at the knots, `dim` per knot; for periodic splines the first value is repeated
+    /// at the end.
+    values: Vec<f64>,
+    /// Second derivatives at the knots, same layout as `values`.
+    second: Vec<f64>,
+    periodic: bool,
+}
+
+impl CubicSpline {
+    /// Natural spline through `values` (`dim` numbers per knot) at `knots`.
+    pub fn natural(knots: &[f64], values: &[f64], dim: usize) -> Result<CubicSpline> {
+        Self::build(knots, values, dim, false)
+    }
+
+    /// Periodic spline: `knots` has one entry more than there are values; the curve is back at
+    /// `values[0..dim]` at the last knot.
+    pub fn periodic(knots: &[f64], values: &[f64], dim: usize) -> Result<CubicSpline> {
+        Self::build(knots, values, dim, true)
+    }
+
+    fn build(knots: &[f64], values: &[f64], dim: usize, periodic: bool) -> Result<CubicSpline> {
+        let m = values.len() / dim;
+        let expected = if periodic { m + 1 } else { m };
+        if dim == 0 || !values.len().is_multiple_of(dim) || knots.len() != expected || m < 2 {
+            return Err(Error::internal(format!(
+                "spline: {} knots for {} values of dimension {dim}",
+                knots.len(),
+                values.len()
+            )));
+        }
+        let n = knots.len();
+        let mut vals = try_vec(n * dim, 0.0, "spline values")?;
+        vals[..m * dim].copy_from_slice(values);
+        if periodic {
+            vals.copy_within(0..dim, m * dim);
+        }
+        let h: Vec<f64> = knots.windows(2).map(|w| w[1] - w[0]).collect();
+        let mut second = try_vec(n * dim, 0.0, "spline coefficients")?;
+        if periodic {
+            // Unknowns M_0..M_{m-1} (M_m = M_0); row i: h_{i-1} M_{i-1} + 2(h_{i-1}+h_i) M_i
+            // + h_i M_{i+1} = 6 (Δ_i − Δ_{i-1}), indices mod m.
+            let hm = |i: usize| h[(i + m - 1) % m];
+            let diag: Vec<f64> = (0..m).map(|i| 2.0 * (hm(i) + h[i])).collect();
+            let off: Vec<f64> = (0..m).map(|i| h[i]).collect(); // coupling i, i+1 (mod m)
+            let mut rhs = try_vec(m * dim, 0.0, "spline system")?;
+            for i in 0..m {
+                let ip = (i + 1) % m;
+                let im = (i + m - 1) % m;
+                for d in 0..dim {
+                    let yi = vals[i * dim + d];
+                    let yp = vals[ip * dim + d];
+                    let ym = vals[im * dim + d];
+                    rhs[i * dim + d] = 6.0 * ((yp - yi) / h[i] - (yi - ym) / hm(i));
+                }
+            }
+            let sol = solve_cyclic_tridiagonal(&diag, &off, &rhs, dim)?;
+            second[..m * dim].copy_from_slice(&sol);
+            second.copy_within(0..dim, m * dim);
+        } else if n > 2 {
+            let k = n - 2; // interior unknowns M_1..M_{n-2}
+            let diag: Vec<f64> = (1..n - 1).map(|i| 2.0 * (h[i - 1] + h[i])).collect();
+            let off: Vec<f64> = (1..n - 1).map(|i| h[i]).collect();
+            let mut rhs = try_vec(k * dim, 0.0, "spline system")?;
+            for i in 1..n - 1 {
+                for d in 0..dim {
+                    let yi = vals[i * dim + d];
+                    rhs[(i - 1) * dim + d] = 6.0
+                        * ((vals[(i + 1) * dim + d] - yi) / h[i]
+                            - (yi - vals[(i - 1) * dim + d]) / h[i - 1]);
+                }
+            }
+            let sol = solve_tridiagonal(&diag, &off, &rhs, dim);
+            second[dim..(n - 1) * dim].copy_from_slice(&sol);
+        }
+        Ok(CubicSpline {
+            dim,
+            knots: knots.to_vec(),
+            values: vals,
+            second,
+            periodic,
+        })
+    }
+
+    /// The curve's dimension.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Parameter range `[u_0, u_last]`.
+    pub fn range(&self) -> (f64, f64) {
+        (self.knots[0], self.knots[self.knots.len() - 1])
+    }
+
+    /// Evaluates the spline at `u` into `out` (`dim` values). Outside the knot range an open
+    /// spline continues with its end cubic; a periodic one wraps.
+    pub fn eval(&self, u: f64, out: &mut [f64]) {
+        let (u0, u1) = self.range();
+        let mut u = u;
+        if self.periodic {
+            let p = u1 - u0;
+            u = u0 + (u - u0).rem_euclid(p);
+            if u >= u1 {
+                u = u0;
+            }
+        }
+        let n = self.knots.len();
+        let i = match self.knots.partition_point(|&k| k <= u) {
+            0 => 0,
+            p if p >= n => n - 2,
+            p => p - 1,
+        };
+        self.eval_in(i, u, out);
+    }
+
+    /// Evaluates on knot interval `i` (`knots[i] ≤ u ≤ knots[i+1]`).
+    pub fn eval_in(&self, i: usize, u: f64, out: &mut [f64]) {
+        let d = self.dim;
+        let h = self.knots[i + 1] - self.knots[i];
+        let a = (self.knots[i + 1] - u) / h;
+        let b = (u - self.knots[i]) / h;
+        let ca = (a * a * a - a) * h * h / 6.0;
+        let cb = (b * b * b - b) * h * h / 6.0;
+        for k in 0..d {
+            out[k] = a * self.values[i * d + k]
+                + b * self.values[(i + 1) * d + k]
+                + ca * self.second[i * d + k]
+                + cb * self.second[(i + 1) * d + k];
+        }
+    }
+}
+
+/// Solves the symmetric tridiagonal system with diagonal `diag` and off-diagonal `off`
+/// (`off[i]` couples unknowns i and i+1) for `dim` right-hand sides stored interleaved.
+fn solve_tridiagonal(diag: &[f64], off: &[f64], rhs: &[f64], dim: usize) -> Vec<f64> {
+    let k = diag.len();
+    let mut c = vec![0.0; k];
+    let mut x = rhs.to_vec();
+    let mut beta = diag[0];
+    for d in 0..dim {
+        x[d] /= beta;
+    }
+    for i in 1..k {
+        c[i] = off[i - 1] / beta;
+        beta = diag[i] - off[i - 1] * c[i];
+        for d in 0..dim {
+            x[i * dim + d] = (x[i * dim + d] - off[i - 1] * x[(i - 1) * dim + d]) / beta;
+        }
+    }
+    for i in (0..k - 1).rev() {
+        for d in 0..dim {
+            x[i * dim + d] -= c[i + 1] * x[(i + 1) * dim + d];
+        }
+    }
+    x
+}
+
+/// Cyclic symmetric tridiagonal solve by Sherman–Morrison (`off[m-1]` couples m−1 and 0).
+fn solve_cyclic_tridiagonal(
+    diag: &[f64],
+    off: &[f64],
+    rhs: &[f64],
+    dim: usize,
+) -> Result<Vec<f64>> {
+    let m = diag.len();
+    if m == 2 {
+        // Both couplings join the same pair.
+        let a = diag[0];
+        let b = off[0] + off[1];
+        let c = diag[1];
+        let det = a * c - b * b;
+        let mut x = vec![0.0; 2 * dim];
+        for d in 0..dim {
+            x[d] = (c * rhs[d] - b * rhs[dim + d]) / det;
+            x[dim + d] = (a * rhs[dim + d] - b * rhs[d]) / det;
+        }
+        return Ok(x);
+    }
+    let corner = off[m - 1];
+    let gamma = -diag[0];
+    let mut d2 = diag.to_vec();
+    d2[0] -= gamma;
+    d2[m - 1] -= corner * corner / gamma;
+    let y = solve_tridiagonal(&d2, &off[..m - 1], rhs, dim);
+    let mut uvec = vec![0.0; m];
+    uvec[0] = gamma;
+    uvec[m - 1] = corner;
+    let z = solve_tridiagonal(&d2, &off[..m - 1], &uvec, 1);
+    let denom = 1.0 + z[0] + corner * z[m - 1] / gamma;
+    if denom == 0.0 || !denom.is_finite() {
+        return Err(Error::internal("periodic spline system is singular"));
+    }
+    let mut x = y;
+    for d in 0..dim {
+        let fact = (x[d] + corner * x[(m - 1) * dim + d] / gamma) / denom;
+        for i in 0..m {
+            x[i * dim + d] -= fact * z[i];
+        }
+    }
+    Ok(x)
+}

@@ -1,0 +1,430 @@
+//! Solving and motion handles.
+
+use std::mem::offset_of;
+
+use super::config::{VM_METHOD_CMD, VM_METHOD_VMD, VM_SCHEME_CUBIC, vm_config, vm_progress};
+use super::scene::vm_scene;
+use super::{
+    clear_out, guard, guard_void, handle, null_error, slice_arg, slice_out, vm_body, vm_status,
+    write_sized,
+};
+use crate::error::{Error, ErrorKind};
+use crate::motion::{Method, Motion, solve};
+use crate::optimize::EnergyKind;
+
+/// A rigid pose mapping body coordinates to world coordinates:
+/// `x_world = R(rotation) · x_body + translation`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct vm_pose {
+    /// Unit quaternion (w, x, y, z). Inputs are normalised when their norm is within 1e-6 of 1
+    /// and rejected otherwise; q and −q are the same rotation.
+    pub rotation: [f64; 4],
+    /// Translation (world units).
+    pub translation: [f64; 3],
+}
+
+/// A computed motion. Immutable; a `const vm_motion *` may be shared by concurrent readers.
+pub struct vm_motion {
+    pub(crate) inner: Motion,
+    pub(crate) method: i32,
+    pub(crate) energy: i32,
+    pub(crate) scheme: i32,
+    pub(crate) certified: bool,
+    pub(crate) min_clearance: f64,
+}
+
+/// What a solve did (a growing struct: set `struct_size = sizeof(vm_report)` before the call;
+/// the library writes the fields that fit and sets `struct_size` to the bytes written).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct vm_report {
+    /// Size of this struct in bytes, set by the caller; on return the bytes written.
+    pub struct_size: u32,
+    /// The method that ran (`VM_METHOD_CMD` or `VM_METHOD_VMD`; never `VM_METHOD_AUTO`).
+    pub method: i32,
+    /// The energy (`VM_ENERGY_*`) minimised and in which the energies below are measured.
+    pub energy: i32,
+    /// The CMD curve scheme used for the start (`VM_SCHEME_*`).
+    pub curve_scheme: i32,
+    /// Optimiser iterations performed (0 for CMD).
+    pub iterations: u32,
+    /// 1 when the optimiser met its tolerance (always 1 for CMD, which has nothing to converge).
+    pub converged: i32,
+    /// Discrete energy of the CMD start, per unit mass.
+    pub energy_initial: f64,
+    /// Discrete energy of the returned motion, per unit mass.
+    pub energy_final: f64,
+    /// Energy of the unconstrained (affine, non-rigid) minimiser through the keys: a lower
+    /// bound for every rigid motion with the same discretisation.
+    pub energy_affine: f64,
+    /// Final relative tangential residual `‖T v‖_Q / ‖X‖_Q` (0 for CMD).
+    pub residual: f64,
+    /// Smallest distance to the obstacles over the whole continuous motion; `INFINITY` when
+    /// there are none.
+    pub min_clearance: f64,
+    /// 1 when the motion is certified collision-free between all output poses (vacuously
+    /// 1 without obstacles).
+    pub certified: i32,
+    /// Key intervals in which a CMD sample came near the medial axis of the rigid poses (the
+    /// closest rotation nearly ambiguous, e.g. adjacent keys almost opposite) and the start was
+    /// replaced by the geodesic of the principal-frame rotations.
+    pub medial_axis_fallbacks: u32,
+    /// Wall-clock seconds spent in `vm_solve`.
+    pub seconds: f64,
+    /// Step halvings done by the Armijo guard.
+    pub backtracks: u32,
+    /// 1 when every key pose is interpolated exactly (true for all schemes built so far).
+    pub keys_interpolated: i32,
+}
+
+const REPORT_FIELDS: &[usize] = &[
+    offset_of!(vm_report, method) + 4,
+    offset_of!(vm_report, energy) + 4,
+    offset_of!(vm_report, curve_scheme) + 4,
+    offset_of!(vm_report, iterations) + 4,
+    offset_of!(vm_report, converged) + 4,
+    offset_of!(vm_report, energy_initial) + 8,
+    offset_of!(vm_report, energy_final) + 8,
+    offset_of!(vm_report, energy_affine) + 8,
+    offset_of!(vm_report, residual) + 8,
+    offset_of!(vm_report, min_clearance) + 8,
+    offset_of!(vm_report, certified) + 4,
+    offset_of!(vm_report, medial_axis_fallbacks) + 4,
+    offset_of!(vm_report, seconds) + 8,
+    offset_of!(vm_report, backtracks) + 4,
+    offset_of!(vm_report, keys_interpolated) + 4,
+];
+
+fn energy_id(kind: EnergyKind) -> i32 {
+    match kind {
+        EnergyKind::E1 => super::config::VM_ENERGY_E1,
+        EnergyKind::E2 => super::config::VM_ENERGY_E2,
+        EnergyKind::Tension(_) => super::config::VM_ENERGY_TENSION,
+    }
+}
+
+/// Designs a motion through `key_count` key poses.
+///
+/// - `body`: the moving body (shared, read only).
+/// - `scene`: obstacles, or NULL. A scene with obstacles is not supported yet
+///   (`VM_ERR_UNSUPPORTED`); an empty scene is the same as NULL.
+/// - `keys`: `key_count ≥ 2` poses (body → world). Quaternions must have norm 1 within 1e-6.
+/// - `key_times`: NULL for chord-length times in the body metric starting at 0 (then
+///   consecutive keys must differ), or strictly increasing times: `key_count` of them for open
+///   motions, `key_count + 1` for cyclic ones (the last is when the motion is back at key 0).
+/// - `config`: the settings (shared, read only; its progress callback runs on this thread).
+/// - `out_motion`: receives a new motion owned by the caller (release with `vm_motion_free`);
+///   NULL on failure.
+///
+/// The output has exactly the configured number of poses, keys included at their times.
+/// Not converging within the iteration limit is `VM_OK` with `converged = 0` in the report.
+///
+/// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (fewer than 2 keys, non-finite
+/// value, quaternion norm off, times not increasing, equal consecutive keys with NULL times,
+/// sample count too small), `VM_ERR_UNSUPPORTED` (obstacles), `VM_ERR_CANCELLED`,
+/// `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vm_solve(
+    body: *const vm_body,
+    scene: *const vm_scene,
+    keys: *const vm_pose,
+    key_times: *const f64,
+    key_count: usize,
+    config: *const vm_config,
+    out_motion: *mut *mut vm_motion,
+) -> vm_status {
+    guard(|| {
+        // SAFETY: NULL or writable.
+        if !unsafe { clear_out(out_motion) } {
+            return Err(null_error("out_motion"));
+        }
+        // SAFETY: live handles or NULL (contract).
+        let b = unsafe { handle(body, "body")? };
+        // SAFETY: as above.
+        let cfg = unsafe { handle(config, "config")? };
+        if key_count == 0 {
+            return Err(Error::invalid(
+                "key_count is 0: a motion needs at least 2 key poses",
+            ));
+        }
+        // SAFETY: the caller guarantees key_count poses.
+        let k = unsafe { slice_arg(keys, key_count, "keys")? };
+        let times = if key_times.is_null() {
+            None
+        } else {
+            let nt = if cfg.options.cyclic {
+                key_count
+                    .checked_add(1)
+                    .ok_or_else(|| Error::invalid("key_count too large"))?
+            } else {
+                key_count
+            };
+            // SAFETY: the caller guarantees nt doubles (documented above).
+            Some(unsafe { slice_arg(key_times, nt, "key_times")? })
+        };
+        if !scene.is_null() {
+            // SAFETY: live handle (contract).
+            let s = unsafe { handle(scene, "scene")? };
+            if !s.obstacles.is_empty() {
+                return Err(Error::new(
+                    ErrorKind::Unsupported,
+                    format!(
+                        "the scene has {} obstacle(s), and obstacle avoidance is not built yet; \
+                         pass scene = NULL to design the motion without obstacles",
+                        s.obstacles.len()
+                    ),
+                ));
+            }
+        }
+        let q: Vec<[f64; 4]> = k.iter().map(|p| p.rotation).collect();
+        let t: Vec<[f64; 3]> = k.iter().map(|p| p.translation).collect();
+        let max_iterations = cfg.options.optim.max_iterations.min(u32::MAX as usize) as u32;
+        let mut progress = |info: &crate::optimize::IterationInfo| -> bool {
+            match cfg.progress {
+                None => true,
+                Some(cb) => {
+                    let p = vm_progress {
+                        struct_size: std::mem::size_of::<vm_progress>() as u32,
+                        iteration: info.iteration.min(u32::MAX as usize) as u32,
+                        max_iterations,
+                        reserved: 0,
+                        energy: info.energy,
+                        residual: info.residual,
+                    };
+                    // SAFETY: the callback and user_data were supplied by the caller, who
+                    // guarantees they are valid to call on this thread (header contract).
+                    unsafe { cb(cfg.user_data, &p) == 0 }
+                }
+            }
+        };
+        let motion = solve(&b.inner, &q, &t, times, &cfg.options, &mut progress)?;
+        let method = match motion.report().method {
+            Some(Method::Cmd) => VM_METHOD_CMD,
+            _ => VM_METHOD_VMD,
+        };
+        let m = Box::new(vm_motion {
+            method,
+            energy: energy_id(cfg.options.energy),
+            scheme: VM_SCHEME_CUBIC,
+            certified: true,
+            min_clearance: f64::INFINITY,
+            inner: motion,
+        });
+        // SAFETY: checked non-NULL above.
+        unsafe { out_motion.write(Box::into_raw(m)) };
+        Ok(())
+    })
+}
+
+/// Writes the number of output poses to `*out_count`.
+///
+/// Returns `VM_OK`, `VM_ERR_NULL`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vm_motion_pose_count(
+    motion: *const vm_motion,
+    out_count: *mut usize,
+) -> vm_status {
+    guard(|| {
+        // SAFETY: live handle or NULL.
+        let m = unsafe { handle(motion, "motion")? };
+        if out_count.is_null() {
+            return Err(null_error("out_count"));
+        }
+        // SAFETY: non-NULL, writable by contract.
+        unsafe { out_count.write(m.inner.pose_count()) };
+        Ok(())
+    })
+}
+
+fn check_capacity(capacity: usize, count: usize, what: &str) -> Result<(), Error> {
+    if capacity < count {
+        return Err(Error::new(
+            ErrorKind::BufferTooSmall,
+            format!(
+                "{what}: capacity {capacity} is smaller than the {count} items (query the count first)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Copies the output poses into `out` (room for `capacity` poses). Rotations are unit
+/// quaternions (w, x, y, z) to 1e-12, sign-continuous (consecutive dot products ≥ 0); key
+/// poses are reproduced as given (normalised, sign adjusted for continuity).
+///
+/// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vm_motion_poses(
+    motion: *const vm_motion,
+    out: *mut vm_pose,
+    capacity: usize,
+) -> vm_status {
+    guard(|| {
+        // SAFETY: live handle or NULL.
+        let m = unsafe { handle(motion, "motion")? };
+        let n = m.inner.pose_count();
+        check_capacity(capacity, n, "poses")?;
+        // SAFETY: the caller guarantees `capacity` writable poses.
+        let o = unsafe { slice_out(out, capacity, "out")? };
+        for (i, slot) in o.iter_mut().take(n).enumerate() {
+            *slot = vm_pose {
+                rotation: m.inner.quaternions()[i],
+                translation: m.inner.translations()[i],
+            };
+        }
+        Ok(())
+    })
+}
+
+/// Copies the output poses' times into `out` (room for `capacity` doubles). Cyclic motions
+/// exclude the closing time (see `vm_motion_time_range`).
+///
+/// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vm_motion_times(
+    motion: *const vm_motion,
+    out: *mut f64,
+    capacity: usize,
+) -> vm_status {
+    guard(|| {
+        // SAFETY: live handle or NULL.
+        let m = unsafe { handle(motion, "motion")? };
+        let t = m.inner.times();
+        check_capacity(capacity, t.len(), "times")?;
+        // SAFETY: the caller guarantees `capacity` writable doubles.
+        let o = unsafe { slice_out(out, capacity, "out")? };
+        o[..t.len()].copy_from_slice(t);
+        Ok(())
+    })
+}
+
+/// Copies the index of every key pose among the output poses into `out` (room for
+/// `capacity` entries; the motion has as many keys as were passed to `vm_solve`).
+///
+/// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vm_motion_key_indices(
+    motion: *const vm_motion,
+    out: *mut usize,
+    capacity: usize,
+) -> vm_status {
+    guard(|| {
+        // SAFETY: live handle or NULL.
+        let m = unsafe { handle(motion, "motion")? };
+        let k = m.inner.key_indices();
+        check_capacity(capacity, k.len(), "key indices")?;
+        // SAFETY: the caller guarantees `capacity` writable entries.
+        let o = unsafe { slice_out(out, capacity, "out")? };
+        o[..k.len()].copy_from_slice(k);
+        Ok(())
+    })
+}
+
+/// Writes the motion's time range: the first output time and, for open motions, the last
+/// one; for cyclic motions the time at which the motion is back at its first pose (the end of
+/// the period).
+///
+/// Returns `VM_OK`, `VM_ERR_NULL`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vm_motion_time_range(
+    motion: *const vm_motion,
+    out_start: *mut f64,
+    out_end: *mut f64,
+) -> vm_status {
+    guard(|| {
+        // SAFETY: live handle or NULL.
+        let m = unsafe { handle(motion, "motion")? };
+        if out_start.is_null() {
+            return Err(null_error("out_start"));
+        }
+        if out_end.is_null() {
+            return Err(null_error("out_end"));
+        }
+        let t = m.inner.times();
+        let end = m.inner.period_end().unwrap_or(t[t.len() - 1]);
+        // SAFETY: both non-NULL and writable by contract.
+        unsafe {
+            out_start.write(t[0]);
+            out_end.write(end);
+        }
+        Ok(())
+    })
+}
+
+/// Evaluates the motion at time `t`: the C² interpolant through the output poses (CMD with
+/// the natural, or for cyclic motions periodic, cubic spline through them), which hits every
+/// output pose exactly. Open motions: `t` must lie in the time range; cyclic motions wrap `t`
+/// modulo the period. The quaternion's sign follows the output pose at the start of the
+/// interval containing `t`.
+///
+/// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (t not finite or out of range).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vm_motion_sample(
+    motion: *const vm_motion,
+    t: f64,
+    out_pose: *mut vm_pose,
+) -> vm_status {
+    guard(|| {
+        // SAFETY: live handle or NULL.
+        let m = unsafe { handle(motion, "motion")? };
+        if out_pose.is_null() {
+            return Err(null_error("out_pose"));
+        }
+        let (q, tr) = m.inner.sample(t)?;
+        // SAFETY: non-NULL, writable by contract.
+        unsafe {
+            out_pose.write(vm_pose {
+                rotation: q,
+                translation: tr,
+            })
+        };
+        Ok(())
+    })
+}
+
+/// Writes the solve's report into `*report` (set `report->struct_size` first).
+///
+/// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (`struct_size` < 4).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vm_motion_report(
+    motion: *const vm_motion,
+    report: *mut vm_report,
+) -> vm_status {
+    guard(|| {
+        // SAFETY: live handle or NULL.
+        let m = unsafe { handle(motion, "motion")? };
+        let r = m.inner.report();
+        let out = vm_report {
+            struct_size: 0,
+            method: m.method,
+            energy: m.energy,
+            curve_scheme: m.scheme,
+            iterations: r.iterations.min(u32::MAX as usize) as u32,
+            converged: r.converged as i32,
+            energy_initial: r.energy_initial,
+            energy_final: r.energy_final,
+            energy_affine: r.energy_affine,
+            residual: r.residual,
+            min_clearance: m.min_clearance,
+            certified: m.certified as i32,
+            medial_axis_fallbacks: r.medial_axis_fallbacks.min(u32::MAX as usize) as u32,
+            seconds: r.seconds,
+            backtracks: r.backtracks.min(u32::MAX as usize) as u32,
+            keys_interpolated: 1,
+        };
+        // SAFETY: `report` is valid for its declared struct_size (contract).
+        unsafe { write_sized(report, &out, REPORT_FIELDS, "report") }
+    })
+}
+
+/// Releases a motion. NULL is a no-op.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vm_motion_free(motion: *mut vm_motion) {
+    guard_void(|| {
+        if !motion.is_null() {
+            // SAFETY: created by vm_solve and not freed before.
+            drop(unsafe { Box::from_raw(motion) });
+        }
+    })
+}

@@ -1,0 +1,218 @@
+//! The moving body and the metric it induces on the kinematic image space (thesis ch. 2).
+//!
+//! The squared distance of two affine maps is the mass-weighted mean of the squared distances
+//! of the body's points under both maps (eq. 2.2). Written per unit mass in the body's principal
+//! frame (origin at the barycenter, axes along the eigenvectors of the second-moment tensor
+//! `J = ∫ (x − s)(x − s)ᵀ dm`) it is diagonal (eq. 2.8–2.9):
+//! `‖C‖² = ‖c0‖² + Σ_j w_j ‖c_j‖²` with `w_j = λ_j / m`.
+
+use nalgebra::{Matrix3, SymmetricEigen, UnitQuaternion, Vector3};
+
+use crate::error::{Error, Result};
+
+/// Second moments below `DEGENERATE_MOMENT_FLOOR · λ_max` are raised to that value so that no
+/// direction of rotation is invisible to the metric (thin rods, flat plates).
+pub const DEGENERATE_MOMENT_FLOOR: f64 = 1e-4;
+
+/// Mass properties of a body, as reported through `vm_body_mass_properties`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MassProperties {
+    /// Total mass: the volume for a uniform-density mesh, the sum of weights for points.
+    pub mass: f64,
+    /// Barycenter in body coordinates.
+    pub barycenter: Vector3<f64>,
+    /// Eigenvalues of the central second-moment tensor J, ascending, as measured.
+    pub second_moments: [f64; 3],
+    /// The metric weights `max(λ_j, floor) / mass`, in the same axis order.
+    pub metric_weights: [f64; 3],
+    /// Eigenvalues of the angular inertia tensor `I = tr(J)·1 − J`, same axis order.
+    pub principal_inertia: [f64; 3],
+    /// Rotation from the principal frame to the body frame (columns are the principal axes).
+    pub principal_frame: Matrix3<f64>,
+    /// Largest distance from the barycenter to a vertex or sample point.
+    pub bounding_radius: f64,
+}
+
+/// A rigid body: its mass distribution reduced to what the metric needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Body {
+    props: MassProperties,
+}
+
+impl Body {
+    /// The body's mass properties.
+    pub fn mass_properties(&self) -> &MassProperties {
+        &self.props
+    }
+
+    /// Metric weights `w_j` of the rotation columns in the principal frame (per unit mass).
+    pub fn weights(&self) -> [f64; 3] {
+        self.props.metric_weights
+    }
+
+    /// Builds a body from a closed, consistently oriented triangle mesh of uniform density.
+    ///
+    /// `vertices` are points in body coordinates, `triangles` index them. Inward-facing
+    /// (negative-volume) meshes are accepted: the solid is the same.
+    pub fn from_mesh(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<Body> {
+        crate::kinematics::mesh::validate_closed_mesh(vertices, triangles, "body mesh")?;
+        // Integrate relative to the vertex centroid for accuracy far from the origin.
+        let mut o = Vector3::zeros();
+        for v in vertices {
+            o += Vector3::from(*v);
+        }
+        o /= vertices.len() as f64;
+        let mut vol = 0.0;
+        let mut first = Vector3::zeros();
+        let mut second = Matrix3::zeros();
+        for t in triangles {
+            let a = Vector3::from(vertices[t[0] as usize]) - o;
+            let b = Vector3::from(vertices[t[1] as usize]) - o;
+            let c = Vector3::from(vertices[t[2] as usize]) - o;
+            // Signed tetrahedron (o, a, b, c).
+            let det = a.dot(&b.cross(&c));
+            let v = det / 6.0;
+            vol += v;
+            let sum = a + b + c;
+            first += v * sum / 4.0;
+            // ∫ x xᵀ over the tetrahedron with one vertex at the origin:
+            // V/20 (Σ v_i v_iᵀ + (Σ v_i)(Σ v_i)ᵀ).
+            second += (v / 20.0)
+                * (a * a.transpose()
+                    + b * b.transpose()
+                    + c * c.transpose()
+                    + sum * sum.transpose());
+        }
+        if vol < 0.0 {
+            vol = -vol;
+            first = -first;
+            second = -second;
+        }
+        let scale = vertices
+            .iter()
+            .map(|v| (Vector3::from(*v) - o).norm())
+            .fold(0.0, f64::max);
+        if !(vol > 1e-12 * scale.powi(3)) || !vol.is_finite() {
+            return Err(Error::mesh(format!(
+                "body mesh: enclosed volume {vol:e} is zero or negligible (extent {scale:e}); \
+                 a solid body needs positive volume"
+            )));
+        }
+        let com = first / vol;
+        let j = second - vol * com * com.transpose();
+        let barycenter = com + o;
+        let radius = vertices
+            .iter()
+            .map(|v| (Vector3::from(*v) - barycenter).norm())
+            .fold(0.0, f64::max);
+        Self::from_moments(vol, barycenter, j, radius, "body mesh")
+    }
+
+    /// Builds a body from weighted sample points (`weights = None`: unit weights).
+    pub fn from_points(points: &[[f64; 3]], weights: Option<&[f64]>) -> Result<Body> {
+        if points.len() < 4 {
+            return Err(Error::invalid(format!(
+                "points: {} given, a body needs at least 4 non-coplanar points",
+                points.len()
+            )));
+        }
+        for (i, p) in points.iter().enumerate() {
+            if !p.iter().all(|c| c.is_finite()) {
+                return Err(Error::invalid(format!(
+                    "points[{i}] = ({}, {}, {}) is not finite",
+                    p[0], p[1], p[2]
+                )));
+            }
+        }
+        if let Some(w) = weights {
+            for (i, &wi) in w.iter().enumerate() {
+                if !wi.is_finite() || wi < 0.0 {
+                    return Err(Error::invalid(format!(
+                        "weights[{i}] = {wi} must be finite and non-negative"
+                    )));
+                }
+            }
+        }
+        let weight = |i: usize| weights.map_or(1.0, |w| w[i]);
+        let mass: f64 = (0..points.len()).map(weight).sum();
+        if !(mass > 0.0) || !mass.is_finite() {
+            return Err(Error::invalid(format!(
+                "weights: total weight {mass} must be positive and finite"
+            )));
+        }
+        let mut com = Vector3::zeros();
+        for (i, p) in points.iter().enumerate() {
+            com += weight(i) * Vector3::from(*p);
+        }
+        com /= mass;
+        let mut j = Matrix3::zeros();
+        let mut radius: f64 = 0.0;
+        for (i, p) in points.iter().enumerate() {
+            let d = Vector3::from(*p) - com;
+            j += weight(i) * d * d.transpose();
+            if weight(i) > 0.0 {
+                radius = radius.max(d.norm());
+            }
+        }
+        Self::from_moments(mass, com, j, radius, "points")
+    }
+
+    fn from_moments(
+        mass: f64,
+        barycenter: Vector3<f64>,
+        j: Matrix3<f64>,
+        bounding_radius: f64,
+        what: &str,
+    ) -> Result<Body> {
+        let j = 0.5 * (j + j.transpose());
+        let eig = SymmetricEigen::new(j);
+        let mut order = [0usize, 1, 2];
+        order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+        let lam = [
+            eig.eigenvalues[order[0]].max(0.0),
+            eig.eigenvalues[order[1]].max(0.0),
+            eig.eigenvalues[order[2]].max(0.0),
+        ];
+        let lmax = lam[2];
+        if !(lmax > 0.0) || !lmax.is_finite() {
+            return Err(Error::invalid(format!(
+                "{what}: all points coincide (second moments are zero)"
+            )));
+        }
+        if lam[0] <= 1e-12 * lmax {
+            return Err(Error::invalid(format!(
+                "{what}: the mass is coplanar or collinear (second moments {:e}, {:e}, {:e}); \
+                 at least 4 non-coplanar points are needed",
+                lam[0], lam[1], lam[2]
+            )));
+        }
+        let mut e = Matrix3::from_columns(&[
+            eig.eigenvectors.column(order[0]).into_owned(),
+            eig.eigenvectors.column(order[1]).into_owned(),
+            eig.eigenvectors.column(order[2]).into_owned(),
+        ]);
+        if e.determinant() < 0.0 {
+            e.set_column(2, &(-e.column(2)));
+        }
+        // Re-orthonormalise (the eigenvectors are orthonormal to rounding already).
+        let e = UnitQuaternion::from_matrix(&e)
+            .to_rotation_matrix()
+            .into_inner();
+        let floor = DEGENERATE_MOMENT_FLOOR * lmax;
+        let tr = lam[0] + lam[1] + lam[2];
+        let props = MassProperties {
+            mass,
+            barycenter,
+            second_moments: lam,
+            metric_weights: [
+                lam[0].max(floor) / mass,
+                lam[1].max(floor) / mass,
+                lam[2].max(floor) / mass,
+            ],
+            principal_inertia: [tr - lam[0], tr - lam[1], tr - lam[2]],
+            principal_frame: e,
+            bounding_radius,
+        };
+        Ok(Body { props })
+    }
+}

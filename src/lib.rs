@@ -1,0 +1,30 @@
+//! # varmotion
+//!
+//! Smooth, energy-minimizing motions of a rigid body through key poses, after M. Hofer,
+//! *Variational Motion Design in the Presence of Obstacles* (TU Wien, 2004). Section and
+//! equation numbers in the docs refer to the thesis.
+//!
+//! - [`kinematics`]: the kinematic image space (ch. 2) — bodies, their mass-aware metric,
+//!   poses as points of R^12 and the projection onto rigid poses (Alg. 1).
+//! - [`curves`]: linear curve schemes for CMD (ch. 3).
+//! - [`optimize`]: discrete energies as banded quadratic forms, constraint manifolds and the
+//!   projected-gradient optimiser (ch. 4, Alg. 3–4).
+//! - [`motion`]: CMD (Alg. 2), VMD (Alg. 5) and the resulting [`motion::Motion`].
+//! - [`ffi`]: the C ABI (`include/varmotion.h`); the only module with `unsafe`.
+
+#![deny(unsafe_op_in_unsafe_fn)]
+#![warn(missing_docs)]
+// Numerical kernels index several arrays with one loop variable; iterator chains would hide
+// the stencils.
+#![allow(clippy::needless_range_loop)]
+// `!(x > 0.0)` is deliberate throughout: it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+pub mod curves;
+pub mod error;
+pub mod ffi;
+pub mod kinematics;
+pub mod motion;
+pub mod optimize;
+
+pub use error::{Error, ErrorKind, Result};

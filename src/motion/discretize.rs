@@ -1,0 +1,279 @@
+//! Key validation, key times and the distribution of optimisation nodes (thesis 4.2.5, 5.3).
+
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+
+use crate::error::{Error, ErrorKind, Result};
+use crate::kinematics::pose::dist2_vec12;
+use crate::kinematics::{Body, Pose};
+
+/// Quaternions whose norm differs from 1 by more than this are rejected.
+pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
+
+/// Largest number of output poses a solve accepts.
+pub const MAX_SAMPLE_COUNT: usize = 4_000_000;
+
+/// Default number of node steps per key interval.
+pub const DEFAULT_STEPS_PER_INTERVAL: usize = 50;
+
+/// A validated key pose: the user's normalised quaternion and translation, and the same pose
+/// in the principal frame.
+#[derive(Debug, Clone, Copy)]
+pub struct Key {
+    /// Unit quaternion body → world as given (normalised).
+    pub quaternion: UnitQuaternion<f64>,
+    /// Translation as given.
+    pub translation: Vector3<f64>,
+    /// In the principal frame.
+    pub pose: Pose,
+}
+
+/// Validates and converts key poses (`quaternions` w-first).
+pub fn validate_keys(
+    body: &Body,
+    quaternions: &[[f64; 4]],
+    translations: &[[f64; 3]],
+) -> Result<Vec<Key>> {
+    if quaternions.len() != translations.len() {
+        return Err(Error::invalid(format!(
+            "{} quaternions but {} translations",
+            quaternions.len(),
+            translations.len()
+        )));
+    }
+    if quaternions.len() < 2 {
+        return Err(Error::invalid(format!(
+            "key_count = {}: a motion needs at least 2 key poses",
+            quaternions.len()
+        )));
+    }
+    let mut keys = Vec::with_capacity(quaternions.len());
+    for (i, (q, t)) in quaternions.iter().zip(translations).enumerate() {
+        if !q.iter().chain(t.iter()).all(|v| v.is_finite()) {
+            return Err(Error::invalid(format!(
+                "key {i}: pose has a non-finite value (rotation {q:?}, translation {t:?})"
+            )));
+        }
+        let norm = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+        if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
+            return Err(Error::invalid(format!(
+                "key {i}: quaternion ({}, {}, {}, {}) has norm {norm}, not 1 within {:e}",
+                q[0], q[1], q[2], q[3], QUATERNION_NORM_TOLERANCE
+            )));
+        }
+        let quaternion = UnitQuaternion::new_unchecked(Quaternion::new(
+            q[0] / norm,
+            q[1] / norm,
+            q[2] / norm,
+            q[3] / norm,
+        ));
+        let translation = Vector3::from(*t);
+        keys.push(Key {
+            quaternion,
+            translation,
+            pose: Pose::from_user(body, &quaternion, &translation),
+        });
+    }
+    Ok(keys)
+}
+
+/// Distances of consecutive keys in the body metric (cyclic: including the closing pair).
+pub fn key_chords(body: &Body, keys: &[Key], cyclic: bool) -> Vec<f64> {
+    let w = body.weights();
+    let n = keys.len();
+    let intervals = if cyclic { n } else { n - 1 };
+    (0..intervals)
+        .map(|i| {
+            let a = keys[i].pose.to_vec12();
+            let b = keys[(i + 1) % n].pose.to_vec12();
+            dist2_vec12(&a, &b, &w).sqrt()
+        })
+        .collect()
+}
+
+/// Key times: validated user times, or chord length in the metric starting at 0.
+pub fn key_times(
+    body: &Body,
+    keys: &[Key],
+    times: Option<&[f64]>,
+    cyclic: bool,
+) -> Result<Vec<f64>> {
+    let n = keys.len();
+    let expected = if cyclic { n + 1 } else { n };
+    match times {
+        Some(t) => {
+            if t.len() != expected {
+                return Err(Error::invalid(format!(
+                    "{} key times given for {n} keys; {} motions take {expected} \
+                     (cyclic: one more, when the motion is back at key 0)",
+                    t.len(),
+                    if cyclic { "cyclic" } else { "open" }
+                )));
+            }
+            for (i, &ti) in t.iter().enumerate() {
+                if !ti.is_finite() {
+                    return Err(Error::invalid(format!(
+                        "key_times[{i}] = {ti} is not finite"
+                    )));
+                }
+                if i > 0 && !(ti > t[i - 1]) {
+                    return Err(Error::invalid(format!(
+                        "key_times must increase strictly: key_times[{}] = {} but key_times[{i}] = {ti}",
+                        i - 1,
+                        t[i - 1]
+                    )));
+                }
+            }
+            Ok(t.to_vec())
+        }
+        None => {
+            let chords = key_chords(body, keys, cyclic);
+            let scale = chords.iter().fold(0.0f64, |a, &b| a.max(b));
+            let radius = body.mass_properties().bounding_radius;
+            let mut out = Vec::with_capacity(expected);
+            out.push(0.0);
+            for (i, &c) in chords.iter().enumerate() {
+                if !(c > 1e-12 * scale.max(radius)) {
+                    return Err(Error::invalid(format!(
+                        "keys {i} and {} are the same pose: with key_times = NULL the time of a \
+                         key interval is its length, so give times to hold a pose",
+                        (i + 1) % n
+                    )));
+                }
+                out.push(out[i] + c);
+            }
+            Ok(out)
+        }
+    }
+}
+
+/// Interior node counts per key interval: `steps_i = interior_i + 1` proportional to
+/// `lengths` (falling back to `durations` when all lengths vanish), at least one interior node
+/// each, `Σ interior_i = total_interior`.
+pub fn allocate_nodes(lengths: &[f64], durations: &[f64], total_interior: usize) -> Vec<usize> {
+    let k = lengths.len();
+    let sum: f64 = lengths.iter().sum();
+    let weights: Vec<f64> = if sum > 0.0 && sum.is_finite() {
+        lengths.to_vec()
+    } else {
+        durations.to_vec()
+    };
+    let wsum: f64 = weights.iter().sum();
+    let total_steps = total_interior + k;
+    let target: Vec<f64> = weights
+        .iter()
+        .map(|w| total_steps as f64 * w / wsum)
+        .collect();
+    let mut steps: Vec<usize> = target
+        .iter()
+        .map(|&t| (t.floor() as usize).max(2))
+        .collect();
+    let mut s: usize = steps.iter().sum();
+    // Too few: add where the target is most under-served.
+    if s < total_steps {
+        let mut order: Vec<usize> = (0..k).collect();
+        order.sort_by(|&a, &b| {
+            (target[b] - steps[b] as f64)
+                .total_cmp(&(target[a] - steps[a] as f64))
+                .then(a.cmp(&b))
+        });
+        let mut idx = 0;
+        while s < total_steps {
+            steps[order[idx % k]] += 1;
+            s += 1;
+            idx += 1;
+        }
+    }
+    // Too many (the minimum of 2 steps pushed it over): take from the most over-served.
+    while s > total_steps {
+        let mut best = None;
+        for i in 0..k {
+            if steps[i] > 2 {
+                let over = steps[i] as f64 - target[i];
+                if best.is_none_or(|(_, o)| over > o) {
+                    best = Some((i, over));
+                }
+            }
+        }
+        match best {
+            Some((i, _)) => {
+                steps[i] -= 1;
+                s -= 1;
+            }
+            None => break,
+        }
+    }
+    steps.iter().map(|&st| st - 1).collect()
+}
+
+/// The node layout of a discretised motion.
+#[derive(Debug, Clone)]
+pub struct NodeLayout {
+    /// Parameters of the nodes; cyclic layouts append the period's end.
+    pub times: Vec<f64>,
+    /// Node index of every key.
+    pub key_nodes: Vec<usize>,
+    /// Key interval of every node (the interval that starts at or before it).
+    pub interval: Vec<usize>,
+    /// Number of nodes (without the period's end).
+    pub count: usize,
+}
+
+/// Lays out `sample_count` nodes (default: 50 steps per key interval) over the key times.
+pub fn layout(
+    key_times: &[f64],
+    chords: &[f64],
+    cyclic: bool,
+    sample_count: Option<usize>,
+) -> Result<NodeLayout> {
+    let intervals = chords.len();
+    let nkeys = if cyclic { intervals } else { intervals + 1 };
+    let default = if cyclic {
+        DEFAULT_STEPS_PER_INTERVAL * intervals
+    } else {
+        DEFAULT_STEPS_PER_INTERVAL * intervals + 1
+    };
+    let count = sample_count.unwrap_or(default);
+    if count > MAX_SAMPLE_COUNT {
+        return Err(Error::new(
+            ErrorKind::Limit,
+            format!("sample_count = {count} exceeds the limit of {MAX_SAMPLE_COUNT} poses"),
+        ));
+    }
+    let minimum = nkeys + intervals;
+    if count < minimum {
+        return Err(Error::invalid(format!(
+            "sample_count = {count} is too small for {nkeys} keys: every key interval needs at \
+             least one pose inside, so at least {minimum} poses"
+        )));
+    }
+    let durations: Vec<f64> = key_times.windows(2).map(|w| w[1] - w[0]).collect();
+    let interior = allocate_nodes(chords, &durations, count - nkeys);
+    let mut times = Vec::with_capacity(count + 1);
+    let mut key_nodes = Vec::with_capacity(nkeys);
+    let mut interval = Vec::with_capacity(count);
+    for i in 0..intervals {
+        key_nodes.push(times.len());
+        let steps = interior[i] + 1;
+        let (t0, t1) = (key_times[i], key_times[i + 1]);
+        for j in 0..steps {
+            times.push(if j == 0 {
+                t0
+            } else {
+                t0 + (t1 - t0) * j as f64 / steps as f64
+            });
+            interval.push(i);
+        }
+    }
+    if !cyclic {
+        key_nodes.push(times.len());
+        interval.push(intervals - 1);
+    }
+    times.push(key_times[intervals]);
+    debug_assert_eq!(interval.len(), count);
+    Ok(NodeLayout {
+        times,
+        key_nodes,
+        interval,
+        count,
+    })
+}

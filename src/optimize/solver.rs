@@ -1,0 +1,423 @@
+//! The geometric projected-gradient optimiser (thesis Alg. 3 and 4).
+//!
+//! Minimises a discrete energy `F(X) = Σ D_ij ⟨x_i, x_j⟩_G` over polygons whose free nodes lie
+//! on a manifold (see [`Manifold`]) and whose fixed nodes (the keys) stay put. Each iteration:
+//!
+//! 1. At the current polygon `X_c` take the block-diagonal tangent basis `T` and solve the
+//!    block-banded system `(Tᵀ Q T) v = −Tᵀ Q X_c` (`Q = D ⊗ G`; the fixed nodes act as the
+//!    linear term). `t = T v` is the Q-orthogonal projection of `p − X_c` onto the tangent
+//!    space, where `p` is the unconstrained minimiser (a projected Sobolev gradient).
+//! 2. Choose the step `s` from the planar development of the footpoint cone (Alg. 3), using
+//!    `‖x − p‖²_Q = F(x) − F(p)` for all distances to `p`, guarded by Armijo backtracking.
+//! 3. Project every node of `X_c + s t` onto the manifold.
+//!
+//! Convergence is declared when `‖t‖_Q ≤ tol · ‖X_c‖_Q` — a test on the tangential residual,
+//! which bounds position errors linearly, not on the energy change.
+
+use super::banded::BandedSpd;
+use super::energy::EnergyOperator;
+use super::manifold::Manifold;
+use crate::error::{Error, ErrorKind, Result, try_vec};
+
+/// Step-size strategy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepRule {
+    /// Alg. 3: footpoint-cone development with Armijo backtracking as a guard.
+    FootpointCone,
+    /// Plain Armijo backtracking from `s = 1` (for comparison).
+    Armijo,
+}
+
+/// Optimiser settings.
+#[derive(Debug, Clone, Copy)]
+pub struct OptimOptions {
+    /// Iteration limit (0: evaluate the start only).
+    pub max_iterations: usize,
+    /// Relative tangential residual at which the iteration stops.
+    pub tolerance: f64,
+    /// Step-size rule.
+    pub step_rule: StepRule,
+}
+
+impl Default for OptimOptions {
+    fn default() -> Self {
+        OptimOptions {
+            max_iterations: 200,
+            tolerance: 1e-9,
+            step_rule: StepRule::FootpointCone,
+        }
+    }
+}
+
+/// What one iteration reports to the progress callback.
+#[derive(Debug, Clone, Copy)]
+pub struct IterationInfo {
+    /// Iterations completed so far.
+    pub iteration: usize,
+    /// Energy of the current polygon.
+    pub energy: f64,
+    /// `‖t‖_Q / ‖X‖_Q` at the current polygon.
+    pub residual: f64,
+}
+
+/// Outcome of a minimisation.
+#[derive(Debug, Clone, Default)]
+pub struct OptimReport {
+    /// Iterations performed (accepted steps).
+    pub iterations: usize,
+    /// Whether the residual reached the tolerance.
+    pub converged: bool,
+    /// Energy of the start polygon.
+    pub energy_initial: f64,
+    /// Energy of the result.
+    pub energy_final: f64,
+    /// Energy of the unconstrained minimiser with the same fixed nodes (a lower bound).
+    pub energy_unconstrained: f64,
+    /// Final relative tangential residual.
+    pub residual: f64,
+    /// Step halvings done by the Armijo guard in total.
+    pub backtracks: usize,
+    /// Energy after every iteration, starting with the initial one.
+    pub energies: Vec<f64>,
+    /// Residual at every evaluated iterate.
+    pub residuals: Vec<f64>,
+    /// Set when the line search could not decrease the energy any more.
+    pub stalled: bool,
+}
+
+/// Minimises the energy of `x` (`n · D` numbers) over the manifold with the nodes where
+/// `fixed[i]` is true held in place. `progress` is called once per iterate; returning `false`
+/// cancels ([`ErrorKind::Cancelled`]).
+pub fn minimize<M: Manifold + ?Sized>(
+    manifold: &M,
+    op: &EnergyOperator,
+    fixed: &[bool],
+    x: &mut [f64],
+    opts: &OptimOptions,
+    progress: &mut dyn FnMut(&IterationInfo) -> bool,
+) -> Result<OptimReport> {
+    let n = op.nodes();
+    let dd = manifold.ambient_dim();
+    let m = manifold.tangent_dim();
+    let g = manifold.metric().to_vec();
+    if x.len() != n * dd || fixed.len() != n {
+        return Err(Error::internal("minimize: size mismatch"));
+    }
+    let pat = FreePattern::new(op, fixed);
+    let (free, fidx, nf, bw, border) = (&pat.free, &pat.fidx, pat.free.len(), pat.bw, pat.border);
+    let mut report = OptimReport::default();
+    let f0 = op.energy(x, &g);
+    report.energy_initial = f0;
+    report.energy_final = f0;
+    report.energies.push(f0);
+    if nf == 0 {
+        report.converged = true;
+        report.energy_unconstrained = f0;
+        return Ok(report);
+    }
+    let mut p = x.to_vec();
+    unconstrained_minimizer_with(op, &pat, &mut p, dd)?;
+    let fp = op.energy(&p, &g);
+    report.energy_unconstrained = fp;
+    drop(p);
+
+    let nt = nf * m;
+    let mut k_mat = BandedSpd::new(nt, (bw + 1) * m - 1, border * m)?;
+    let mut basis = try_vec(nf * m * dd, 0.0, "tangent bases")?;
+    let mut dx = try_vec(n * dd, 0.0, "optimiser workspace")?;
+    let mut v = try_vec(nt, 0.0, "optimiser workspace")?;
+    let mut t = try_vec(n * dd, 0.0, "optimiser workspace")?;
+    let mut x_new = try_vec(n * dd, 0.0, "optimiser workspace")?;
+    let mut x_prev = try_vec(n * dd, 0.0, "optimiser workspace")?;
+    let mut diff = try_vec(n * dd, 0.0, "optimiser workspace")?;
+    let mut sum = try_vec(n * dd, 0.0, "optimiser workspace")?;
+    let mut y = vec![0.0; dd];
+    let mut block = vec![0.0; m * m];
+    let mut f_c = f0;
+    let mut f_prev = f64::NAN;
+    let mut have_prev = false;
+    let mut last_kappa: Option<f64> = None;
+
+    for iter in 0..=opts.max_iterations {
+        // Gradient Q X and the tangent bases at the free nodes.
+        op.apply(x, dd, &mut dx);
+        for (k, &i) in free.iter().enumerate() {
+            let b = &mut basis[k * m * dd..(k + 1) * m * dd];
+            manifold.tangent_basis(&x[i * dd..(i + 1) * dd], b);
+            for l in 0..m {
+                let mut s = 0.0;
+                for c in 0..dd {
+                    s += b[l * dd + c] * g[c] * dx[i * dd + c];
+                }
+                v[k * m + l] = -s;
+            }
+        }
+        // K = Tᵀ Q T.
+        k_mat.clear();
+        for (k, &i) in free.iter().enumerate() {
+            for (j, d) in op.row(i) {
+                let kj = fidx[j];
+                if kj == usize::MAX || kj > k {
+                    continue;
+                }
+                let bi = &basis[k * m * dd..(k + 1) * m * dd];
+                let bj = &basis[kj * m * dd..(kj + 1) * m * dd];
+                for a in 0..m {
+                    for bb in 0..m {
+                        let mut s = 0.0;
+                        for c in 0..dd {
+                            s += bi[a * dd + c] * g[c] * bj[bb * dd + c];
+                        }
+                        block[a * m + bb] = d * s;
+                    }
+                }
+                for a in 0..m {
+                    let lim = if kj == k { a + 1 } else { m };
+                    for bb in 0..lim {
+                        k_mat.add(k * m + a, kj * m + bb, block[a * m + bb]);
+                    }
+                }
+            }
+        }
+        let r = v.clone();
+        k_mat.factor()?;
+        k_mat.solve_in_place(&mut v, 1);
+        let tt: f64 = v.iter().zip(&r).map(|(a, b)| a * b).sum::<f64>().max(0.0);
+        let tnorm = tt.sqrt();
+        let xnorm = f_c.max(0.0).sqrt();
+        let residual = if xnorm > 0.0 { tnorm / xnorm } else { tnorm };
+        report.residual = residual;
+        report.residuals.push(residual);
+        let info = IterationInfo {
+            iteration: iter,
+            energy: f_c,
+            residual,
+        };
+        if !progress(&info) {
+            return Err(Error::new(
+                ErrorKind::Cancelled,
+                format!("cancelled by the progress callback at iteration {iter}"),
+            ));
+        }
+        if tnorm <= opts.tolerance * xnorm || tt == 0.0 {
+            report.converged = true;
+            break;
+        }
+        if iter == opts.max_iterations {
+            break;
+        }
+        // Tangent step t = T v (zero at fixed nodes).
+        t.fill(0.0);
+        for (k, &i) in free.iter().enumerate() {
+            let b = &basis[k * m * dd..(k + 1) * m * dd];
+            let ti = &mut t[i * dd..(i + 1) * dd];
+            for l in 0..m {
+                let vl = v[k * m + l];
+                for c in 0..dd {
+                    ti[c] += vl * b[l * dd + c];
+                }
+            }
+        }
+        // Step size.
+        let mut s = 1.0;
+        if opts.step_rule == StepRule::FootpointCone {
+            let c2 = (f_c - fp).max(0.0);
+            let kappa = if have_prev {
+                for idx in 0..n * dd {
+                    diff[idx] = x_prev[idx] - x[idx];
+                }
+                let a2 = op.energy(&diff, &g).max(0.0);
+                let b2 = (f_prev - fp).max(0.0);
+                let dt = op.bilinear(&diff, &t, &g);
+                develop_curvature(a2, b2, c2, tt, dt).or(last_kappa)
+            } else {
+                last_kappa
+            };
+            if let Some(kappa) = kappa {
+                last_kappa = Some(kappa);
+                let nu = (c2 - tt).max(0.0).sqrt();
+                let denom = ((kappa * tnorm).powi(2) + (kappa * nu - 1.0).powi(2)).sqrt();
+                if denom > 0.0 && denom.is_finite() {
+                    s = (1.0 / denom).clamp(1e-2, 1e2);
+                }
+            }
+        }
+        // Armijo-guarded step: F(x_+) ≤ F(x_c) − 1e-4 · s · ‖t‖².
+        let mut accepted = false;
+        for _ in 0..60 {
+            x_new.copy_from_slice(x);
+            let mut ok = true;
+            for &i in free {
+                for c in 0..dd {
+                    y[c] = x[i * dd + c] + s * t[i * dd + c];
+                }
+                if manifold
+                    .project(&y, &mut x_new[i * dd..(i + 1) * dd])
+                    .is_err()
+                {
+                    ok = false;
+                    break;
+                }
+            }
+            if ok {
+                // F(x_+) − F(x_c) = ⟨x_+ − x_c, x_+ + x_c⟩_Q, evaluated without the
+                // cancellation of subtracting two nearly equal energies.
+                for idx in 0..n * dd {
+                    diff[idx] = x_new[idx] - x[idx];
+                    sum[idx] = x_new[idx] + x[idx];
+                }
+                // The sufficient-decrease test holds up to the rounding error of evaluating
+                // the change; below that level the energies cannot be told apart.
+                let (change, magnitude) = op.bilinear_with_magnitude(&diff, &sum, &g);
+                let decrease = -change;
+                let rounding = 64.0 * f64::EPSILON * magnitude;
+                if decrease >= 1e-4 * s * tt - rounding {
+                    let f_new = f_c - decrease;
+                    x_prev.copy_from_slice(x);
+                    f_prev = f_c;
+                    have_prev = true;
+                    x.copy_from_slice(&x_new);
+                    f_c = f_new;
+                    accepted = true;
+                    break;
+                }
+            }
+            s *= 0.5;
+            report.backtracks += 1;
+        }
+        if !accepted {
+            report.stalled = true;
+            break;
+        }
+        report.iterations += 1;
+        report.energies.push(f_c);
+    }
+    report.energy_final = f_c;
+    Ok(report)
+}
+
+/// Curvature of the footpoint curve from the planar development of the triangles
+/// `p x_c p_T` and `p x_c x_−` (Alg. 3). Inputs are squared Q-distances `a2 = ‖x_− − x_c‖²`,
+/// `b2 = ‖x_− − p‖²`, `c2 = ‖x_c − p‖²`, `tt = ‖p_T − x_c‖²` and `dt = ⟨x_− − x_c, t⟩`.
+/// Returns `None` when the points are too close to estimate it.
+fn develop_curvature(a2: f64, b2: f64, c2: f64, tt: f64, dt: f64) -> Option<f64> {
+    let c = c2.sqrt();
+    let a = a2.sqrt();
+    if !(c > 0.0) || !(a > 1e-7 * c) {
+        return None;
+    }
+    let tau = tt.sqrt();
+    let nu = (c2 - tt).max(0.0).sqrt();
+    // x̃_c = (0,0), p̃_T = (τ, 0), p̃ = (τ, ν); x̃_− at distance a from x̃_c and b from p̃.
+    let alpha = (a2 + c2 - b2) / (2.0 * c);
+    let beta = (a2 - alpha * alpha).max(0.0).sqrt();
+    let (ux, uy) = (tau / c, nu / c);
+    let target = (a2 - 2.0 * dt + tt).max(0.0).sqrt();
+    let mut best: Option<(f64, f64, f64)> = None;
+    for sign in [1.0, -1.0] {
+        let xi = alpha * ux - sign * beta * uy;
+        let eta = alpha * uy + sign * beta * ux;
+        let dist = ((xi - tau).powi(2) + eta * eta).sqrt();
+        let err = (dist - target).abs();
+        if best.is_none_or(|b| err < b.2) {
+            best = Some((xi, eta, err));
+        }
+    }
+    let (xi, eta, _) = best?;
+    let r2 = xi * xi + eta * eta;
+    if !(r2 > 0.0) {
+        return None;
+    }
+    let kappa = 2.0 * eta / r2;
+    kappa.is_finite().then_some(kappa)
+}
+
+/// Free nodes of a polygon and the sparsity of systems over them: a band of `bw` nodes in free
+/// order plus, for cyclic polygons, `border` dense last nodes for the couplings that wrap.
+struct FreePattern {
+    free: Vec<usize>,
+    fidx: Vec<usize>,
+    bw: usize,
+    border: usize,
+}
+
+impl FreePattern {
+    fn new(op: &EnergyOperator, fixed: &[bool]) -> FreePattern {
+        let n = op.nodes();
+        let free: Vec<usize> = (0..n).filter(|&i| !fixed[i]).collect();
+        let nf = free.len();
+        let mut fidx = vec![usize::MAX; n];
+        for (k, &i) in free.iter().enumerate() {
+            fidx[i] = k;
+        }
+        let (mut bw, mut border) = (0usize, 0usize);
+        for &i in &free {
+            let fi = fidx[i];
+            for (j, _) in op.row(i) {
+                let fj = fidx[j];
+                if fj == usize::MAX || fj > fi {
+                    continue;
+                }
+                if op.cyclic() && i.abs_diff(j) > n / 2 {
+                    border = border.max(nf - fi);
+                } else {
+                    bw = bw.max(fi - fj);
+                }
+            }
+        }
+        FreePattern {
+            free,
+            fidx,
+            bw,
+            border,
+        }
+    }
+}
+
+/// Replaces the free nodes of `x` (`dim` numbers per node) by the unconstrained minimiser of
+/// the energy with the fixed nodes held: `D_ff X_f = −D_fk X_k`, one banded solve.
+pub fn unconstrained_minimizer(
+    op: &EnergyOperator,
+    fixed: &[bool],
+    x: &mut [f64],
+    dim: usize,
+) -> Result<()> {
+    if x.len() != op.nodes() * dim || fixed.len() != op.nodes() {
+        return Err(Error::internal("unconstrained_minimizer: size mismatch"));
+    }
+    let pat = FreePattern::new(op, fixed);
+    unconstrained_minimizer_with(op, &pat, x, dim)
+}
+
+fn unconstrained_minimizer_with(
+    op: &EnergyOperator,
+    pat: &FreePattern,
+    x: &mut [f64],
+    dim: usize,
+) -> Result<()> {
+    let nf = pat.free.len();
+    if nf == 0 {
+        return Ok(());
+    }
+    let mut dff = BandedSpd::new(nf, pat.bw, pat.border)?;
+    let mut rhs = try_vec(nf * dim, 0.0, "optimiser right-hand side")?;
+    for &i in &pat.free {
+        let fi = pat.fidx[i];
+        for (j, d) in op.row(i) {
+            let fj = pat.fidx[j];
+            if fj == usize::MAX {
+                for c in 0..dim {
+                    rhs[fi * dim + c] -= d * x[j * dim + c];
+                }
+            } else if fj <= fi {
+                dff.add(fi, fj, d);
+            }
+        }
+    }
+    dff.factor()?;
+    dff.solve_in_place(&mut rhs, dim);
+    for (k, &i) in pat.free.iter().enumerate() {
+        x[i * dim..(i + 1) * dim].copy_from_slice(&rhs[k * dim..(k + 1) * dim]);
+    }
+    Ok(())
+}

@@ -1,0 +1,49 @@
+//! The checked-in C header must equal a fresh cbindgen generation from src/ffi.
+//! Run with `VARMOTION_BLESS=1` (scripts/gen-header.sh) to rewrite it.
+
+use std::path::PathBuf;
+
+fn generate() -> String {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let config = cbindgen::Config::from_file(root.join("cbindgen.toml")).expect("cbindgen.toml");
+    let mut out = Vec::new();
+    cbindgen::Builder::new()
+        .with_crate(&root)
+        .with_config(config)
+        .generate()
+        .expect("cbindgen generation")
+        .write(&mut out);
+    String::from_utf8(out).expect("utf-8 header")
+}
+
+#[test]
+fn header_is_fresh() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("include/varmotion.h");
+    let fresh = generate();
+    if std::env::var_os("VARMOTION_BLESS").is_some() {
+        std::fs::write(&path, &fresh).expect("write header");
+        return;
+    }
+    let current = std::fs::read_to_string(&path).unwrap_or_default();
+    assert!(
+        current == fresh,
+        "include/varmotion.h is stale: run scripts/gen-header.sh and commit the result"
+    );
+}
+
+#[test]
+fn version_macros_match_cargo() {
+    use varmotion::ffi::*;
+    let v: Vec<u32> = env!("CARGO_PKG_VERSION")
+        .split('.')
+        .map(|p| p.parse().unwrap())
+        .collect();
+    assert_eq!(
+        [VM_VERSION_MAJOR, VM_VERSION_MINOR, VM_VERSION_PATCH],
+        [v[0], v[1], v[2]]
+    );
+    assert_eq!(VM_VERSION_NUMBER, v[0] * 10000 + v[1] * 100 + v[2]);
+    // SAFETY: vm_version returns a static NUL-terminated string.
+    let s = unsafe { std::ffi::CStr::from_ptr(vm_version()) };
+    assert_eq!(s.to_str().unwrap(), env!("CARGO_PKG_VERSION"));
+}
