@@ -290,7 +290,8 @@ typedef struct vm_report {
    */
   uint32_t iterations;
   /**
-   * 1 when the optimiser met its tolerance (always 1 for CMD, which has nothing to converge).
+   * 1 when the optimiser met its tolerance or the rounding floor `residual_floor` (always 1
+   * for CMD, which has nothing to converge).
    */
   int32_t converged;
   /**
@@ -338,6 +339,12 @@ typedef struct vm_report {
    * 1 when every key pose is interpolated exactly (true for all schemes built so far).
    */
   int32_t keys_interpolated;
+  /**
+   * Estimated rounding floor of the relative residual (0 when not estimated). The optimiser
+   * also reports convergence when the residual reaches this floor, below which no
+   * floating-point motion can resolve it.
+   */
+  double residual_floor;
 } vm_report;
 
 /**

@@ -49,7 +49,8 @@ pub struct vm_report {
     pub curve_scheme: i32,
     /// Optimiser iterations performed (0 for CMD).
     pub iterations: u32,
-    /// 1 when the optimiser met its tolerance (always 1 for CMD, which has nothing to converge).
+    /// 1 when the optimiser met its tolerance or the rounding floor `residual_floor` (always 1
+    /// for CMD, which has nothing to converge).
     pub converged: i32,
     /// Discrete energy of the CMD start, per unit mass.
     pub energy_initial: f64,
@@ -76,6 +77,10 @@ pub struct vm_report {
     pub backtracks: u32,
     /// 1 when every key pose is interpolated exactly (true for all schemes built so far).
     pub keys_interpolated: i32,
+    /// Estimated rounding floor of the relative residual (0 when not estimated). The optimiser
+    /// also reports convergence when the residual reaches this floor, below which no
+    /// floating-point motion can resolve it.
+    pub residual_floor: f64,
 }
 
 const REPORT_FIELDS: &[usize] = &[
@@ -94,6 +99,7 @@ const REPORT_FIELDS: &[usize] = &[
     offset_of!(vm_report, seconds) + 8,
     offset_of!(vm_report, backtracks) + 4,
     offset_of!(vm_report, keys_interpolated) + 4,
+    offset_of!(vm_report, residual_floor) + 8,
 ];
 
 fn energy_id(kind: EnergyKind) -> i32 {
@@ -412,6 +418,7 @@ pub unsafe extern "C" fn vm_motion_report(
             seconds: r.seconds,
             backtracks: r.backtracks.min(u32::MAX as usize) as u32,
             keys_interpolated: 1,
+            residual_floor: r.residual_floor,
         };
         // SAFETY: `report` is valid for its declared struct_size (contract).
         unsafe { write_sized(report, &out, REPORT_FIELDS, "report") }

@@ -71,6 +71,10 @@ pub struct SolveReport {
     pub energy_affine: f64,
     /// Final relative tangential residual `‖T v‖_Q / ‖X‖_Q` (0 for CMD).
     pub residual: f64,
+    /// Estimated rounding floor of the relative residual (0 if never estimated): the
+    /// optimiser counts reaching it as convergence, since no floating-point polygon can do
+    /// much better.
+    pub residual_floor: f64,
     /// Key intervals where a CMD sample came within the medial-axis margin and the start was
     /// replaced by the geodesic (slerp) of the principal-frame rotations.
     pub medial_axis_fallbacks: usize,
@@ -223,6 +227,7 @@ pub fn solve(
         report.iterations = or.iterations;
         report.converged = or.converged;
         report.residual = or.residual;
+        report.residual_floor = or.residual_floor;
         report.backtracks = or.backtracks;
         report.energies = or.energies.iter().map(|e| e + e_trans).collect();
         report.energy_final = op.energy(&x, &g12);

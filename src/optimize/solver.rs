@@ -81,6 +81,9 @@ pub struct OptimReport {
     pub energies: Vec<f64>,
     /// Residual at every evaluated iterate.
     pub residuals: Vec<f64>,
+    /// Estimated rounding floor of the relative residual near the solution (0 when the
+    /// iteration never came close enough to estimate it).
+    pub residual_floor: f64,
     /// Set when the line search could not decrease the energy any more.
     pub stalled: bool,
 }
@@ -132,6 +135,13 @@ pub fn minimize<M: Manifold + ?Sized>(
     let mut diff = try_vec(n * dd, 0.0, "optimiser workspace")?;
     let mut sum = try_vec(n * dd, 0.0, "optimiser workspace")?;
     let mut y = vec![0.0; dd];
+    let mut r = vec![0.0; nt];
+    let mut best_x = x.to_vec();
+    let mut best_residual = f64::INFINITY;
+    let mut best_energy = f0;
+    let mut stagnant = 0usize;
+    let mut z = vec![0.0; nt];
+    let mut acc = vec![0.0; dd];
     let mut block = vec![0.0; m * m];
     let mut f_c = f0;
     let mut f_prev = f64::NAN;
@@ -179,7 +189,7 @@ pub fn minimize<M: Manifold + ?Sized>(
                 }
             }
         }
-        let r = v.clone();
+        r.copy_from_slice(&v);
         k_mat.factor()?;
         k_mat.solve_in_place(&mut v, 1);
         let tt: f64 = v.iter().zip(&r).map(|(a, b)| a * b).sum::<f64>().max(0.0);
@@ -188,6 +198,53 @@ pub fn minimize<M: Manifold + ?Sized>(
         let residual = if xnorm > 0.0 { tnorm / xnorm } else { tnorm };
         report.residual = residual;
         report.residuals.push(residual);
+        // Once close, estimate the rounding floor: the residual produced by rounding errors of
+        // the size made in evaluating `Tᵀ Q X` (one unit in the last place of every term,
+        // with fixed pseudo-random signs). Below it the residual cannot be resolved, so
+        // reaching it counts as convergence.
+        let mut floor = 0.0;
+        if residual <= 1e4 * opts.tolerance.max(1e-300) || xnorm == 0.0 {
+            for (k, &i) in free.iter().enumerate() {
+                acc.fill(0.0);
+                for (j, d) in op.row(i) {
+                    for c in 0..acc.len() {
+                        acc[c] += d.abs() * x[j * dd + c].abs();
+                    }
+                }
+                let b = &basis[k * m * dd..(k + 1) * m * dd];
+                for l in 0..m {
+                    let mut s = 0.0;
+                    for c in 0..acc.len() {
+                        s += b[l * dd + c].abs() * g[c] * acc[c];
+                    }
+                    z[k * m + l] = f64::EPSILON * s * pseudo_sign(k * m + l);
+                }
+            }
+            let rz = z.clone();
+            k_mat.solve_in_place(&mut z, 1);
+            let ff: f64 = z.iter().zip(&rz).map(|(a, b)| a * b).sum::<f64>().max(0.0);
+            floor = ff.sqrt();
+            report.residual_floor = if xnorm > 0.0 { floor / xnorm } else { floor };
+        }
+        if residual < best_residual {
+            best_residual = residual;
+            best_x.copy_from_slice(x);
+            best_energy = f_c;
+            stagnant = 0;
+        } else {
+            stagnant += 1;
+            if stagnant >= MAX_STAGNANT {
+                // Steps accepted within the energy noise did not lower the residual: stop at
+                // the best polygon seen.
+                x.copy_from_slice(&best_x);
+                f_c = best_energy;
+                report.residual = best_residual;
+                report.converged = best_residual <= opts.tolerance
+                    || best_residual * xnorm <= FLOOR_FACTOR * floor;
+                report.stalled = true;
+                break;
+            }
+        }
         let info = IterationInfo {
             iteration: iter,
             energy: f_c,
@@ -199,7 +256,7 @@ pub fn minimize<M: Manifold + ?Sized>(
                 format!("cancelled by the progress callback at iteration {iter}"),
             ));
         }
-        if tnorm <= opts.tolerance * xnorm || tt == 0.0 {
+        if tnorm <= opts.tolerance * xnorm || tnorm <= FLOOR_FACTOR * floor || tt == 0.0 {
             report.converged = true;
             break;
         }
@@ -218,6 +275,14 @@ pub fn minimize<M: Manifold + ?Sized>(
                 }
             }
         }
+        // Energy noise of one projection round.
+        let mut noise = 0.0;
+        for &i in free {
+            for c in 0..dd {
+                noise += g[c] * x[i * dd + c].abs() * dx[i * dd + c].abs();
+            }
+        }
+        noise *= 16.0 * f64::EPSILON;
         // Step size.
         let mut s = 1.0;
         if opts.step_rule == StepRule::FootpointCone {
@@ -270,7 +335,11 @@ pub fn minimize<M: Manifold + ?Sized>(
                 // the change; below that level the energies cannot be told apart.
                 let (change, magnitude) = op.bilinear_with_magnitude(&diff, &sum, &g);
                 let decrease = -change;
-                let rounding = 64.0 * f64::EPSILON * magnitude;
+                // Besides evaluation rounding, every projected coordinate carries a rounding
+                // error that changes the energy by up to ~ε·Σ g |x| |(D X)|: decreases below
+                // that cannot be certified, so they are accepted (the residual test then
+                // watches progress, see `stagnant`).
+                let rounding = 64.0 * f64::EPSILON * magnitude + noise;
                 if decrease >= 1e-4 * s * tt - rounding {
                     let f_new = f_c - decrease;
                     x_prev.copy_from_slice(x);
@@ -294,6 +363,22 @@ pub fn minimize<M: Manifold + ?Sized>(
     }
     report.energy_final = f_c;
     Ok(report)
+}
+
+/// Iterations without a new smallest residual after which the iteration stops.
+const MAX_STAGNANT: usize = 6;
+
+/// Convergence is declared when the residual is within this factor of the rounding floor.
+const FLOOR_FACTOR: f64 = 1.0;
+
+/// A fixed pseudo-random sign per coordinate (splitmix64 of the index), so that the floor
+/// estimate is deterministic.
+fn pseudo_sign(i: usize) -> f64 {
+    let mut z = (i as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    if z & 1 == 0 { 1.0 } else { -1.0 }
 }
 
 /// Curvature of the footpoint curve from the planar development of the triangles

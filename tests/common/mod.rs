@@ -63,10 +63,12 @@ pub fn rot(q: &[f64; 4]) -> Matrix3<f64> {
         .into_inner()
 }
 
-/// Angle between two rotations given as quaternions.
+/// Angle between two rotations given as quaternions (stable for tiny angles).
 pub fn angle_between(a: &[f64; 4], b: &[f64; 4]) -> f64 {
-    let d: f64 = (0..4).map(|i| a[i] * b[i]).sum::<f64>().abs().min(1.0);
-    2.0 * d.acos()
+    let qa = nalgebra::Quaternion::new(a[0], a[1], a[2], a[3]);
+    let qb = nalgebra::Quaternion::new(b[0], b[1], b[2], b[3]);
+    let r = qa.conjugate() * qb;
+    2.0 * r.imag().norm().atan2(r.w.abs())
 }
 
 /// Five keys with large rotations; keys 2 and 3 are 170° apart.
@@ -100,4 +102,133 @@ pub fn five_keys() -> (Vec<[f64; 4]>, Vec<[f64; 3]>) {
         [7.0, 1.0, 0.0],
     ];
     (q, t)
+}
+
+/// World position of the body's barycenter for a user pose.
+pub fn barycenter_world(body: &Body, q: &[f64; 4], t: &[f64; 3]) -> Vector3<f64> {
+    rot(q) * body.mass_properties().barycenter + Vector3::from(*t)
+}
+
+/// Independent dense assembly of the discrete E2 (or E1 with `e1 = true`) node matrix on
+/// nodes `u` (cyclic: `u` has one more entry, the period's end): the energy is
+/// `Σ_j w_j ‖D2_j x‖²` with the non-uniform three-point second difference
+/// `D2_j x = 2/(h₋+h₊) ((x_{j+1}−x_j)/h₊ − (x_j−x_{j−1})/h₋)` and `w_j = (h₋+h₊)/2`.
+pub fn dense_energy_matrix(u: &[f64], cyclic: bool, e1: bool) -> nalgebra::DMatrix<f64> {
+    let n = if cyclic { u.len() - 1 } else { u.len() };
+    let mut d = nalgebra::DMatrix::<f64>::zeros(n, n);
+    let step = |j: usize| u[j + 1] - u[j];
+    if e1 {
+        let edges = if cyclic { n } else { n - 1 };
+        for j in 0..edges {
+            let (a, b) = (j, (j + 1) % n);
+            let w = 1.0 / step(j);
+            d[(a, a)] += w;
+            d[(b, b)] += w;
+            d[(a, b)] -= w;
+            d[(b, a)] -= w;
+        }
+        return d;
+    }
+    let range: Vec<usize> = if cyclic {
+        (0..n).collect()
+    } else {
+        (1..n - 1).collect()
+    };
+    for j in range {
+        let jm = (j + n - 1) % n;
+        let jp = (j + 1) % n;
+        let hm = step(if j == 0 { n - 1 } else { j - 1 });
+        let hp = step(j);
+        let s = hm + hp;
+        let c = [
+            (jm, 2.0 / (hm * s)),
+            (j, -2.0 / (hm * s) - 2.0 / (hp * s)),
+            (jp, 2.0 / (hp * s)),
+        ];
+        for &(a, ca) in &c {
+            for &(b, cb) in &c {
+                d[(a, b)] += 0.5 * s * ca * cb;
+            }
+        }
+    }
+    d
+}
+
+/// Dense solve of the discrete minimiser with `fixed` nodes held at `values` (`dim` per node).
+pub fn dense_minimizer(
+    d: &nalgebra::DMatrix<f64>,
+    fixed: &[bool],
+    values: &[f64],
+    dim: usize,
+) -> Vec<f64> {
+    let n = d.nrows();
+    let free: Vec<usize> = (0..n).filter(|&i| !fixed[i]).collect();
+    let nf = free.len();
+    let mut a = nalgebra::DMatrix::<f64>::zeros(nf, nf);
+    let mut b = nalgebra::DMatrix::<f64>::zeros(nf, dim);
+    for (r, &i) in free.iter().enumerate() {
+        for (c, &j) in free.iter().enumerate() {
+            a[(r, c)] = d[(i, j)];
+        }
+        for j in 0..n {
+            if fixed[j] {
+                for k in 0..dim {
+                    b[(r, k)] -= d[(i, j)] * values[j * dim + k];
+                }
+            }
+        }
+    }
+    let x = a.lu().solve(&b).expect("dense solve");
+    let mut out = values.to_vec();
+    for (r, &i) in free.iter().enumerate() {
+        for k in 0..dim {
+            out[i * dim + k] = x[(r, k)];
+        }
+    }
+    out
+}
+
+/// Independent natural (or periodic) cubic spline through `y` (`dim` per knot) at knots `u`,
+/// evaluated at `t`, by a dense solve for the second derivatives.
+pub fn reference_spline(u: &[f64], y: &[f64], dim: usize, cyclic: bool, t: f64) -> Vec<f64> {
+    let m = if cyclic { u.len() - 1 } else { u.len() };
+    let val = |i: usize, k: usize| y[(i % m) * dim + k];
+    let h: Vec<f64> = u.windows(2).map(|w| w[1] - w[0]).collect();
+    let mut a = nalgebra::DMatrix::<f64>::zeros(m, m);
+    let mut b = nalgebra::DMatrix::<f64>::zeros(m, dim);
+    for i in 0..m {
+        if !cyclic && (i == 0 || i == m - 1) {
+            a[(i, i)] = 1.0;
+            continue;
+        }
+        let im = (i + m - 1) % m;
+        let ip = (i + 1) % m;
+        let hm = h[if i == 0 { m - 1 } else { i - 1 }];
+        let hp = h[i];
+        a[(i, im)] += hm;
+        a[(i, i)] += 2.0 * (hm + hp);
+        a[(i, ip)] += hp;
+        for k in 0..dim {
+            b[(i, k)] =
+                6.0 * ((val(i + 1, k) - val(i, k)) / hp - (val(i, k) - val(im + m, k)) / hm);
+        }
+    }
+    let mm = a.lu().solve(&b).expect("spline solve");
+    let seg = (0..u.len() - 1)
+        .find(|&i| t <= u[i + 1])
+        .unwrap_or(u.len() - 2);
+    let hh = u[seg + 1] - u[seg];
+    let aa = (u[seg + 1] - t) / hh;
+    let bb = (t - u[seg]) / hh;
+    (0..dim)
+        .map(|k| {
+            aa * val(seg, k)
+                + bb * val(seg + 1, k)
+                + ((aa * aa * aa - aa) * mm[(seg % m, k)]
+                    + (bb * bb * bb - bb) * mm[((seg + 1) % m, k)])
+                    * hh
+                    * hh
+                    / 6.0
+        })
+        .collect()
 }
