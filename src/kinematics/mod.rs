@@ -6,4 +6,4 @@ pub mod mesh;
 pub mod pose;
 
 pub use body::{Body, MassProperties};
-pub use pose::{Pose, RotationFit, fit_rotation, project_vec12};
+pub use pose::{Pose, RotationFit, fit_rotation, fit_rotation_bounded, project_vec12};

@@ -88,58 +88,59 @@ fn horn_matrix(m: &Matrix3<f64>) -> [[f64; 4]; 4] {
     ]
 }
 
-#[inline]
-fn det3(a: [f64; 9]) -> f64 {
-    a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6])
-        + a[2] * (a[3] * a[7] - a[4] * a[6])
-}
+/// For each index of a 4×4 matrix, the other three.
+const OTHERS: [[usize; 3]; 4] = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]];
 
 /// Minor of the 4×4 matrix `b` without row `r` and column `c`.
-#[inline]
+#[inline(always)]
 fn minor(b: &[[f64; 4]; 4], r: usize, c: usize) -> f64 {
-    let mut a = [0.0; 9];
-    let mut k = 0;
-    for (i, row) in b.iter().enumerate() {
-        if i == r {
-            continue;
-        }
-        for (j, &v) in row.iter().enumerate() {
-            if j == c {
-                continue;
-            }
-            a[k] = v;
-            k += 1;
-        }
-    }
-    det3(a)
+    let [r0, r1, r2] = OTHERS[r];
+    let [c0, c1, c2] = OTHERS[c];
+    b[r0][c0] * (b[r1][c1] * b[r2][c2] - b[r1][c2] * b[r2][c1])
+        - b[r0][c1] * (b[r1][c0] * b[r2][c2] - b[r1][c2] * b[r2][c0])
+        + b[r0][c2] * (b[r1][c0] * b[r2][c1] - b[r1][c1] * b[r2][c0])
 }
 
 /// Closest rotation to the linear map `a` in the metric with column weights `w`
 /// (the polar factor of `A·diag(w)`), by Horn's quaternion method with the largest eigenvalue
 /// of N found by Newton's method on its characteristic polynomial (as in Theobald's QCP).
 ///
-/// Never returns a reflection. When `margin` is near 0 the answer is ill-conditioned.
+/// Never returns a reflection. `margin` is exact; when it is near 0 the answer is
+/// ill-conditioned.
 pub fn fit_rotation(a: &Matrix3<f64>, w: &[f64; 3]) -> RotationFit {
+    fit(a, w, f64::INFINITY)
+}
+
+/// [`fit_rotation`] for hot loops: the margin is only computed exactly when a cheap lower
+/// bound falls below `threshold`; otherwise `margin` holds that lower bound (≥ `threshold`).
+/// Decisions "margin < threshold" are the same as with the exact margin.
+pub fn fit_rotation_bounded(a: &Matrix3<f64>, w: &[f64; 3], threshold: f64) -> RotationFit {
+    fit(a, w, threshold)
+}
+
+fn fit(a: &Matrix3<f64>, w: &[f64; 3], threshold: f64) -> RotationFit {
     let mut m = *a;
+    let mut start = 0.0;
     for j in 0..3 {
+        let mut col = 0.0;
         for i in 0..3 {
             m[(i, j)] *= w[j];
+            col += m[(i, j)] * m[(i, j)];
         }
+        // tr(Rᵀ M) = Σ_j (R e_j)·m_j ≤ Σ_j ‖m_j‖: an upper bound on λ_max, tight near rotations.
+        start += col.sqrt();
     }
     let n = horn_matrix(&m);
     let f2: f64 = m.iter().map(|x| x * x).sum();
     // Characteristic polynomial of the traceless N: λ⁴ + c2 λ² + c1 λ + c0.
     let c2 = -2.0 * f2;
     let c1 = -8.0 * m.determinant();
-    let c0 = {
-        // det N by cofactor expansion along the first row.
-        (0..4)
-            .map(|j| {
-                let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
-                sign * n[0][j] * minor(&n, 0, j)
-            })
-            .sum::<f64>()
-    };
+    let c0 = (0..4)
+        .map(|j| {
+            let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
+            sign * n[0][j] * minor(&n, 0, j)
+        })
+        .sum::<f64>();
     let scale = f2.sqrt();
     if !(scale > 0.0) || !scale.is_finite() {
         return RotationFit {
@@ -148,13 +149,13 @@ pub fn fit_rotation(a: &Matrix3<f64>, w: &[f64; 3]) -> RotationFit {
             margin: 0.0,
         };
     }
-    // λ_max = σ1 + σ2 ± σ3 ≤ √3 ‖M‖_F: Newton from above converges monotonically for a
-    // real-rooted polynomial.
-    let mut lam = 3f64.sqrt() * scale;
+    // Newton from above converges monotonically for a real-rooted polynomial.
+    let mut lam = start;
+    let mut dp = 0.0;
     for _ in 0..100 {
         let l2 = lam * lam;
         let p = (l2 + c2) * l2 + c1 * lam + c0;
-        let dp = (4.0 * l2 + 2.0 * c2) * lam + c1;
+        dp = (4.0 * l2 + 2.0 * c2) * lam + c1;
         if !(dp > 0.0) {
             break;
         }
@@ -164,26 +165,32 @@ pub fn fit_rotation(a: &Matrix3<f64>, w: &[f64; 3]) -> RotationFit {
             break;
         }
     }
-    // Second eigenvalue: largest root of the deflated cubic λ³ + λ1 λ² + (c2 + λ1²) λ
-    // + (c1 + c2 λ1 + λ1³), by Newton from λ1 (above all its roots).
-    let (b2, b1, b0) = (lam, c2 + lam * lam, c1 + c2 * lam + lam * lam * lam);
-    let mut mu = lam;
-    for _ in 0..100 {
-        let p = ((mu + b2) * mu + b1) * mu + b0;
-        let dp = (3.0 * mu + 2.0 * b2) * mu + b1;
-        if !(dp > 0.0) || p <= 0.0 {
-            break;
-        }
-        let step = p / dp;
-        mu -= step;
-        if step.abs() <= 1e-13 * scale {
-            break;
-        }
-    }
-    let gap = (lam - mu).max(0.0);
     let mut ws = *w;
     ws.sort_by(f64::total_cmp);
-    let margin = gap / (2.0 * (ws[0] + ws[1]));
+    let exact_scale = 2.0 * (ws[0] + ws[1]);
+    // p'(λ1) = g2·g3·g4 (the gaps to the other eigenvalues) and g3, g4 ≤ 2λ1 bound g2 below.
+    let bound = (dp.max(0.0) / (4.0 * lam * lam)) / exact_scale;
+    let margin = if bound >= threshold {
+        bound
+    } else {
+        // Second eigenvalue: largest root of the deflated cubic λ³ + λ1 λ² + (c2 + λ1²) λ
+        // + (c1 + c2 λ1 + λ1³), by Newton from λ1 (above all its roots).
+        let (b2, b1, b0) = (lam, c2 + lam * lam, c1 + c2 * lam + lam * lam * lam);
+        let mut mu = lam;
+        for _ in 0..100 {
+            let p = ((mu + b2) * mu + b1) * mu + b0;
+            let dq = (3.0 * mu + 2.0 * b2) * mu + b1;
+            if !(dq > 0.0) || p <= 0.0 {
+                break;
+            }
+            let step = p / dq;
+            mu -= step;
+            if step.abs() <= 1e-13 * scale {
+                break;
+            }
+        }
+        (lam - mu).max(0.0) / exact_scale
+    };
     // Eigenvector: the largest column of adj(N − λ I).
     let mut b = n;
     for (i, row) in b.iter_mut().enumerate() {
@@ -204,28 +211,48 @@ pub fn fit_rotation(a: &Matrix3<f64>, w: &[f64; 3]) -> RotationFit {
         *qr = sign * minor(&b, best, r);
     }
     let norm = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-    let quaternion = if norm > 0.0 && norm.is_finite() {
-        UnitQuaternion::new_unchecked(Quaternion::new(
-            q[0] / norm,
-            q[1] / norm,
-            q[2] / norm,
-            q[3] / norm,
-        ))
-    } else {
-        UnitQuaternion::identity()
-    };
+    if !(norm > 0.0) || !norm.is_finite() {
+        return RotationFit {
+            rotation: Matrix3::identity(),
+            quaternion: UnitQuaternion::identity(),
+            margin: 0.0,
+        };
+    }
+    let (qw, qx, qy, qz) = (q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm);
+    let quaternion = UnitQuaternion::new_unchecked(Quaternion::new(qw, qx, qy, qz));
     RotationFit {
-        rotation: quaternion.to_rotation_matrix().into_inner(),
+        rotation: quat_to_matrix(qw, qx, qy, qz),
         quaternion,
         margin,
     }
 }
 
+/// Rotation matrix of a unit quaternion (w, x, y, z).
+#[inline]
+fn quat_to_matrix(w: f64, x: f64, y: f64, z: f64) -> Matrix3<f64> {
+    let (xx, yy, zz) = (x * x, y * y, z * z);
+    let (xy, xz, yz) = (x * y, x * z, y * z);
+    let (wx, wy, wz) = (w * x, w * y, w * z);
+    Matrix3::new(
+        1.0 - 2.0 * (yy + zz),
+        2.0 * (xy - wz),
+        2.0 * (xz + wy),
+        2.0 * (xy + wz),
+        1.0 - 2.0 * (xx + zz),
+        2.0 * (yz - wx),
+        2.0 * (xz - wy),
+        2.0 * (yz + wx),
+        1.0 - 2.0 * (xx + yy),
+    )
+}
+
 /// Orthogonal projection of an affine 12-vector onto the rigid poses (Alg. 1): the translation
 /// keeps the barycenter, the rotation is [`fit_rotation`].
+///
+/// The returned margin is exact below [`MEDIAL_AXIS_MARGIN`] and a lower bound above it.
 pub fn project_vec12(v: &[f64], w: &[f64; 3]) -> (Pose, f64) {
     let a = Matrix3::from_column_slice(&v[3..12]);
-    let fit = fit_rotation(&a, w);
+    let fit = fit_rotation_bounded(&a, w, MEDIAL_AXIS_MARGIN);
     (
         Pose {
             rotation: fit.rotation,

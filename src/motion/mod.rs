@@ -8,7 +8,7 @@ use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 use crate::curves::CubicSpline;
 use crate::error::{Error, Result, try_vec};
-use crate::kinematics::pose::{MEDIAL_AXIS_MARGIN, fit_rotation, project_vec12};
+use crate::kinematics::pose::{MEDIAL_AXIS_MARGIN, fit_rotation_bounded, project_vec12};
 use crate::kinematics::{Body, Pose};
 use crate::optimize::{
     EnergyKind, EnergyOperator, IterationInfo, OptimOptions, RotationManifold, minimize,
@@ -386,7 +386,7 @@ impl Motion {
         let mut buf = [0.0; 12];
         self.spline.eval_in(i, u, &mut buf);
         let a = Matrix3::from_column_slice(&buf[3..12]);
-        let fit = fit_rotation(&a, &self.body.weights());
+        let fit = fit_rotation_bounded(&a, &self.body.weights(), MEDIAL_AXIS_MARGIN);
         let pose = Pose {
             rotation: fit.rotation,
             translation: Vector3::new(buf[0], buf[1], buf[2]),

@@ -4,7 +4,7 @@
 
 use nalgebra::Matrix3;
 
-use crate::kinematics::pose::fit_rotation;
+use crate::kinematics::pose::fit_rotation_bounded;
 
 /// Why a projection could not be trusted.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,7 +80,7 @@ impl Manifold for RotationManifold {
     }
     fn project(&self, y: &[f64], out: &mut [f64]) -> Result<(), ProjectionFailure> {
         let a = Matrix3::from_column_slice(&y[..9]);
-        let fit = fit_rotation(&a, &self.w);
+        let fit = fit_rotation_bounded(&a, &self.w, OPTIMISER_MIN_MARGIN);
         if !(fit.margin >= OPTIMISER_MIN_MARGIN) {
             return Err(ProjectionFailure { margin: fit.margin });
         }

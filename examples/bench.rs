@@ -1,0 +1,197 @@
+//! Benchmarks printed as JSON (targets, not tests). Run with
+//! `cargo run --release --example bench` (add `-- --quick` for a short run).
+//!
+//! Measures: projection onto the rigid poses per pose; CMD and VMD (E2) through 38 keys with
+//! ~1200 output poses; time per optimiser iteration for growing pose counts; iterations of the
+//! footpoint-cone step rule (Alg. 3) versus plain Armijo.
+
+use std::time::Instant;
+
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use varmotion::kinematics::{Body, fit_rotation_bounded};
+use varmotion::motion::{Method, SolveOptions, solve};
+use varmotion::optimize::StepRule;
+
+fn l_body() -> Body {
+    let mut pts = Vec::new();
+    for i in 0..6 {
+        for j in 0..3 {
+            for k in 0..2 {
+                pts.push([i as f64 * 0.4, j as f64 * 0.2, k as f64 * 0.3]);
+            }
+        }
+    }
+    for i in 0..2 {
+        for j in 0..6 {
+            pts.push([i as f64 * 0.3, 0.6 + j as f64 * 0.3, 0.15]);
+        }
+    }
+    Body::from_points(&pts, None).expect("body")
+}
+
+/// `n` key poses along a wandering path with large rotations between them.
+fn keys(n: usize) -> (Vec<[f64; 4]>, Vec<[f64; 3]>) {
+    let mut q = Vec::new();
+    let mut t = Vec::new();
+    let mut rot = UnitQuaternion::identity();
+    for i in 0..n {
+        let f = i as f64;
+        let axis = Vector3::new((0.7 * f).sin(), (1.3 * f).cos(), 0.5 + (0.4 * f).sin());
+        rot = UnitQuaternion::from_scaled_axis(
+            axis.normalize() * (0.6 + 0.5 * (0.9 * f).sin().abs()),
+        ) * rot;
+        q.push([rot.w, rot.i, rot.j, rot.k]);
+        t.push([3.0 * (0.45 * f).cos(), 2.5 * (0.6 * f).sin(), 0.35 * f]);
+    }
+    (q, t)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--quick");
+    let reps = if quick { 3 } else { 9 };
+    let body = l_body();
+    let w = body.weights();
+
+    // Projection onto M^6 (the rotation part is the work): maps near rotations, as in the
+    // optimiser, and general non-singular affine maps, as in CMD.
+    let count = if quick { 100_000 } else { 1_000_000 };
+    let mut near = Vec::with_capacity(count);
+    let mut general = Vec::with_capacity(count);
+    let mut seed = 1u64;
+    let mut rnd = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    for _ in 0..count {
+        let r = Rotation3::from_euler_angles(3.0 * rnd(), 1.5 * rnd(), 3.0 * rnd()).into_inner();
+        let mut e = Matrix3::zeros();
+        for x in e.iter_mut() {
+            *x = 0.01 * rnd();
+        }
+        near.push(r + e);
+        let mut g = Matrix3::zeros();
+        for x in g.iter_mut() {
+            *x = rnd();
+        }
+        general.push(g);
+    }
+    let time_proj = |set: &[Matrix3<f64>]| {
+        let mut samples = Vec::new();
+        for _ in 0..reps {
+            let start = Instant::now();
+            let mut acc = 0.0;
+            for a in set {
+                acc += fit_rotation_bounded(a, &w, 1e-6).rotation[(0, 0)];
+            }
+            std::hint::black_box(acc);
+            samples.push(start.elapsed().as_secs_f64() * 1e9 / set.len() as f64);
+        }
+        median(samples)
+    };
+    let proj_near = time_proj(&near);
+    let proj_general = time_proj(&general);
+
+    // 38 keys, ~1200 poses (the thesis' teapot example size).
+    let (q, t) = keys(38);
+    let mut opts = SolveOptions {
+        sample_count: Some(1185),
+        ..Default::default()
+    };
+    opts.optim.tolerance = 1e-9;
+    opts.optim.max_iterations = 500;
+    let run = |o: &SolveOptions| {
+        let mut secs = Vec::new();
+        let mut last = None;
+        for _ in 0..reps {
+            let start = Instant::now();
+            let m = solve(&body, &q, &t, None, o, &mut |_| true).expect("solve");
+            secs.push(start.elapsed().as_secs_f64());
+            last = Some(m);
+        }
+        (median(secs), last.expect("ran"))
+    };
+    let cmd_opts = SolveOptions {
+        method: Method::Cmd,
+        ..opts
+    };
+    let (cmd_s, _) = run(&cmd_opts);
+    let (vmd_s, vmd_m) = run(&opts);
+    let vr = vmd_m.report();
+    let armijo_opts = {
+        let mut o = opts;
+        o.optim.step_rule = StepRule::Armijo;
+        o
+    };
+    let (arm_s, arm_m) = run(&armijo_opts);
+
+    // Per-iteration cost against pose count (fixed 20 iterations, no early stop).
+    let mut scaling = Vec::new();
+    for &n in &[300usize, 1000, 3000, 10000] {
+        let mut o = opts;
+        o.sample_count = Some(n);
+        o.optim.tolerance = 0.0;
+        o.optim.max_iterations = 20;
+        let mut per = Vec::new();
+        for _ in 0..reps.min(5) {
+            let start = Instant::now();
+            let m = solve(&body, &q, &t, None, &o, &mut |_| true).expect("solve");
+            let it = m.report().iterations.max(1);
+            let total = start.elapsed().as_secs_f64();
+            // Subtract the CMD start (measured separately) to isolate the iterations.
+            let mut c = o;
+            c.method = Method::Cmd;
+            let s2 = Instant::now();
+            let _ = solve(&body, &q, &t, None, &c, &mut |_| true).expect("cmd");
+            let base = s2.elapsed().as_secs_f64();
+            per.push(((total - base).max(0.0) / it as f64, it));
+        }
+        let it = per[0].1;
+        let secs = median(per.iter().map(|p| p.0).collect());
+        scaling.push((n, it, secs));
+    }
+    let base_per_pose = scaling[0].2 / scaling[0].0 as f64;
+
+    println!("{{");
+    println!("  \"machine_threads_used\": 1,");
+    println!(
+        "  \"projection_ns_per_pose\": {{ \"near_rotation\": {proj_near:.1}, \"general_affine\": {proj_general:.1} }},"
+    );
+    println!(
+        "  \"keys38_poses1185\": {{ \"cmd_ms\": {:.3}, \"vmd_e2_ms\": {:.3}, \"vmd_iterations\": {}, \"vmd_converged\": {}, \"vmd_residual\": {:.3e}, \"energy_cmd\": {:.6}, \"energy_vmd\": {:.6}, \"energy_affine\": {:.6} }},",
+        cmd_s * 1e3,
+        vmd_s * 1e3,
+        vr.iterations,
+        vr.converged,
+        vr.residual,
+        vr.energy_initial,
+        vr.energy_final,
+        vr.energy_affine
+    );
+    println!(
+        "  \"step_rule\": {{ \"footpoint_cone\": {{ \"iterations\": {}, \"ms\": {:.3}, \"converged\": {} }}, \"armijo\": {{ \"iterations\": {}, \"ms\": {:.3}, \"converged\": {} }} }},",
+        vr.iterations,
+        vmd_s * 1e3,
+        vr.converged,
+        arm_m.report().iterations,
+        arm_s * 1e3,
+        arm_m.report().converged
+    );
+    println!("  \"iteration_scaling\": [");
+    for (i, (n, it, secs)) in scaling.iter().enumerate() {
+        let sep = if i + 1 < scaling.len() { "," } else { "" };
+        println!(
+            "    {{ \"poses\": {n}, \"iterations\": {it}, \"ms_per_iteration\": {:.4}, \"relative_cost_per_pose\": {:.3} }}{sep}",
+            secs * 1e3,
+            secs / *n as f64 / base_per_pose
+        );
+    }
+    println!("  ]");
+    println!("}}");
+}
