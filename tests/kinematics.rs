@@ -1,4 +1,5 @@
 //! Chapter 2: bodies, the metric, and the projection onto rigid poses (Alg. 1).
+#![allow(clippy::needless_range_loop)]
 
 mod common;
 
