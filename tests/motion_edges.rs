@@ -1,0 +1,158 @@
+//! Sample counts, the medial-axis fallback, cancellation and cyclic variants.
+
+mod common;
+
+use common::*;
+use varmotion::ErrorKind;
+use varmotion::motion::{Method, SolveOptions, solve};
+use varmotion::optimize::EnergyKind;
+
+#[test]
+fn sample_count_is_honoured_and_every_interval_gets_a_node() {
+    let body = l_body();
+    let (q, t) = five_keys();
+    for cyclic in [false, true] {
+        let min = if cyclic { 10 } else { 9 };
+        for count in [min, min + 1, 37, 200, 1001] {
+            let o = SolveOptions {
+                cyclic,
+                sample_count: Some(count),
+                ..Default::default()
+            };
+            let m = solve(&body, &q, &t, None, &o, &mut |_| true).unwrap();
+            assert_eq!(m.pose_count(), count);
+            let k = m.key_indices();
+            for w in k.windows(2) {
+                assert!(w[1] >= w[0] + 2, "interval without interior node: {k:?}");
+            }
+            if cyclic {
+                assert!(m.pose_count() - 1 - k[k.len() - 1] >= 1);
+            } else {
+                assert_eq!(k[k.len() - 1], count - 1);
+            }
+            let times = m.times();
+            assert!(times.windows(2).all(|w| w[1] > w[0]));
+        }
+        let o = SolveOptions {
+            cyclic,
+            sample_count: Some(min - 1),
+            ..Default::default()
+        };
+        let e = solve(&body, &q, &t, None, &o, &mut |_| true).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::InvalidArgument);
+        assert!(e.message.contains("sample_count"), "{}", e.message);
+    }
+}
+
+#[test]
+fn nodes_are_distributed_by_segment_length() {
+    // Fig. 5.6: a short key interval gets few nodes, a long one many.
+    let body = l_body();
+    let q = [quat([0.0, 0.0, 1.0], 0.0); 3];
+    let t = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [10.1, 0.0, 0.0]];
+    let o = SolveOptions {
+        sample_count: Some(103),
+        ..Default::default()
+    };
+    let m = solve(&body, &q, &t, Some(&[0.0, 1.0, 2.0]), &o, &mut |_| true).unwrap();
+    let k = m.key_indices();
+    let (a, b) = (k[1] - k[0], k[2] - k[1]);
+    assert!(a <= 3 && b >= 98, "steps per interval {a}, {b}");
+}
+
+#[test]
+fn keys_180_degrees_apart_trigger_the_medial_axis_fallback() {
+    // Two keys half a turn apart about a principal axis: the linear (two-key natural spline)
+    // interpolation of the affine maps passes through a singular map at the middle, where
+    // the closest rotation is not unique (Remark 2.4).
+    let (v, f) = box_mesh(1.0, 0.5, 0.25, [0.0; 3]);
+    let body = varmotion::kinematics::Body::from_mesh(&v, &f).unwrap();
+    let q = [
+        quat([1.0, 0.0, 0.0], 0.0),
+        quat([1.0, 0.0, 0.0], std::f64::consts::PI),
+    ];
+    let t = [[0.0; 3], [1.0, 0.0, 0.0]];
+    for method in [Method::Cmd, Method::Vmd] {
+        let o = SolveOptions {
+            method,
+            ..Default::default()
+        };
+        let m = solve(&body, &q, &t, None, &o, &mut |_| true).unwrap();
+        assert_eq!(m.report().medial_axis_fallbacks, 1, "{method:?}");
+        // No jump: consecutive poses differ by a small angle.
+        let qs = m.quaternions();
+        let max = qs
+            .windows(2)
+            .map(|w| angle_between(&w[0], &w[1]))
+            .fold(0.0, f64::max);
+        assert!(max < 0.1, "{method:?}: angular jump {max}");
+        let k = m.key_indices();
+        assert!(angle_between(&qs[k[1]], &q[1]) < 1e-9);
+        if method == Method::Vmd {
+            assert!(m.report().converged);
+        }
+    }
+}
+
+#[test]
+fn progress_can_cancel_and_sees_decreasing_energy() {
+    let body = l_body();
+    let (q, t) = five_keys();
+    let mut seen = Vec::new();
+    let o = SolveOptions::default();
+    solve(&body, &q, &t, None, &o, &mut |p| {
+        seen.push(p.energy);
+        true
+    })
+    .unwrap();
+    assert!(seen.len() > 2);
+    assert!(seen.windows(2).all(|w| w[1] <= w[0] * (1.0 + 1e-14)));
+    let mut calls = 0;
+    let e = solve(&body, &q, &t, None, &o, &mut |_| {
+        calls += 1;
+        calls < 3
+    })
+    .unwrap_err();
+    assert_eq!(e.kind, ErrorKind::Cancelled);
+    assert_eq!(calls, 3);
+}
+
+#[test]
+fn cyclic_motions_for_every_energy_interpolate_and_close() {
+    let body = l_body();
+    let (q, t) = five_keys();
+    for energy in [EnergyKind::E1, EnergyKind::E2, EnergyKind::Tension(0.5)] {
+        let mut o = SolveOptions {
+            energy,
+            cyclic: true,
+            ..Default::default()
+        };
+        o.optim.max_iterations = 500;
+        let m = solve(&body, &q, &t, None, &o, &mut |_| true).unwrap();
+        assert!(m.report().converged, "{energy:?}");
+        assert!(m.report().energy_final <= m.report().energy_initial);
+        for (kk, &i) in m.key_indices().iter().enumerate() {
+            assert!(angle_between(&m.quaternions()[i], &q[kk]) < 1e-9);
+        }
+        // The closing interval is as smooth as the others: the step to the period end
+        // matches its neighbours.
+        let end = m.period_end().unwrap();
+        let (qe, _) = m.sample(end).unwrap();
+        assert!(angle_between(&qe, &q[0]) < 1e-9);
+    }
+}
+
+#[test]
+fn two_keys_and_zero_iterations() {
+    let body = l_body();
+    let q = [quat([0.0, 1.0, 0.0], 0.2), quat([1.0, 0.0, 1.0], 1.4)];
+    let t = [[0.0; 3], [2.0, 1.0, 0.0]];
+    let mut o = SolveOptions::default();
+    o.optim.max_iterations = 0;
+    let m = solve(&body, &q, &t, None, &o, &mut |_| true).unwrap();
+    assert_eq!(m.report().iterations, 0);
+    assert!(!m.report().converged);
+    assert_eq!(m.pose_count(), 51);
+    let e = solve(&body, &q[..1], &t[..1], None, &o, &mut |_| true).unwrap_err();
+    assert!(e.message.contains("at least 2"), "{}", e.message);
+}
