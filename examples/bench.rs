@@ -46,6 +46,34 @@ fn keys(n: usize) -> (Vec<[f64; 4]>, Vec<[f64; 3]>) {
     (q, t)
 }
 
+/// The five keys of the tests (`tests/common`): large rotations, keys 2 and 3 170° apart.
+fn five_keys() -> (Vec<[f64; 4]>, Vec<[f64; 3]>) {
+    let q = |axis: [f64; 3], angle: f64| {
+        let u = UnitQuaternion::from_scaled_axis(Vector3::from(axis).normalize() * angle);
+        [u.w, u.i, u.j, u.k]
+    };
+    let k2 = UnitQuaternion::from_scaled_axis(Vector3::new(0.3, 1.0, 0.2).normalize() * 0.7);
+    let k3 = UnitQuaternion::from_scaled_axis(
+        Vector3::new(0.2, 0.1, 1.0).normalize() * 170f64.to_radians(),
+    ) * k2;
+    (
+        vec![
+            [1.0, 0.0, 0.0, 0.0],
+            q([1.0, 0.2, 0.0], 1.2),
+            [k2.w, k2.i, k2.j, k2.k],
+            [k3.w, k3.i, k3.j, k3.k],
+            q([0.0, 1.0, 1.0], 2.0),
+        ],
+        vec![
+            [0.0, 0.0, 0.0],
+            [2.0, 1.0, 0.0],
+            [4.0, 0.0, 1.0],
+            [5.0, 2.0, 1.5],
+            [7.0, 1.0, 0.0],
+        ],
+    )
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -131,6 +159,22 @@ fn main() {
     };
     let (arm_s, arm_m) = run(&armijo_opts);
 
+    // The 5-key example with a 170° pair (tests/common): step rules compared.
+    let five = five_keys();
+    let count_iterations = |rule: StepRule| {
+        let mut o = SolveOptions::default();
+        o.optim.step_rule = rule;
+        o.optim.max_iterations = 500;
+        let m = solve(&body, &five.0, &five.1, None, &o, &mut |_| true).expect("solve");
+        (
+            m.report().iterations,
+            m.report().converged,
+            m.report().residual,
+        )
+    };
+    let five_cone = count_iterations(StepRule::FootpointCone);
+    let five_armijo = count_iterations(StepRule::Armijo);
+
     // Per-iteration cost against pose count (fixed 20 iterations, no early stop).
     let mut scaling = Vec::new();
     for &n in &[300usize, 1000, 3000, 10000] {
@@ -182,6 +226,10 @@ fn main() {
         arm_m.report().iterations,
         arm_s * 1e3,
         arm_m.report().converged
+    );
+    println!(
+        "  \"five_keys_170deg_step_rule\": {{ \"footpoint_cone\": {{ \"iterations\": {}, \"converged\": {}, \"residual\": {:.2e} }}, \"armijo\": {{ \"iterations\": {}, \"converged\": {}, \"residual\": {:.2e} }} }},",
+        five_cone.0, five_cone.1, five_cone.2, five_armijo.0, five_armijo.1, five_armijo.2
     );
     println!("  \"iteration_scaling\": [");
     for (i, (n, it, secs)) in scaling.iter().enumerate() {
