@@ -140,7 +140,9 @@ pub fn minimize<M: Manifold + ?Sized>(
     let mut best_residual = f64::INFINITY;
     let mut best_energy = f0;
     let mut stagnant = 0usize;
+    let mut within_noise = false;
     let mut z = vec![0.0; nt];
+    let mut z0 = vec![0.0; nt];
     let mut acc = vec![0.0; dd];
     let mut block = vec![0.0; m * m];
     let mut f_c = f0;
@@ -220,18 +222,22 @@ pub fn minimize<M: Manifold + ?Sized>(
                     z[k * m + l] = f64::EPSILON * s * pseudo_sign(k * m + l);
                 }
             }
-            let rz = z.clone();
+            z0.copy_from_slice(&z);
             k_mat.solve_in_place(&mut z, 1);
-            let ff: f64 = z.iter().zip(&rz).map(|(a, b)| a * b).sum::<f64>().max(0.0);
+            let ff: f64 = z.iter().zip(&z0).map(|(a, b)| a * b).sum::<f64>().max(0.0);
             floor = ff.sqrt();
             report.residual_floor = if xnorm > 0.0 { floor / xnorm } else { floor };
         }
-        if residual < best_residual {
-            best_residual = residual;
-            best_x.copy_from_slice(x);
-            best_energy = f_c;
+        if residual < best_residual || !within_noise {
+            if residual < best_residual {
+                best_residual = residual;
+                best_x.copy_from_slice(x);
+                best_energy = f_c;
+            }
             stagnant = 0;
         } else {
+            // The last step was only accepted because its energy change was below the
+            // rounding level, and the residual did not improve.
             stagnant += 1;
             if stagnant >= MAX_STAGNANT {
                 // Steps accepted within the energy noise did not lower the residual: stop at
@@ -341,6 +347,7 @@ pub fn minimize<M: Manifold + ?Sized>(
                 // watches progress, see `stagnant`).
                 let rounding = 64.0 * f64::EPSILON * magnitude + noise;
                 if decrease >= 1e-4 * s * tt - rounding {
+                    within_noise = decrease < 1e-4 * s * tt;
                     let f_new = f_c - decrease;
                     x_prev.copy_from_slice(x);
                     f_prev = f_c;
