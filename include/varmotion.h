@@ -65,6 +65,16 @@
 #define VM_VERSION_NUMBER (((VM_VERSION_MAJOR * 10000) + (VM_VERSION_MINOR * 100)) + VM_VERSION_PATCH)
 
 /**
+ * Largest number of output poses `vm_solve` accepts (`VM_ERR_LIMIT` above).
+ */
+#define VM_MAX_SAMPLE_COUNT 4000000
+
+/**
+ * Quaternions whose norm differs from 1 by more than this are `VM_ERR_INVALID_ARGUMENT`.
+ */
+#define VM_QUATERNION_NORM_TOLERANCE 1e-6
+
+/**
  * `E1 = ∫‖ẋ‖²`: geodesic motions between consecutive keys.
  */
 #define VM_ENERGY_E1 1
@@ -129,6 +139,21 @@
  * Optimiser step size: plain Armijo backtracking from s = 1 (for comparison).
  */
 #define VM_STEP_ARMIJO 1
+
+/**
+ * Default iteration limit of a new configuration.
+ */
+#define VM_DEFAULT_MAX_ITERATIONS 200
+
+/**
+ * Default relative tangential residual at which the optimiser stops.
+ */
+#define VM_DEFAULT_TOLERANCE 1e-9
+
+/**
+ * Default number of output poses per key interval (open motions add 1).
+ */
+#define VM_DEFAULT_SAMPLES_PER_INTERVAL 50
 
 /**
  * A rigid body: its mass distribution and the metric it induces. Immutable once created;
@@ -295,7 +320,8 @@ typedef struct vm_report {
    */
   int32_t converged;
   /**
-   * Discrete energy of the CMD start, per unit mass.
+   * Discrete energy of the CMD start, per unit mass (VMD then first replaces the barycenter
+   * path by its exact optimum, so the optimiser's first progress report may be lower).
    */
   double energy_initial;
   /**
@@ -485,8 +511,9 @@ void vm_body_free(struct vm_body *body);
 
 /**
  * Creates a configuration with the defaults: energy E2, open motion, method auto, cubic
- * scheme, 50 poses per key interval (+1), clearance 0, at most 200 iterations, tolerance
- * 1e-9, footpoint-cone steps, no progress callback.
+ * scheme, `VM_DEFAULT_SAMPLES_PER_INTERVAL` poses per key interval (+1 for open motions),
+ * clearance 0, `VM_DEFAULT_MAX_ITERATIONS` iterations, tolerance `VM_DEFAULT_TOLERANCE`,
+ * footpoint-cone steps, no progress callback.
  * `out_config` receives a handle owned by the caller (release with `vm_config_free`).
  *
  * Returns `VM_OK`, `VM_ERR_NULL`.
@@ -555,9 +582,11 @@ vm_status vm_config_set_clearance(struct vm_config *config,
                                   double clearance);
 
 /**
- * Sets the optimiser's iteration limit and tolerance. The iteration stops when the
- * tangential residual `‖T v‖_Q ≤ tolerance · ‖X‖_Q`; `max_iterations = 0` returns the CMD
- * start unoptimised (reported as not converged unless it already meets the tolerance).
+ * Sets the optimiser's iteration limit and tolerance (defaults `VM_DEFAULT_MAX_ITERATIONS`,
+ * `VM_DEFAULT_TOLERANCE`). The iteration stops when the tangential residual
+ * `‖T v‖_Q ≤ tolerance · ‖X‖_Q` or the residual reaches its rounding floor. With
+ * `max_iterations = 0`, VMD returns its start unoptimised: the CMD rotations with the exact
+ * optimal barycenter path (reported as not converged unless it already meets the tolerance).
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (tolerance negative or not finite).
  */
@@ -598,7 +627,11 @@ vm_status vm_config_set_progress(struct vm_config *config,
  * - `out_motion`: receives a new motion owned by the caller (release with `vm_motion_free`);
  *   NULL on failure.
  *
- * The output has exactly the configured number of poses, keys included at their times.
+ * The output has exactly the configured number of poses, keys included at their times,
+ * shared out over the key intervals in proportion to their lengths in the body metric (also
+ * when times are given). CMD key intervals that pass near the medial axis of the rigid poses
+ * (a closest rotation nearly ambiguous, e.g. adjacent keys nearly half a turn apart) are
+ * replaced by the geodesic of the rotations and counted in `medial_axis_fallbacks`.
  * Not converging within the iteration limit is `VM_OK` with `converged = 0` in the report.
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (fewer than 2 keys, non-finite
@@ -644,8 +677,16 @@ vm_status vm_motion_times(const struct vm_motion *motion,
                           size_t capacity);
 
 /**
+ * Writes the number of key poses of the motion (as passed to `vm_solve`) to `*out_count`.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`.
+ */
+vm_status vm_motion_key_count(const struct vm_motion *motion,
+                              size_t *out_count);
+
+/**
  * Copies the index of every key pose among the output poses into `out` (room for
- * `capacity` entries; the motion has as many keys as were passed to `vm_solve`).
+ * `capacity` entries; query the count with `vm_motion_key_count`).
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
  */

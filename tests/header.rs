@@ -47,3 +47,24 @@ fn version_macros_match_cargo() {
     let s = unsafe { std::ffi::CStr::from_ptr(vm_version()) };
     assert_eq!(s.to_str().unwrap(), env!("CARGO_PKG_VERSION"));
 }
+
+#[test]
+fn header_constants_match_the_core() {
+    use varmotion::ffi::*;
+    use varmotion::optimize::OptimOptions;
+    assert_eq!(
+        VM_MAX_SAMPLE_COUNT as usize,
+        varmotion::motion::MAX_SAMPLE_COUNT
+    );
+    assert_eq!(
+        VM_QUATERNION_NORM_TOLERANCE,
+        varmotion::motion::QUATERNION_NORM_TOLERANCE
+    );
+    let d = OptimOptions::default();
+    assert_eq!(VM_DEFAULT_MAX_ITERATIONS as usize, d.max_iterations);
+    assert_eq!(VM_DEFAULT_TOLERANCE, d.tolerance);
+    assert_eq!(
+        VM_DEFAULT_SAMPLES_PER_INTERVAL as usize,
+        varmotion::motion::DEFAULT_STEPS_PER_INTERVAL
+    );
+}

@@ -156,3 +156,46 @@ fn two_keys_and_zero_iterations() {
     let e = solve(&body, &q[..1], &t[..1], None, &o, &mut |_| true).unwrap_err();
     assert!(e.message.contains("at least 2"), "{}", e.message);
 }
+
+#[test]
+fn a_medial_axis_dip_between_samples_is_found() {
+    // Adjacent keys exactly half a turn apart about a non-principal axis: the cubic spline of
+    // the affine maps passes near a singular map between two samples. Checking the samples
+    // alone missed it (a 139° jump between consecutive poses); the certified step check
+    // finds it and falls back.
+    let (v, f) = box_mesh(1.0, 2.0, 3.0, [0.0; 3]);
+    let body = varmotion::kinematics::Body::from_mesh(&v, &f).unwrap();
+    let q = [
+        [1.0, 0.0, 0.0, 0.0],
+        [1f64.cos(), 1f64.sin(), 0.0, 0.0],
+        [0.0, 0.0, 1.0, 0.0],
+        [0.7f64.cos(), 0.0, 0.0, 0.7f64.sin()],
+        [0.5, 0.5, 0.5, 0.5],
+    ];
+    let t = [
+        [0.0, 0.0, 0.0],
+        [3.0, 1.0, 0.0],
+        [5.0, -2.0, 1.0],
+        [8.0, 0.0, 3.0],
+        [10.0, 2.0, 0.0],
+    ];
+    let o = SolveOptions {
+        method: Method::Cmd,
+        ..Default::default()
+    };
+    let m = solve(&body, &q, &t, None, &o, &mut |_| true).unwrap();
+    let qs = m.quaternions();
+    let max = qs
+        .windows(2)
+        .map(|w| angle_between(&w[0], &w[1]))
+        .fold(0.0, f64::max);
+    assert!(
+        m.report().medial_axis_fallbacks >= 1,
+        "dip not detected (largest step {max})"
+    );
+    assert!(
+        max.to_degrees() < 30.0,
+        "largest angular step {}°",
+        max.to_degrees()
+    );
+}

@@ -99,10 +99,11 @@ fn five_keys_with_a_170_degree_pair_vmd_beats_cmd_and_converges() {
 }
 
 #[test]
-fn vmd_spreads_the_170_degree_turn() {
-    // VMD distributes the large change of orientation over the interval (thesis 5.3): the
-    // largest angular step between consecutive poses inside that key interval, relative to
-    // the mean step there, is smaller than CMD's.
+fn the_170_degree_pair_is_detected_in_cmd_and_spread_by_vmd() {
+    // CMD's affine curve passes near the medial axis between the keys 170° apart and would
+    // make "a rather sudden movement" (thesis 5.3); it is detected and that interval falls
+    // back to the geodesic. VMD distributes the turn: the largest angular step between
+    // consecutive poses in the interval is at most 3× the mean step there.
     let body = l_body();
     let (q, t) = five_keys();
     let ratio = |m: &Motion| {
@@ -115,10 +116,14 @@ fn vmd_spreads_the_170_degree_turn() {
         let mean = steps.iter().sum::<f64>() / steps.len() as f64;
         max / mean
     };
-    let c = ratio(&run(&body, &q, &t, None, &cmd(false)));
-    let v = ratio(&run(&body, &q, &t, None, &vmd(EnergyKind::E2, false)));
-    assert!(v < c, "VMD max/mean angular step {v} vs CMD {c}");
-    assert!(v <= 3.0, "VMD max/mean angular step {v}");
+    let c = run(&body, &q, &t, None, &cmd(false));
+    assert!(c.report().medial_axis_fallbacks >= 1);
+    let v = run(&body, &q, &t, None, &vmd(EnergyKind::E2, false));
+    assert!(v.report().medial_axis_fallbacks >= 1);
+    assert!(v.report().converged);
+    let rv = ratio(&v);
+    assert!(rv <= 3.0, "VMD max/mean angular step {rv}");
+    assert!(v.report().energy_final < c.report().energy_final);
 }
 
 /// Barycenter path of a motion (world coordinates), 3 numbers per pose.

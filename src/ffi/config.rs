@@ -80,9 +80,17 @@ unsafe impl Send for vm_config {}
 // SAFETY: as above; shared use only reads the fields.
 unsafe impl Sync for vm_config {}
 
+/// Default iteration limit of a new configuration.
+pub const VM_DEFAULT_MAX_ITERATIONS: u32 = 200;
+/// Default relative tangential residual at which the optimiser stops.
+pub const VM_DEFAULT_TOLERANCE: f64 = 1e-9;
+/// Default number of output poses per key interval (open motions add 1).
+pub const VM_DEFAULT_SAMPLES_PER_INTERVAL: u32 = 50;
+
 /// Creates a configuration with the defaults: energy E2, open motion, method auto, cubic
-/// scheme, 50 poses per key interval (+1), clearance 0, at most 200 iterations, tolerance
-/// 1e-9, footpoint-cone steps, no progress callback.
+/// scheme, `VM_DEFAULT_SAMPLES_PER_INTERVAL` poses per key interval (+1 for open motions),
+/// clearance 0, `VM_DEFAULT_MAX_ITERATIONS` iterations, tolerance `VM_DEFAULT_TOLERANCE`,
+/// footpoint-cone steps, no progress callback.
 /// `out_config` receives a handle owned by the caller (release with `vm_config_free`).
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`.
@@ -259,6 +267,10 @@ pub unsafe extern "C" fn vm_config_set_sample_count(
             ));
         }
         c.options.sample_count = (sample_count > 0).then_some(sample_count);
+        debug_assert_eq!(
+            super::VM_MAX_SAMPLE_COUNT as usize,
+            crate::motion::MAX_SAMPLE_COUNT
+        );
         Ok(())
     })
 }
@@ -282,9 +294,11 @@ pub unsafe extern "C" fn vm_config_set_clearance(
     })
 }
 
-/// Sets the optimiser's iteration limit and tolerance. The iteration stops when the
-/// tangential residual `‖T v‖_Q ≤ tolerance · ‖X‖_Q`; `max_iterations = 0` returns the CMD
-/// start unoptimised (reported as not converged unless it already meets the tolerance).
+/// Sets the optimiser's iteration limit and tolerance (defaults `VM_DEFAULT_MAX_ITERATIONS`,
+/// `VM_DEFAULT_TOLERANCE`). The iteration stops when the tangential residual
+/// `‖T v‖_Q ≤ tolerance · ‖X‖_Q` or the residual reaches its rounding floor. With
+/// `max_iterations = 0`, VMD returns its start unoptimised: the CMD rotations with the exact
+/// optimal barycenter path (reported as not converged unless it already meets the tolerance).
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (tolerance negative or not finite).
 #[unsafe(no_mangle)]

@@ -329,7 +329,10 @@ pub extern "C" fn vm_status_name(status: vm_status) -> *const c_char {
     s.as_ptr().cast()
 }
 
+// The literals below repeat constants of the Rust core (cbindgen cannot follow paths);
+// tests/header.rs checks that they agree.
+
 /// Largest number of output poses `vm_solve` accepts (`VM_ERR_LIMIT` above).
-pub const VM_MAX_SAMPLE_COUNT: usize = crate::motion::MAX_SAMPLE_COUNT;
+pub const VM_MAX_SAMPLE_COUNT: u32 = 4_000_000;
 /// Quaternions whose norm differs from 1 by more than this are `VM_ERR_INVALID_ARGUMENT`.
-pub const VM_QUATERNION_NORM_TOLERANCE: f64 = crate::motion::QUATERNION_NORM_TOLERANCE;
+pub const VM_QUATERNION_NORM_TOLERANCE: f64 = 1e-6;

@@ -52,7 +52,8 @@ pub struct vm_report {
     /// 1 when the optimiser met its tolerance or the rounding floor `residual_floor` (always 1
     /// for CMD, which has nothing to converge).
     pub converged: i32,
-    /// Discrete energy of the CMD start, per unit mass.
+    /// Discrete energy of the CMD start, per unit mass (VMD then first replaces the barycenter
+    /// path by its exact optimum, so the optimiser's first progress report may be lower).
     pub energy_initial: f64,
     /// Discrete energy of the returned motion, per unit mass.
     pub energy_final: f64,
@@ -123,7 +124,11 @@ fn energy_id(kind: EnergyKind) -> i32 {
 /// - `out_motion`: receives a new motion owned by the caller (release with `vm_motion_free`);
 ///   NULL on failure.
 ///
-/// The output has exactly the configured number of poses, keys included at their times.
+/// The output has exactly the configured number of poses, keys included at their times,
+/// shared out over the key intervals in proportion to their lengths in the body metric (also
+/// when times are given). CMD key intervals that pass near the medial axis of the rigid poses
+/// (a closest rotation nearly ambiguous, e.g. adjacent keys nearly half a turn apart) are
+/// replaced by the geodesic of the rotations and counted in `medial_axis_fallbacks`.
 /// Not converging within the iteration limit is `VM_OK` with `converged = 0` in the report.
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (fewer than 2 keys, non-finite
@@ -305,8 +310,28 @@ pub unsafe extern "C" fn vm_motion_times(
     })
 }
 
+/// Writes the number of key poses of the motion (as passed to `vm_solve`) to `*out_count`.
+///
+/// Returns `VM_OK`, `VM_ERR_NULL`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vm_motion_key_count(
+    motion: *const vm_motion,
+    out_count: *mut usize,
+) -> vm_status {
+    guard(|| {
+        // SAFETY: live handle or NULL.
+        let m = unsafe { handle(motion, "motion")? };
+        if out_count.is_null() {
+            return Err(null_error("out_count"));
+        }
+        // SAFETY: non-NULL, writable by contract.
+        unsafe { out_count.write(m.inner.key_indices().len()) };
+        Ok(())
+    })
+}
+
 /// Copies the index of every key pose among the output poses into `out` (room for
-/// `capacity` entries; the motion has as many keys as were passed to `vm_solve`).
+/// `capacity` entries; query the count with `vm_motion_key_count`).
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
 #[unsafe(no_mangle)]

@@ -10,8 +10,10 @@ use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 use super::body::Body;
 
 /// Normalised uniqueness margin below which an affine map counts as near the medial axis of
-/// the rigid poses: see [`RotationFit::margin`].
-pub const MEDIAL_AXIS_MARGIN: f64 = 1e-2;
+/// the rigid poses: see [`RotationFit::margin`]. Near the axis the closest rotation moves
+/// about `1/margin` times faster than the affine map, so at 0.05 CMD would turn the body ~20×
+/// faster than its affine curve moves — a visible "sudden movement" — and falls back instead.
+pub const MEDIAL_AXIS_MARGIN: f64 = 0.05;
 
 /// Result of fitting a rotation to a linear map (Alg. 1, step 2).
 #[derive(Debug, Clone, Copy)]

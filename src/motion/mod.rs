@@ -141,19 +141,70 @@ pub fn solve(
         CubicSpline::natural(&key_times, &key_vals, 12)?
     };
     let mut x = try_vec(n * 12, 0.0, "motion nodes")?;
+    let mut affine = try_vec(n * 12, 0.0, "affine samples")?;
+    let mut margins = try_vec(n, 0.0, "sample margins")?;
     let mut fallback = vec![false; lay.key_nodes.len()];
-    let mut buf = [0.0; 12];
     for i in 0..n {
         let iv = lay.interval[i];
-        spline.eval_in(iv, lay.times[i], &mut buf);
-        let (pose, margin) = project_vec12(&buf, &w);
+        let buf = &mut affine[i * 12..(i + 1) * 12];
+        spline.eval_in(iv, lay.times[i], buf);
+        let (pose, margin) = project_vec12(buf, &w);
+        margins[i] = margin;
         if !(margin >= MEDIAL_AXIS_MARGIN) {
             fallback[iv] = true;
         }
         x[i * 12..(i + 1) * 12].copy_from_slice(&pose.to_vec12());
     }
+    // The affine curve may dip towards the medial axis between samples: certify every step
+    // between consecutive samples (the margin is Lipschitz in the affine map) or find the dip.
+    let medial = MedialCheck::new(&spline, &w);
+    for i in 0..n {
+        let iv = lay.interval[i];
+        if fallback[iv] {
+            continue;
+        }
+        let (ub, bb, mb) = if i + 1 < n && lay.interval[i + 1] == iv {
+            (
+                lay.times[i + 1],
+                affine[(i + 1) * 12..(i + 2) * 12].to_vec(),
+                margins[i + 1],
+            )
+        } else {
+            // The step to the next key (or, cyclic, back to key 0 at the period's end).
+            let next = &keys[(iv + 1) % nk];
+            (key_times[iv + 1], next.pose.to_vec12().to_vec(), 1.0)
+        };
+        let a = &affine[i * 12..(i + 1) * 12];
+        if !medial.clear(iv, lay.times[i], a, margins[i], ub, &bb, mb, 12) {
+            fallback[iv] = true;
+        }
+    }
     for (k, &kn) in lay.key_nodes.iter().enumerate() {
         x[kn * 12..(kn + 1) * 12].copy_from_slice(&keys[k].pose.to_vec12());
+    }
+    // The symptom of passing near the axis (thesis 5.3: "a rather sudden movement"): one step
+    // turning far more than the interval's mean step.
+    for (iv, fb) in fallback.iter_mut().enumerate() {
+        if *fb {
+            continue;
+        }
+        let (mut max, mut sum, mut count) = (0.0f64, 0.0, 0usize);
+        for i in 0..n {
+            if lay.interval[i] != iv {
+                continue;
+            }
+            let j = if i + 1 < n { i + 1 } else { 0 };
+            let ra = Matrix3::from_column_slice(&x[i * 12 + 3..(i + 1) * 12]);
+            let rb = Matrix3::from_column_slice(&x[j * 12 + 3..(j + 1) * 12]);
+            let angle = rotation_angle(&(ra.transpose() * rb));
+            max = max.max(angle);
+            sum += angle;
+            count += 1;
+        }
+        let mean = sum / count.max(1) as f64;
+        if max > SUDDEN_STEP_MIN_ANGLE && max > SUDDEN_STEP_RATIO * mean {
+            *fb = true;
+        }
     }
     let mut fallbacks = 0;
     for (iv, &fb) in fallback.iter().enumerate() {
@@ -282,6 +333,81 @@ pub fn solve(
         spline: interp,
         report,
     })
+}
+
+/// Certifies that a CMD spline segment stays at least [`MEDIAL_AXIS_MARGIN`] away from the
+/// medial axis between two samples.
+///
+/// The normalised margin of an affine map `A` is `(σ2 + sgn(det)·σ3) / (w_min + w_mid)` for the
+/// singular values σ of `A·diag(w)`; singular values are 1-Lipschitz, so the margin changes
+/// by at most `lip · ‖ΔA‖_F` with `lip = 2 w_max / (w_min + w_mid)`. A step whose end margins
+/// exceed the threshold by more than that (with slack for the arc being longer than its
+/// chord) is clear; otherwise it is bisected.
+struct MedialCheck<'a> {
+    spline: &'a CubicSpline,
+    w: [f64; 3],
+    lip: f64,
+}
+
+impl<'a> MedialCheck<'a> {
+    fn new(spline: &'a CubicSpline, w: &[f64; 3]) -> Self {
+        let mut ws = *w;
+        ws.sort_by(f64::total_cmp);
+        MedialCheck {
+            spline,
+            w: *w,
+            lip: 2.0 * ws[2] / (ws[0] + ws[1]),
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn clear(
+        &self,
+        iv: usize,
+        ua: f64,
+        a: &[f64],
+        ma: f64,
+        ub: f64,
+        b: &[f64],
+        mb: f64,
+        depth: u32,
+    ) -> bool {
+        if !(ma >= MEDIAL_AXIS_MARGIN) || !(mb >= MEDIAL_AXIS_MARGIN) {
+            return false;
+        }
+        let chord = (3..12).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt();
+        if ma.min(mb) - 1.5 * self.lip * chord >= MEDIAL_AXIS_MARGIN {
+            return true;
+        }
+        if depth == 0 {
+            return false;
+        }
+        let um = 0.5 * (ua + ub);
+        let mut mid = [0.0; 12];
+        self.spline.eval_in(iv, um, &mut mid);
+        let (_, mm) = project_vec12(&mid, &self.w);
+        self.clear(iv, ua, a, ma, um, &mid, mm, depth - 1)
+            && self.clear(iv, um, &mid, mm, ub, b, mb, depth - 1)
+    }
+}
+
+/// A CMD key interval whose largest angular step between consecutive samples exceeds this
+/// multiple of its mean step (and [`SUDDEN_STEP_MIN_ANGLE`]) counts as passing near the
+/// medial axis.
+const SUDDEN_STEP_RATIO: f64 = 4.0;
+/// Angular steps below this (radians) are never "sudden".
+const SUDDEN_STEP_MIN_ANGLE: f64 = 0.1;
+
+/// Rotation angle of a rotation matrix, stable near 0 and π.
+fn rotation_angle(r: &Matrix3<f64>) -> f64 {
+    let s = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    )
+    .norm();
+    let c = r.trace() - 1.0;
+    s.atan2(c)
 }
 
 /// The 12-dimensional metric diagonal.

@@ -1,0 +1,53 @@
+# C and C++ smoke tests of the varmotion C ABI (see varmotion_add_test in the top-level file
+# for the memcheck_<test> twins run under valgrind).
+
+# Header compile tests: the header alone, included twice, as C99 and as C++17, with static
+# checks of the vm_pose layout.
+add_executable(header_c99 header_c99.c)
+target_link_libraries(header_c99 PRIVATE varmotion::varmotion)
+varmotion_strict_target(header_c99)
+varmotion_add_test(header_c99 header_c99)
+
+add_executable(header_cxx17 header_cxx17.cpp)
+target_link_libraries(header_cxx17 PRIVATE varmotion::varmotion)
+varmotion_strict_target(header_cxx17)
+varmotion_add_test(header_cxx17 header_cxx17)
+
+# Version macros against the library and against Cargo.toml's version; built twice to check
+# that both the shared and the static library link.
+foreach(_kind IN ITEMS shared static)
+  add_executable(version_${_kind} version.c)
+  varmotion_strict_target(version_${_kind})
+  target_compile_definitions(version_${_kind} PRIVATE
+    VM_TEST_CARGO_VERSION="${VARMOTION_CARGO_VERSION}")
+  varmotion_add_test(version_${_kind} version_${_kind})
+endforeach()
+target_link_libraries(version_shared PRIVATE varmotion::varmotion)
+target_link_libraries(version_static PRIVATE varmotion::static)
+
+foreach(_name IN ITEMS lifecycle errors)
+  add_executable(${_name} ${_name}.c)
+  target_link_libraries(${_name} PRIVATE varmotion::varmotion)
+  varmotion_strict_target(${_name})
+  varmotion_add_test(${_name} ${_name})
+endforeach()
+
+# C++: RAII handles and concurrent solves sharing const handles.
+find_package(Threads REQUIRED)
+add_executable(raii_cxx17 raii_cxx17.cpp)
+target_link_libraries(raii_cxx17 PRIVATE varmotion::varmotion Threads::Threads)
+varmotion_strict_target(raii_cxx17)
+varmotion_add_test(raii_cxx17 raii_cxx17)
+
+# Known library issue, kept as a reproducer: CMD jumps across the medial axis between two
+# output nodes without a fallback (see the file's comment). DISABLED keeps it out of the
+# pass/fail count (ctest lists it as "Not Run (Disabled)"); enable it once the library
+# detects the jump.
+add_executable(cmd_medial_axis cmd_medial_axis.c)
+target_link_libraries(cmd_medial_axis PRIVATE varmotion::varmotion)
+varmotion_strict_target(cmd_medial_axis)
+varmotion_add_test(cmd_medial_axis cmd_medial_axis)
+set_tests_properties(cmd_medial_axis PROPERTIES DISABLED TRUE)
+if(TEST memcheck_cmd_medial_axis)
+  set_tests_properties(memcheck_cmd_medial_axis PROPERTIES DISABLED TRUE)
+endif()

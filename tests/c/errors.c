@@ -1,0 +1,642 @@
+/*
+ * Error-path test of the C ABI: for every entry point, every required pointer argument NULL,
+ * and the documented bad values (meshes, point sets, keys, times, enums, sizes, buffers),
+ * each with the expected status, a non-empty vm_last_error_message() naming the culprit where
+ * the contract says so, and out-handles reset to NULL. Prints one line per case and exits
+ * non-zero when any case fails.
+ */
+#include <float.h>
+#include <limits.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "vm_test.h"
+
+static int cases = 0;
+static int failed_cases = 0;
+
+/*
+ * Checks one case: `got` (the status of the call `expr`, which must be the last vm_ call) is
+ * `expected`; a failure has a non-empty message that contains `needle` (when not NULL), and
+ * a success leaves the message empty.
+ */
+static void expect_status(const char *expr, vm_status got, vm_status expected,
+                          const char *needle, int line) {
+  const char *msg = vm_last_error_message();
+  int ok = got == expected && msg != NULL;
+  if (ok && expected == VM_OK) {
+    ok = msg[0] == '\0';
+  } else if (ok) {
+    ok = msg[0] != '\0' && (needle == NULL || strstr(msg, needle) != NULL);
+  }
+  ++cases;
+  if (!ok) {
+    ++failed_cases;
+  }
+  printf("%s %-24s %s\n", ok ? "PASS" : "FAIL", vm_status_name(expected), expr);
+  if (!ok || expected != VM_OK) {
+    printf("       got %s, message \"%s\"%s%s%s\n", vm_status_name(got), msg ? msg : "(NULL)",
+           needle ? " (expected to mention \"" : "", needle ? needle : "", needle ? "\")" : "");
+  }
+  if (!ok) {
+    fprintf(stderr, "errors.c:%d: case failed: %s\n", line, expr);
+  }
+}
+
+#define EXPECT(expected, needle, call) expect_status(#call, (call), (expected), (needle), __LINE__)
+
+/* A non-NULL value that out-handles are set to before a call that must reset them to NULL. */
+static double dummy_storage;
+#define DUMMY ((void *)&dummy_storage)
+
+/* EXPECT for a call that must also leave the out-handle `out` NULL. */
+#define EXPECT_OUT_NULL(expected, needle, out, call)                   \
+  do {                                                                 \
+    out = DUMMY;                                                       \
+    expect_status(#call, (call), (expected), (needle), __LINE__);      \
+    ++cases;                                                           \
+    if (out != NULL) {                                                 \
+      ++failed_cases;                                                  \
+      printf("FAIL out-handle %s not reset to NULL (line %d)\n", #out, __LINE__); \
+    }                                                                  \
+  } while (0)
+
+static double box_v[3 * VM_BOX_VERTICES];
+static uint32_t box_t[3 * VM_BOX_TRIANGLES];
+static vm_pose keys[VM_TEST_KEYS];
+static const double times[VM_TEST_KEYS + 1] = {0.0, 1.0, 2.0, 3.0, 4.0, 5.0};
+
+static void test_status_names(void) {
+  static const char *const names[] = {
+      "VM_OK", "VM_ERR_NULL", "VM_ERR_INVALID_ARGUMENT", "VM_ERR_INVALID_MESH",
+      "VM_ERR_KEY_COLLISION", "VM_ERR_INFEASIBLE", "VM_ERR_CANCELLED",
+      "VM_ERR_BUFFER_TOO_SMALL", "VM_ERR_UNSUPPORTED", "VM_ERR_LIMIT", "VM_ERR_INTERNAL",
+  };
+  static const vm_status unknown[] = {-1, 11, 1000, INT32_MIN, INT32_MAX};
+  vm_status s;
+  size_t i;
+  for (s = VM_OK; s <= VM_ERR_INTERNAL; ++s) {
+    const char *name = vm_status_name(s);
+    int ok = name != NULL && strcmp(name, names[s]) == 0;
+    ++cases;
+    failed_cases += !ok;
+    printf("%s vm_status_name(%d) = \"%s\"\n", ok ? "PASS" : "FAIL", (int)s, name ? name : "");
+  }
+  for (i = 0; i < sizeof unknown / sizeof unknown[0]; ++i) {
+    const char *name = vm_status_name(unknown[i]);
+    int ok = name != NULL && strcmp(name, "VM_ERR_UNKNOWN") == 0;
+    ++cases;
+    failed_cases += !ok;
+    printf("%s vm_status_name(%ld) = \"%s\"\n", ok ? "PASS" : "FAIL", (long)unknown[i],
+           name ? name : "");
+  }
+}
+
+static void test_free_null(void) {
+  /* The _free functions accept NULL (nothing to check but that they return). */
+  vm_body_free(NULL);
+  vm_config_free(NULL);
+  vm_motion_free(NULL);
+  vm_scene_free(NULL);
+  ++cases;
+  printf("PASS vm_body_free / vm_config_free / vm_motion_free / vm_scene_free (NULL)\n");
+}
+
+static void test_body_from_mesh(void) {
+  double v[3 * VM_BOX_VERTICES];
+  uint32_t t[3 * VM_BOX_TRIANGLES];
+  vm_body *body = NULL;
+  const size_t huge = SIZE_MAX / 3 + 1; /* 3 * huge overflows size_t */
+
+  EXPECT_OUT_NULL(VM_ERR_NULL, "vertices", body,
+                  vm_body_from_mesh(NULL, VM_BOX_VERTICES, box_t, VM_BOX_TRIANGLES, &body));
+  EXPECT_OUT_NULL(VM_ERR_NULL, "triangles", body,
+                  vm_body_from_mesh(box_v, VM_BOX_VERTICES, NULL, VM_BOX_TRIANGLES, &body));
+  EXPECT(VM_ERR_NULL, "out_body",
+         vm_body_from_mesh(box_v, VM_BOX_VERTICES, box_t, VM_BOX_TRIANGLES, NULL));
+
+  memcpy(v, box_v, sizeof v);
+  v[7] = NAN;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, NULL, body,
+                  vm_body_from_mesh(v, VM_BOX_VERTICES, box_t, VM_BOX_TRIANGLES, &body));
+  v[7] = INFINITY;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, NULL, body,
+                  vm_body_from_mesh(v, VM_BOX_VERTICES, box_t, VM_BOX_TRIANGLES, &body));
+  v[7] = -INFINITY;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, NULL, body,
+                  vm_body_from_mesh(v, VM_BOX_VERTICES, box_t, VM_BOX_TRIANGLES, &body));
+
+  memcpy(t, box_t, sizeof t);
+  t[17] = VM_BOX_VERTICES; /* one past the last vertex */
+  EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, "8", body,
+                  vm_body_from_mesh(box_v, VM_BOX_VERTICES, t, VM_BOX_TRIANGLES, &body));
+  t[17] = UINT32_MAX;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, NULL, body,
+                  vm_body_from_mesh(box_v, VM_BOX_VERTICES, t, VM_BOX_TRIANGLES, &body));
+
+  /* Open: the last triangle dropped. */
+  EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, NULL, body,
+                  vm_body_from_mesh(box_v, VM_BOX_VERTICES, box_t, VM_BOX_TRIANGLES - 1, &body));
+
+  /* One triangle flipped: closed but inconsistently oriented. */
+  memcpy(t, box_t, sizeof t);
+  t[3 * 5 + 1] = box_t[3 * 5 + 2];
+  t[3 * 5 + 2] = box_t[3 * 5 + 1];
+  EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, NULL, body,
+                  vm_body_from_mesh(box_v, VM_BOX_VERTICES, t, VM_BOX_TRIANGLES, &body));
+
+  /* A repeated index within a triangle. */
+  memcpy(t, box_t, sizeof t);
+  t[1] = t[0];
+  EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, NULL, body,
+                  vm_body_from_mesh(box_v, VM_BOX_VERTICES, t, VM_BOX_TRIANGLES, &body));
+
+  /* Closed and consistently oriented but of zero volume: a flat square (the box's first four
+   * vertices, all at z = -c) triangulated along one diagonal on top and the other below. */
+  {
+    static const uint32_t flat[12] = {0, 1, 2, 0, 2, 3, 1, 0, 3, 1, 3, 2};
+    EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, NULL, body, vm_body_from_mesh(box_v, 4, flat, 4, &body));
+  }
+
+  /* Zero counts are mesh problems. */
+  EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, NULL, body,
+                  vm_body_from_mesh(box_v, 0, box_t, VM_BOX_TRIANGLES, &body));
+  EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, NULL, body,
+                  vm_body_from_mesh(box_v, VM_BOX_VERTICES, box_t, 0, &body));
+
+  /* Counts whose 3x overflows size_t are argument errors (checked before any read). */
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "vertex_count", body,
+                  vm_body_from_mesh(box_v, huge, box_t, VM_BOX_TRIANGLES, &body));
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "triangle_count", body,
+                  vm_body_from_mesh(box_v, VM_BOX_VERTICES, box_t, huge, &body));
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, NULL, body,
+                  vm_body_from_mesh(box_v, SIZE_MAX, box_t, VM_BOX_TRIANGLES, &body));
+
+  /* The good mesh still works, and the message is cleared by the successful call. */
+  EXPECT(VM_OK, NULL, vm_body_from_mesh(box_v, VM_BOX_VERTICES, box_t, VM_BOX_TRIANGLES, &body));
+  vm_body_free(body);
+}
+
+static void test_body_from_points(void) {
+  double p[3 * VM_BOX_VERTICES], w[VM_BOX_VERTICES];
+  vm_body *body = NULL;
+  int i;
+  /* Four points of a square plus its centre: coplanar. */
+  static const double plane[15] = {0, 0, 1, 1, 0, 1, 1, 1, 1, 0, 1, 1, 0.5, 0.5, 1};
+
+  for (i = 0; i < VM_BOX_VERTICES; ++i) {
+    w[i] = 1.0;
+  }
+  EXPECT_OUT_NULL(VM_ERR_NULL, "points", body, vm_body_from_points(NULL, 8, NULL, &body));
+  EXPECT(VM_ERR_NULL, "out_body", vm_body_from_points(box_v, 8, NULL, NULL));
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, NULL, body, vm_body_from_points(box_v, 0, NULL, &body));
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, NULL, body, vm_body_from_points(box_v, 3, NULL, &body));
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, NULL, body, vm_body_from_points(plane, 5, NULL, &body));
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, NULL, body,
+                  vm_body_from_points(box_v, SIZE_MAX / 3 + 1, NULL, &body));
+
+  w[2] = -1.0;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, NULL, body, vm_body_from_points(box_v, 8, w, &body));
+  w[2] = NAN;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, NULL, body, vm_body_from_points(box_v, 8, w, &body));
+  w[2] = INFINITY;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, NULL, body, vm_body_from_points(box_v, 8, w, &body));
+  for (i = 0; i < VM_BOX_VERTICES; ++i) {
+    w[i] = 0.0;
+  }
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, NULL, body, vm_body_from_points(box_v, 8, w, &body));
+  /* Weight only on a coplanar subset (the -z face): the mass is coplanar. */
+  w[0] = w[1] = w[2] = w[3] = 1.0;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, NULL, body, vm_body_from_points(box_v, 8, w, &body));
+
+  memcpy(p, box_v, sizeof p);
+  p[4] = NAN;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, NULL, body, vm_body_from_points(p, 8, NULL, &body));
+  p[4] = INFINITY;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, NULL, body, vm_body_from_points(p, 8, NULL, &body));
+
+  {
+    static const double tetra[12] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1};
+    EXPECT(VM_OK, NULL, vm_body_from_points(tetra, 4, NULL, &body)); /* 4 points suffice */
+  }
+  vm_body_free(body);
+}
+
+static void test_mass_properties(const vm_body *body) {
+  vm_mass_properties p;
+  EXPECT(VM_ERR_NULL, "body", vm_body_mass_properties(NULL, &p));
+  EXPECT(VM_ERR_NULL, "props", vm_body_mass_properties(body, NULL));
+  /* struct_size < 4 (unset) is an argument error and writes nothing. */
+  memset(&p, 0, sizeof p);
+  p.mass = -7.0;
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "struct_size", vm_body_mass_properties(body, &p));
+  ++cases;
+  if (p.mass != -7.0 || p.struct_size != 0) {
+    ++failed_cases;
+    printf("FAIL vm_body_mass_properties wrote into a struct with struct_size 0\n");
+  }
+  p.struct_size = 3;
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "struct_size", vm_body_mass_properties(body, &p));
+  p.struct_size = sizeof p;
+  EXPECT(VM_OK, NULL, vm_body_mass_properties(body, &p));
+}
+
+static void test_config(vm_config *cfg) {
+  vm_config *out = NULL;
+  EXPECT(VM_ERR_NULL, "out_config", vm_config_new(NULL));
+
+  EXPECT(VM_ERR_NULL, "config", vm_config_set_energy(NULL, VM_ENERGY_E2, 0.0));
+  EXPECT(VM_ERR_NULL, "config", vm_config_set_cyclic(NULL, 0));
+  EXPECT(VM_ERR_NULL, "config", vm_config_set_method(NULL, VM_METHOD_CMD));
+  EXPECT(VM_ERR_NULL, "config", vm_config_set_curve_scheme(NULL, VM_SCHEME_CUBIC));
+  EXPECT(VM_ERR_NULL, "config", vm_config_set_sample_count(NULL, 0));
+  EXPECT(VM_ERR_NULL, "config", vm_config_set_clearance(NULL, 0.0));
+  EXPECT(VM_ERR_NULL, "config", vm_config_set_iterations(NULL, 10, 1e-9));
+  EXPECT(VM_ERR_NULL, "config", vm_config_set_step_rule(NULL, VM_STEP_ARMIJO));
+  EXPECT(VM_ERR_NULL, "config", vm_config_set_progress(NULL, NULL, NULL));
+
+  /* Enums out of range. */
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_energy(cfg, 0, 0.0));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_energy(cfg, 6, 0.0));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_energy(cfg, -1, 0.0));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_energy(cfg, INT32_MAX, 0.0));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_method(cfg, -1));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_method(cfg, 5));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_curve_scheme(cfg, -1));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_curve_scheme(cfg, 1));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_step_rule(cfg, -1));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_step_rule(cfg, 2));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_cyclic(cfg, -1));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_cyclic(cfg, 2));
+
+  /* Options that are not built yet. */
+  EXPECT(VM_ERR_UNSUPPORTED, NULL, vm_config_set_energy(cfg, VM_ENERGY_E3, 0.0));
+  EXPECT(VM_ERR_UNSUPPORTED, NULL, vm_config_set_energy(cfg, VM_ENERGY_SMOOTHING, 0.0));
+  EXPECT(VM_ERR_UNSUPPORTED, NULL, vm_config_set_method(cfg, VM_METHOD_ENCLOSING_BALL));
+  EXPECT(VM_ERR_UNSUPPORTED, NULL, vm_config_set_method(cfg, VM_METHOD_FULL_SHAPE));
+
+  /* Bad values. */
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_energy(cfg, VM_ENERGY_TENSION, -1.0));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_energy(cfg, VM_ENERGY_TENSION, NAN));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_energy(cfg, VM_ENERGY_TENSION, INFINITY));
+  EXPECT(VM_OK, NULL, vm_config_set_energy(cfg, VM_ENERGY_TENSION, 0.0));
+  /* The weight is ignored for the other energies. */
+  EXPECT(VM_OK, NULL, vm_config_set_energy(cfg, VM_ENERGY_E2, NAN));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "clearance", vm_config_set_clearance(cfg, -0.1));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "clearance", vm_config_set_clearance(cfg, NAN));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "clearance", vm_config_set_clearance(cfg, INFINITY));
+  EXPECT(VM_OK, NULL, vm_config_set_clearance(cfg, 0.0));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "tolerance", vm_config_set_iterations(cfg, 10, -1e-9));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "tolerance", vm_config_set_iterations(cfg, 10, NAN));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "tolerance", vm_config_set_iterations(cfg, 10, INFINITY));
+  EXPECT(VM_ERR_LIMIT, NULL, vm_config_set_sample_count(cfg, 4000001));
+  EXPECT(VM_ERR_LIMIT, NULL, vm_config_set_sample_count(cfg, SIZE_MAX));
+  EXPECT(VM_OK, NULL, vm_config_set_sample_count(cfg, 4000000));
+  EXPECT(VM_OK, NULL, vm_config_set_sample_count(cfg, 0));
+
+  out = DUMMY;
+  EXPECT(VM_OK, NULL, vm_config_new(&out));
+  ++cases;
+  if (out == NULL || out == DUMMY) {
+    ++failed_cases;
+    printf("FAIL vm_config_new did not return a handle\n");
+    out = NULL;
+  }
+  vm_config_free(out);
+}
+
+static vm_motion *solve_or_null(const vm_body *body, const vm_config *cfg) {
+  vm_motion *m = NULL;
+  if (vm_solve(body, NULL, keys, times, VM_TEST_KEYS, cfg, &m) != VM_OK) {
+    fprintf(stderr, "vm_solve failed: %s\n", vm_last_error_message());
+    ++failed_cases;
+    return NULL;
+  }
+  return m;
+}
+
+static int32_t cancel_at_once(void *user_data, const vm_progress *p) {
+  (void)p;
+  ++*(int *)user_data;
+  return 1;
+}
+
+static int32_t cancel_at_third(void *user_data, const vm_progress *p) {
+  (void)p;
+  return ++*(int *)user_data >= 3 ? -1 : 0;
+}
+
+static void test_solve(const vm_body *body, vm_config *cfg) {
+  vm_pose k[VM_TEST_KEYS];
+  double t[VM_TEST_KEYS + 1];
+  vm_motion *m = NULL;
+  vm_scene *scene = NULL;
+  int calls = 0;
+  int i;
+
+  EXPECT_OUT_NULL(VM_ERR_NULL, "body", m, vm_solve(NULL, NULL, keys, times, 5, cfg, &m));
+  EXPECT_OUT_NULL(VM_ERR_NULL, "keys", m, vm_solve(body, NULL, NULL, times, 5, cfg, &m));
+  EXPECT_OUT_NULL(VM_ERR_NULL, "config", m, vm_solve(body, NULL, keys, times, 5, NULL, &m));
+  EXPECT(VM_ERR_NULL, "out_motion", vm_solve(body, NULL, keys, times, 5, cfg, NULL));
+
+  /* Key counts. */
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, NULL, m, vm_solve(body, NULL, keys, times, 1, cfg, &m));
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, NULL, m, vm_solve(body, NULL, keys, times, 0, cfg, &m));
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, NULL, m, vm_solve(body, NULL, keys, NULL, SIZE_MAX, cfg, &m));
+
+  /* Times: equal, decreasing, non-finite. */
+  memcpy(t, times, sizeof t);
+  t[2] = t[1];
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "key_times", m, vm_solve(body, NULL, keys, t, 5, cfg, &m));
+  t[2] = 0.5;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "key_times", m, vm_solve(body, NULL, keys, t, 5, cfg, &m));
+  t[2] = NAN;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "key_times", m, vm_solve(body, NULL, keys, t, 5, cfg, &m));
+  t[2] = INFINITY;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "key_times", m, vm_solve(body, NULL, keys, t, 5, cfg, &m));
+
+  /* Keys: non-finite values, quaternion norms. */
+  memcpy(k, keys, sizeof k);
+  k[2].rotation[1] = NAN;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "key 2", m, vm_solve(body, NULL, k, times, 5, cfg, &m));
+  memcpy(k, keys, sizeof k);
+  k[4].translation[2] = INFINITY;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "key 4", m, vm_solve(body, NULL, k, times, 5, cfg, &m));
+  memcpy(k, keys, sizeof k);
+  for (i = 0; i < 4; ++i) {
+    k[2].rotation[i] *= 1.1;
+  }
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "key 2", m, vm_solve(body, NULL, k, times, 5, cfg, &m));
+  memcpy(k, keys, sizeof k);
+  memset(k[1].rotation, 0, sizeof k[1].rotation);
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "key 1", m, vm_solve(body, NULL, k, times, 5, cfg, &m));
+  /* Within 1e-6 of unit norm: normalised and accepted. */
+  memcpy(k, keys, sizeof k);
+  for (i = 0; i < 4; ++i) {
+    k[2].rotation[i] *= 1.0 + 1e-7;
+    k[3].rotation[i] *= 1.0 - 1e-7;
+  }
+  EXPECT(VM_OK, NULL, vm_solve(body, NULL, k, times, 5, cfg, &m));
+  vm_motion_free(m);
+  m = NULL;
+
+  /* Equal consecutive keys: fine with times (a pose held), an error with chord-length times. */
+  memcpy(k, keys, sizeof k);
+  k[2] = k[1];
+  EXPECT(VM_OK, NULL, vm_solve(body, NULL, k, times, 5, cfg, &m));
+  vm_motion_free(m);
+  m = NULL;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, NULL, m, vm_solve(body, NULL, k, NULL, 5, cfg, &m));
+
+  /* Sample counts: 5 open keys need 5 + 4 poses, 5 cyclic keys 5 + 5. */
+  EXPECT(VM_OK, NULL, vm_config_set_sample_count(cfg, 8));
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "sample_count", m,
+                  vm_solve(body, NULL, keys, times, 5, cfg, &m));
+  EXPECT(VM_OK, NULL, vm_config_set_sample_count(cfg, 9));
+  EXPECT(VM_OK, NULL, vm_solve(body, NULL, keys, times, 5, cfg, &m));
+  vm_motion_free(m);
+  m = NULL;
+  EXPECT(VM_OK, NULL, vm_config_set_cyclic(cfg, 1));
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "sample_count", m,
+                  vm_solve(body, NULL, keys, times, 5, cfg, &m));
+  EXPECT(VM_OK, NULL, vm_config_set_sample_count(cfg, 10));
+  EXPECT(VM_OK, NULL, vm_solve(body, NULL, keys, times, 5, cfg, &m));
+  vm_motion_free(m);
+  m = NULL;
+  EXPECT(VM_OK, NULL, vm_config_set_cyclic(cfg, 0));
+  EXPECT(VM_OK, NULL, vm_config_set_sample_count(cfg, 21));
+
+  /* Scenes: an obstacle is not supported yet, an empty scene is. */
+  EXPECT(VM_ERR_NULL, "out_scene", vm_scene_new(NULL));
+  EXPECT(VM_OK, NULL, vm_scene_new(&scene));
+  EXPECT(VM_OK, NULL, vm_solve(body, scene, keys, times, 5, cfg, &m));
+  vm_motion_free(m);
+  m = NULL;
+  {
+    double ob[3 * VM_BOX_VERTICES];
+    uint32_t id = 99;
+    size_t count = 99;
+    memcpy(ob, box_v, sizeof ob);
+    for (i = 0; i < VM_BOX_VERTICES; ++i) {
+      ob[3 * i] += 50.0; /* far from the motion */
+    }
+    EXPECT(VM_ERR_NULL, "scene", vm_scene_add_obstacle(NULL, ob, 8, box_t, 12, &id));
+    EXPECT(VM_ERR_NULL, "vertices", vm_scene_add_obstacle(scene, NULL, 8, box_t, 12, &id));
+    EXPECT(VM_ERR_NULL, "triangles", vm_scene_add_obstacle(scene, ob, 8, NULL, 12, &id));
+    EXPECT(VM_ERR_INVALID_MESH, NULL, vm_scene_add_obstacle(scene, ob, 8, box_t, 11, &id));
+    EXPECT(VM_ERR_INVALID_MESH, NULL, vm_scene_add_obstacle(scene, ob, 0, box_t, 12, &id));
+    EXPECT(VM_ERR_INVALID_ARGUMENT, NULL,
+           vm_scene_add_obstacle(scene, ob, SIZE_MAX / 3 + 1, box_t, 12, &id));
+    ob[5] = NAN;
+    EXPECT(VM_ERR_INVALID_MESH, "obstacle 0", vm_scene_add_obstacle(scene, ob, 8, box_t, 12, &id));
+    ob[5] = box_v[5];
+    EXPECT(VM_ERR_NULL, "scene", vm_scene_obstacle_count(NULL, &count));
+    EXPECT(VM_ERR_NULL, "out_count", vm_scene_obstacle_count(scene, NULL));
+    EXPECT(VM_OK, NULL, vm_scene_obstacle_count(scene, &count));
+    ++cases;
+    if (count != 0 || id != 99) {
+      ++failed_cases;
+      printf("FAIL failed vm_scene_add_obstacle calls changed the scene (count %zu, id %u)\n",
+             count, (unsigned)id);
+    }
+    EXPECT(VM_OK, NULL, vm_scene_add_obstacle(scene, ob, 8, box_t, 12, NULL)); /* out_id optional */
+    EXPECT(VM_OK, NULL, vm_scene_add_obstacle(scene, ob, 8, box_t, 12, &id));
+    EXPECT(VM_OK, NULL, vm_scene_obstacle_count(scene, &count));
+    ++cases;
+    if (count != 2 || id != 1) {
+      ++failed_cases;
+      printf("FAIL obstacle count %zu and id %u, expected 2 and 1\n", count, (unsigned)id);
+    }
+  }
+  EXPECT_OUT_NULL(VM_ERR_UNSUPPORTED, NULL, m, vm_solve(body, scene, keys, times, 5, cfg, &m));
+  vm_scene_free(scene);
+
+  /* A progress callback that cancels: at once, and after three iterates. */
+  EXPECT(VM_OK, NULL, vm_config_set_method(cfg, VM_METHOD_VMD));
+  EXPECT(VM_OK, NULL, vm_config_set_progress(cfg, cancel_at_once, &calls));
+  EXPECT_OUT_NULL(VM_ERR_CANCELLED, NULL, m, vm_solve(body, NULL, keys, times, 5, cfg, &m));
+  ++cases;
+  if (calls != 1) {
+    ++failed_cases;
+    printf("FAIL the cancelling callback was called %d times, expected once\n", calls);
+  }
+  calls = 0;
+  EXPECT(VM_OK, NULL, vm_config_set_iterations(cfg, 200, 0.0)); /* cannot converge early */
+  EXPECT(VM_OK, NULL, vm_config_set_progress(cfg, cancel_at_third, &calls));
+  EXPECT_OUT_NULL(VM_ERR_CANCELLED, NULL, m, vm_solve(body, NULL, keys, times, 5, cfg, &m));
+  ++cases;
+  if (calls != 3) {
+    ++failed_cases;
+    printf("FAIL the callback cancelling at its third call was called %d times\n", calls);
+  }
+  EXPECT(VM_OK, NULL, vm_config_set_progress(cfg, NULL, NULL));
+  EXPECT(VM_OK, NULL, vm_config_set_iterations(cfg, 200, 1e-9));
+
+  /* A failed setter leaves the previous value: the method stays CMD. */
+  EXPECT(VM_OK, NULL, vm_config_set_method(cfg, VM_METHOD_CMD));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_method(cfg, 77));
+  EXPECT(VM_OK, NULL, vm_solve(body, NULL, keys, times, 5, cfg, &m));
+  {
+    vm_report r;
+    memset(&r, 0, sizeof r);
+    r.struct_size = sizeof r;
+    EXPECT(VM_OK, NULL, vm_motion_report(m, &r));
+    ++cases;
+    if (r.method != VM_METHOD_CMD) {
+      ++failed_cases;
+      printf("FAIL after a rejected vm_config_set_method the report says method %d\n", r.method);
+    }
+  }
+  vm_motion_free(m);
+}
+
+static void test_motion(const vm_body *body, vm_config *cfg) {
+  vm_motion *m = solve_or_null(body, cfg), *cyc = NULL;
+  size_t n = 0, i;
+  vm_pose *poses, pose;
+  double *t, t0 = 0, t1 = 0;
+  size_t kidx[VM_TEST_KEYS];
+  vm_report r;
+  const double sentinel = -12345.0;
+
+  if (m == NULL) {
+    return;
+  }
+  EXPECT(VM_ERR_NULL, "motion", vm_motion_pose_count(NULL, &n));
+  EXPECT(VM_ERR_NULL, "out_count", vm_motion_pose_count(m, NULL));
+  EXPECT(VM_OK, NULL, vm_motion_pose_count(m, &n));
+  poses = (vm_pose *)malloc(n * sizeof *poses);
+  t = (double *)malloc(n * sizeof *t);
+  if (poses == NULL || t == NULL) {
+    ++failed_cases;
+    free(poses);
+    free(t);
+    vm_motion_free(m);
+    return;
+  }
+
+  EXPECT(VM_ERR_NULL, "motion", vm_motion_poses(NULL, poses, n));
+  EXPECT(VM_ERR_NULL, "out", vm_motion_poses(m, NULL, n));
+  EXPECT(VM_ERR_NULL, "motion", vm_motion_times(NULL, t, n));
+  EXPECT(VM_ERR_NULL, "out", vm_motion_times(m, NULL, n));
+  EXPECT(VM_ERR_NULL, "motion", vm_motion_key_indices(NULL, kidx, VM_TEST_KEYS));
+  EXPECT(VM_ERR_NULL, "out", vm_motion_key_indices(m, NULL, VM_TEST_KEYS));
+  EXPECT(VM_ERR_NULL, "motion", vm_motion_time_range(NULL, &t0, &t1));
+  EXPECT(VM_ERR_NULL, "out_start", vm_motion_time_range(m, NULL, &t1));
+  EXPECT(VM_ERR_NULL, "out_end", vm_motion_time_range(m, &t0, NULL));
+  EXPECT(VM_ERR_NULL, "motion", vm_motion_sample(NULL, 1.0, &pose));
+  EXPECT(VM_ERR_NULL, "out_pose", vm_motion_sample(m, 1.0, NULL));
+  EXPECT(VM_ERR_NULL, "motion", vm_motion_report(NULL, &r));
+  EXPECT(VM_ERR_NULL, "report", vm_motion_report(m, NULL));
+  memset(&r, 0, sizeof r);
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "struct_size", vm_motion_report(m, &r));
+
+  /* Capacity too small: an error, and not one element written. */
+  for (i = 0; i < n; ++i) {
+    int j;
+    for (j = 0; j < 4; ++j) {
+      poses[i].rotation[j] = sentinel;
+    }
+    for (j = 0; j < 3; ++j) {
+      poses[i].translation[j] = sentinel;
+    }
+    t[i] = sentinel;
+  }
+  for (i = 0; i < VM_TEST_KEYS; ++i) {
+    kidx[i] = 777;
+  }
+  EXPECT(VM_ERR_BUFFER_TOO_SMALL, NULL, vm_motion_poses(m, poses, n - 1));
+  EXPECT(VM_ERR_BUFFER_TOO_SMALL, NULL, vm_motion_poses(m, poses, 0));
+  EXPECT(VM_ERR_BUFFER_TOO_SMALL, NULL, vm_motion_times(m, t, n - 1));
+  EXPECT(VM_ERR_BUFFER_TOO_SMALL, NULL, vm_motion_times(m, t, 1));
+  EXPECT(VM_ERR_BUFFER_TOO_SMALL, NULL, vm_motion_key_indices(m, kidx, VM_TEST_KEYS - 1));
+  {
+    int untouched = 1;
+    for (i = 0; i < n; ++i) {
+      int j;
+      for (j = 0; j < 4; ++j) {
+        untouched &= poses[i].rotation[j] == sentinel;
+      }
+      for (j = 0; j < 3; ++j) {
+        untouched &= poses[i].translation[j] == sentinel;
+      }
+      untouched &= t[i] == sentinel;
+    }
+    for (i = 0; i < VM_TEST_KEYS; ++i) {
+      untouched &= kidx[i] == 777;
+    }
+    ++cases;
+    failed_cases += !untouched;
+    printf("%s nothing written on VM_ERR_BUFFER_TOO_SMALL (sentinels intact)\n",
+           untouched ? "PASS" : "FAIL");
+  }
+  /* A larger capacity than needed is fine. */
+  EXPECT(VM_OK, NULL, vm_motion_key_indices(m, kidx, VM_TEST_KEYS));
+
+  /* Sampling an open motion outside its time range or at a non-finite time. */
+  EXPECT(VM_OK, NULL, vm_motion_time_range(m, &t0, &t1));
+  EXPECT(VM_OK, NULL, vm_motion_sample(m, t0, &pose));
+  EXPECT(VM_OK, NULL, vm_motion_sample(m, t1, &pose));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_motion_sample(m, t0 - 1e-6, &pose));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_motion_sample(m, t1 + 1e-6, &pose));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_motion_sample(m, t1 + 100.0, &pose));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_motion_sample(m, NAN, &pose));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_motion_sample(m, INFINITY, &pose));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_motion_sample(m, -INFINITY, &pose));
+
+  /* Cyclic motions wrap any finite t, but not NaN or infinity. */
+  EXPECT(VM_OK, NULL, vm_config_set_cyclic(cfg, 1));
+  EXPECT(VM_OK, NULL, vm_solve(body, NULL, keys, times, 5, cfg, &cyc));
+  EXPECT(VM_OK, NULL, vm_config_set_cyclic(cfg, 0));
+  EXPECT(VM_OK, NULL, vm_motion_sample(cyc, t1 + 100.0, &pose));
+  EXPECT(VM_OK, NULL, vm_motion_sample(cyc, -1e3, &pose));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_motion_sample(cyc, NAN, &pose));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_motion_sample(cyc, INFINITY, &pose));
+
+  vm_motion_free(cyc);
+  vm_motion_free(m);
+  free(poses);
+  free(t);
+}
+
+int main(void) {
+  vm_body *body = NULL;
+  vm_config *cfg = NULL;
+  const double c0[3] = {0.0, 0.0, 0.0};
+
+  /* Before any call the message exists and is empty. */
+  ++cases;
+  if (vm_last_error_message() == NULL || vm_last_error_message()[0] != '\0') {
+    ++failed_cases;
+    printf("FAIL vm_last_error_message() before any call is not \"\"\n");
+  }
+  vm_test_box(0.5, 1.0, 1.5, c0, box_v, box_t);
+  vm_test_keys(keys);
+
+  test_status_names();
+  test_free_null();
+  test_body_from_mesh();
+  test_body_from_points();
+
+  if (vm_body_from_mesh(box_v, VM_BOX_VERTICES, box_t, VM_BOX_TRIANGLES, &body) != VM_OK ||
+      vm_config_new(&cfg) != VM_OK) {
+    fprintf(stderr, "setup failed: %s\n", vm_last_error_message());
+    vm_body_free(body);
+    return 1;
+  }
+  test_mass_properties(body);
+  test_config(cfg);
+  /* Small motions keep the test fast, also under valgrind. */
+  vm_config_set_sample_count(cfg, 21);
+  vm_config_set_method(cfg, VM_METHOD_CMD);
+  test_solve(body, cfg);
+  test_motion(body, cfg);
+
+  vm_config_free(cfg);
+  vm_body_free(body);
+  printf("errors: %d cases, %d failed\n", cases, failed_cases);
+  return failed_cases == 0 ? 0 : 1;
+}
