@@ -1,0 +1,113 @@
+"""varmotion: variational motion design of rigid bodies (M. Hofer, 2004).
+
+A ctypes binding of the ``libvarmotion`` C library. It designs smooth, energy-minimising
+motions of a rigid body through given key poses::
+
+    import numpy as np
+    import varmotion as vm
+
+    body = vm.Body.from_mesh(vertices, triangles)      # or vm.Body.from_points(points)
+    motion = vm.solve(body, quaternions, translations, method="vmd")
+    motion.quaternions, motion.translations, motion.times   # the output poses
+    q, t = motion.sample(0.5)                               # the C² interpolant
+    print(motion.report.summary())
+
+Poses map body coordinates to world coordinates, ``x_world = R(q) x_body + t``; quaternions
+are unit and w-first (w, x, y, z). Energies are per unit mass. Failures raise
+:class:`VarmotionError` subclasses carrying the library's status and message.
+
+The shared library is found through ``VARMOTION_LIBRARY`` (a path), then the Cargo build
+tree above this package (``target/release``, ``target/debug``), then the system loader; see
+:func:`library_path`.
+"""
+
+from __future__ import annotations
+
+from . import _lib
+from ._body import Body, MassProperties
+from ._errors import (
+    BufferTooSmallError,
+    CancelledError,
+    InfeasibleError,
+    InternalError,
+    InvalidArgumentError,
+    InvalidMeshError,
+    KeyCollisionError,
+    LimitError,
+    NullPointerError,
+    UnsupportedError,
+    VarmotionError,
+)
+from ._geometry import quaternion_to_matrix, transform_points
+from ._motion import Motion, Report
+from ._scene import Scene
+from ._solve import (
+    CURVE_SCHEMES,
+    DEFAULT_MAX_ITERATIONS,
+    DEFAULT_TOLERANCE,
+    ENERGIES,
+    METHODS,
+    STEP_RULES,
+    Progress,
+    ProgressCallback,
+    solve,
+)
+
+#: The ABI version (``VM_ABI_VERSION``) this binding was written for; the import fails when
+#: the loaded library implements another one.
+ABI_VERSION: int = _lib.ABI_VERSION
+
+#: The loaded library's version string (``vm_version()``), e.g. ``"0.1.0"``.
+__version__: str = _lib.LIB.vm_version().decode("ascii")
+
+
+def abi_version() -> int:
+    """The C ABI version the loaded library implements (``vm_abi_version()``)."""
+    return int(_lib.LIB.vm_abi_version())
+
+
+def library_path() -> str:
+    """The path (or, when found by the system loader, the name) the library was loaded from."""
+    return _lib.LIBRARY_PATH
+
+
+def status_name(status: int) -> str:
+    """The library's name of a status value, e.g. ``status_name(2) == "VM_ERR_INVALID_ARGUMENT"``
+    (``"VM_ERR_UNKNOWN"`` for values it does not define)."""
+    return _lib.status_name(status)
+
+
+__all__ = [
+    "ABI_VERSION",
+    "Body",
+    "BufferTooSmallError",
+    "CURVE_SCHEMES",
+    "CancelledError",
+    "DEFAULT_MAX_ITERATIONS",
+    "DEFAULT_TOLERANCE",
+    "ENERGIES",
+    "InfeasibleError",
+    "InternalError",
+    "InvalidArgumentError",
+    "InvalidMeshError",
+    "KeyCollisionError",
+    "LimitError",
+    "METHODS",
+    "MassProperties",
+    "Motion",
+    "NullPointerError",
+    "Progress",
+    "ProgressCallback",
+    "Report",
+    "STEP_RULES",
+    "Scene",
+    "UnsupportedError",
+    "VarmotionError",
+    "__version__",
+    "abi_version",
+    "library_path",
+    "quaternion_to_matrix",
+    "solve",
+    "status_name",
+    "transform_points",
+]

@@ -1,0 +1,268 @@
+"""Computed motions: :class:`Motion` and its solve :class:`Report`."""
+
+from __future__ import annotations
+
+import ctypes
+from dataclasses import dataclass
+from typing import Any, Dict, Optional, Tuple
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _lib
+from ._arrays import readonly
+from ._handle import OwnedHandle
+
+__all__ = ["Motion", "Report"]
+
+METHOD_NAMES: Dict[int, str] = {
+    _lib.VM_METHOD_AUTO: "auto",
+    _lib.VM_METHOD_CMD: "cmd",
+    _lib.VM_METHOD_VMD: "vmd",
+    _lib.VM_METHOD_ENCLOSING_BALL: "enclosing_ball",
+    _lib.VM_METHOD_FULL_SHAPE: "full_shape",
+}
+ENERGY_NAMES: Dict[int, str] = {
+    _lib.VM_ENERGY_E1: "e1",
+    _lib.VM_ENERGY_E2: "e2",
+    _lib.VM_ENERGY_TENSION: "tension",
+    _lib.VM_ENERGY_E3: "e3",
+    _lib.VM_ENERGY_SMOOTHING: "smoothing",
+}
+SCHEME_NAMES: Dict[int, str] = {_lib.VM_SCHEME_CUBIC: "cubic"}
+
+
+def _name(table: Dict[int, str], value: int) -> str:
+    return table.get(value, f"unknown({value})")
+
+
+@dataclass(frozen=True)
+class Report:
+    """What a solve did (``vm_report``). Energies are discrete and per unit mass.
+
+    Attributes:
+        method: the method that ran, ``"cmd"`` or ``"vmd"`` (never ``"auto"``).
+        energy: the energy minimised and measured: ``"e1"``, ``"e2"`` or ``"tension"``.
+        curve_scheme: the CMD curve scheme of the start, ``"cubic"``.
+        iterations: optimiser iterations performed (0 for CMD).
+        converged: whether the optimiser met its tolerance (always ``True`` for CMD).
+        energy_initial: energy of the CMD start.
+        energy_final: energy of the returned motion.
+        energy_affine: energy of the unconstrained affine minimiser through the keys, a lower
+            bound for every rigid motion with the same discretisation.
+        residual: final relative tangential residual ``‖T v‖_Q / ‖X‖_Q`` (0 for CMD).
+        min_clearance: smallest distance to the obstacles over the motion (``inf`` without).
+        certified: whether the motion is certified collision-free between all output poses
+            (vacuously ``True`` without obstacles).
+        medial_axis_fallbacks: key intervals whose CMD start was replaced by the geodesic of
+            the principal-frame rotations (near-ambiguous closest rotations).
+        seconds: wall-clock seconds spent in the solve.
+        backtracks: step halvings done by the Armijo guard.
+        keys_interpolated: whether every key pose is interpolated exactly.
+        residual_floor: estimated rounding floor of the relative residual (0 when not
+            estimated); the optimiser also reports convergence when the residual reaches it.
+            ``None`` with a library too old to report it.
+    """
+
+    method: str
+    energy: str
+    curve_scheme: str
+    iterations: int
+    converged: bool
+    energy_initial: float
+    energy_final: float
+    energy_affine: float
+    residual: float
+    min_clearance: float
+    certified: bool
+    medial_axis_fallbacks: int
+    seconds: float
+    backtracks: int
+    keys_interpolated: bool
+    residual_floor: Optional[float] = None
+
+    @classmethod
+    def _from_c(cls, r: _lib.vm_report) -> "Report":
+        return cls(
+            method=_name(METHOD_NAMES, int(r.method)),
+            energy=_name(ENERGY_NAMES, int(r.energy)),
+            curve_scheme=_name(SCHEME_NAMES, int(r.curve_scheme)),
+            iterations=int(r.iterations),
+            converged=bool(r.converged),
+            energy_initial=float(r.energy_initial),
+            energy_final=float(r.energy_final),
+            energy_affine=float(r.energy_affine),
+            residual=float(r.residual),
+            min_clearance=float(r.min_clearance),
+            certified=bool(r.certified),
+            medial_axis_fallbacks=int(r.medial_axis_fallbacks),
+            seconds=float(r.seconds),
+            backtracks=int(r.backtracks),
+            keys_interpolated=bool(r.keys_interpolated),
+            residual_floor=(
+                float(r.residual_floor) if _lib.field_written(r, "residual_floor") else None
+            ),
+        )
+
+    def summary(self) -> str:
+        """A one-line human-readable summary."""
+        state = "converged" if self.converged else "not converged"
+        return (
+            f"{self.method.upper()} ({self.energy}): energy {self.energy_initial:.6g} -> "
+            f"{self.energy_final:.6g} (affine bound {self.energy_affine:.6g}), "
+            f"{self.iterations} iterations, {state}, residual {self.residual:.3g}, "
+            f"{self.seconds * 1e3:.2f} ms"
+        )
+
+
+class Motion(OwnedHandle):
+    """A computed motion (``vm_motion``), returned by :func:`varmotion.solve`.
+
+    The output poses, their times, the key indices, the time range and the report are copied
+    out once at construction into read-only numpy arrays; they stay available after
+    :meth:`close`. Only :meth:`sample` needs the C object, which is released by :meth:`close`,
+    at the end of a ``with`` block, or when the motion is garbage-collected.
+
+    ``len(motion)`` is the number of output poses.
+    """
+
+    _kind = "Motion"
+    _quaternions: np.ndarray
+    _translations: np.ndarray
+    _times: np.ndarray
+    _key_indices: np.ndarray
+    _time_range: Tuple[float, float]
+    _report: Report
+    _cyclic: bool
+
+    def __init__(self) -> None:
+        raise TypeError("motions are created by varmotion.solve(...)")
+
+    @classmethod
+    def _wrap(cls, handle: Any, cyclic: bool) -> "Motion":
+        self = cls.__new__(cls)
+        self._adopt(handle, _lib.LIB.vm_motion_free)
+        lib = _lib.LIB
+
+        count = ctypes.c_size_t()
+        lib.vm_motion_pose_count(handle, ctypes.byref(count))
+        n = int(count.value)
+
+        poses = np.zeros((n, 7), dtype=np.float64)  # n vm_pose structs, back to back
+        lib.vm_motion_poses(handle, _lib.as_pose_p(poses), n)
+        times = np.zeros(n, dtype=np.float64)
+        lib.vm_motion_times(handle, _lib.as_double_p(times), n)
+        lib.vm_motion_key_count(handle, ctypes.byref(count))
+        key_count = int(count.value)
+        keys = np.zeros(key_count, dtype=np.uintp)
+        lib.vm_motion_key_indices(
+            handle, keys.ctypes.data_as(ctypes.POINTER(ctypes.c_size_t)), key_count
+        )
+        start, end = ctypes.c_double(), ctypes.c_double()
+        lib.vm_motion_time_range(handle, ctypes.byref(start), ctypes.byref(end))
+        report = _lib.vm_report()
+        report.struct_size = ctypes.sizeof(report)
+        lib.vm_motion_report(handle, ctypes.byref(report))
+        _lib.check_written(report, "vm_report")
+
+        self._quaternions = readonly(np.ascontiguousarray(poses[:, :4]))
+        self._translations = readonly(np.ascontiguousarray(poses[:, 4:]))
+        self._times = readonly(times)
+        self._key_indices = readonly(keys.astype(np.intp))
+        self._time_range = (float(start.value), float(end.value))
+        self._report = Report._from_c(report)
+        self._cyclic = bool(cyclic)
+        return self
+
+    @property
+    def times(self) -> np.ndarray:
+        """``(n,)`` times of the output poses, increasing. A cyclic motion excludes the
+        closing time (the end of :attr:`time_range`)."""
+        return self._times
+
+    @property
+    def quaternions(self) -> np.ndarray:
+        """``(n, 4)`` unit quaternions (w, x, y, z) of the output poses, sign-continuous
+        (consecutive dot products ≥ 0)."""
+        return self._quaternions
+
+    @property
+    def translations(self) -> np.ndarray:
+        """``(n, 3)`` translations of the output poses."""
+        return self._translations
+
+    @property
+    def key_indices(self) -> np.ndarray:
+        """``(k,)`` index of every key pose among the output poses, in key order."""
+        return self._key_indices
+
+    @property
+    def key_times(self) -> np.ndarray:
+        """``(k,)`` times at which the motion passes through the keys."""
+        return readonly(self._times[self._key_indices])
+
+    @property
+    def time_range(self) -> Tuple[float, float]:
+        """``(start, end)``: the first output time and, for open motions, the last one; for
+        cyclic motions the time at which the motion is back at its first pose."""
+        return self._time_range
+
+    @property
+    def cyclic(self) -> bool:
+        """Whether the motion is closed (periodic)."""
+        return self._cyclic
+
+    @property
+    def report(self) -> Report:
+        """The solve's :class:`Report`."""
+        return self._report
+
+    def sample(self, t: float) -> Tuple[np.ndarray, np.ndarray]:
+        """The pose at time ``t`` on the C² interpolant through the output poses.
+
+        The interpolant hits every output pose exactly. For open motions ``t`` must lie in
+        :attr:`time_range`; cyclic motions wrap ``t`` modulo the period. The quaternion's sign
+        follows the output pose at the start of the interval containing ``t``.
+
+        Returns:
+            ``(quaternion, translation)``: arrays of shape ``(4,)`` (w, x, y, z) and ``(3,)``.
+
+        Raises:
+            InvalidArgumentError: ``t`` not finite, or out of range for an open motion.
+            ValueError: the motion is closed.
+        """
+        pose = _lib.vm_pose()
+        _lib.LIB.vm_motion_sample(self._live(), float(t), ctypes.byref(pose))
+        return (
+            np.array(pose.rotation[:], dtype=np.float64),
+            np.array(pose.translation[:], dtype=np.float64),
+        )
+
+    def sample_many(self, times: npt.ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
+        """:meth:`sample` at every entry of ``times``.
+
+        Returns:
+            ``(quaternions, translations)`` of shapes ``(m, 4)`` and ``(m, 3)``.
+        """
+        ts = np.asarray(times, dtype=np.float64).reshape(-1)
+        handle = self._live()
+        out = np.zeros((ts.shape[0], 7), dtype=np.float64)
+        pose = _lib.vm_pose()
+        sample = _lib.LIB.vm_motion_sample
+        for i, t in enumerate(ts):
+            sample(handle, float(t), ctypes.byref(pose))
+            out[i, :4] = pose.rotation[:]
+            out[i, 4:] = pose.translation[:]
+        return np.ascontiguousarray(out[:, :4]), np.ascontiguousarray(out[:, 4:])
+
+    def __len__(self) -> int:
+        return int(self._times.shape[0])
+
+    def __repr__(self) -> str:
+        kind = "cyclic" if self._cyclic else "open"
+        start, end = self._time_range
+        state = ", closed" if self.closed else ""
+        return (
+            f"<varmotion.Motion {kind}, {len(self)} poses, {len(self._key_indices)} keys, "
+            f"t in [{start:.6g}, {end:.6g}], {self._report.method}{state}>"
+        )

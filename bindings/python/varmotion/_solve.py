@@ -1,0 +1,298 @@
+"""Motion design: :func:`solve` and the :class:`Progress` passed to its callback."""
+
+from __future__ import annotations
+
+import ctypes
+import operator
+from dataclasses import dataclass
+from typing import Any, Callable, Dict, Optional
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _lib
+from ._arrays import float_array
+from ._body import Body
+from ._errors import VM_ERR_INVALID_ARGUMENT, VarmotionError
+from ._motion import Motion
+from ._scene import Scene
+
+__all__ = [
+    "solve",
+    "Progress",
+    "ProgressCallback",
+    "ENERGIES",
+    "METHODS",
+    "STEP_RULES",
+    "CURVE_SCHEMES",
+    "DEFAULT_MAX_ITERATIONS",
+    "DEFAULT_TOLERANCE",
+]
+
+#: Energy names accepted by :func:`solve` and their ``VM_ENERGY_*`` values.
+ENERGIES: Dict[str, int] = {
+    "e1": _lib.VM_ENERGY_E1,
+    "e2": _lib.VM_ENERGY_E2,
+    "tension": _lib.VM_ENERGY_TENSION,
+    "e3": _lib.VM_ENERGY_E3,
+    "smoothing": _lib.VM_ENERGY_SMOOTHING,
+}
+#: Method names accepted by :func:`solve` and their ``VM_METHOD_*`` values.
+METHODS: Dict[str, int] = {
+    "auto": _lib.VM_METHOD_AUTO,
+    "cmd": _lib.VM_METHOD_CMD,
+    "vmd": _lib.VM_METHOD_VMD,
+    "enclosing_ball": _lib.VM_METHOD_ENCLOSING_BALL,
+    "full_shape": _lib.VM_METHOD_FULL_SHAPE,
+}
+#: Optimiser step-size rules accepted by :func:`solve` and their ``VM_STEP_*`` values.
+STEP_RULES: Dict[str, int] = {
+    "footpoint_cone": _lib.VM_STEP_FOOTPOINT_CONE,
+    "armijo": _lib.VM_STEP_ARMIJO,
+}
+#: CMD curve schemes accepted by :func:`solve` and their ``VM_SCHEME_*`` values.
+CURVE_SCHEMES: Dict[str, int] = {"cubic": _lib.VM_SCHEME_CUBIC}
+
+#: The library's default iteration limit (``vm_config_new``).
+DEFAULT_MAX_ITERATIONS = 200
+#: The library's default relative residual tolerance (``vm_config_new``).
+DEFAULT_TOLERANCE = 1e-9
+
+_UINT32_MAX = 0xFFFFFFFF
+_SIZE_MAX = 2 ** (8 * ctypes.sizeof(ctypes.c_size_t)) - 1
+
+
+@dataclass(frozen=True)
+class Progress:
+    """One optimiser iterate, as passed to the ``progress`` callback of :func:`solve`.
+
+    Attributes:
+        iteration: iterations completed so far.
+        max_iterations: the iteration limit.
+        energy: energy of the current motion (per unit mass).
+        residual: relative tangential residual of the current motion.
+    """
+
+    iteration: int
+    max_iterations: int
+    energy: float
+    residual: float
+
+
+#: ``progress(p)`` is called once per optimiser iterate; a truthy result cancels the solve.
+ProgressCallback = Callable[[Progress], Any]
+
+
+def _choice(table: Dict[str, int], value: str, name: str) -> int:
+    if not isinstance(value, str):
+        raise TypeError(f"{name} must be a string, one of {', '.join(map(repr, table))}")
+    try:
+        return table[value]
+    except KeyError:
+        raise _lib.make_error(
+            VM_ERR_INVALID_ARGUMENT,
+            f"unknown {name} {value!r}; valid choices: {', '.join(map(repr, table))}",
+        ) from None
+
+
+def _count(value: Any, name: str, maximum: int) -> int:
+    try:
+        n = operator.index(value)
+    except TypeError:
+        raise TypeError(f"{name} must be an integer, got {type(value).__name__}") from None
+    if n < 0 or n > maximum:
+        raise _lib.make_error(
+            VM_ERR_INVALID_ARGUMENT, f"{name} = {n} is out of range [0, {maximum}]"
+        )
+    return n
+
+
+class _Trampoline:
+    """Adapts a Python progress callable to ``vm_progress_fn``.
+
+    No Python exception may unwind into the library: an exception raised by the callable (or
+    while building its argument, or converting its result to ``bool``) is stored, the solve
+    is cancelled, and :func:`solve` re-raises the stored exception once ``vm_solve`` returns.
+    """
+
+    def __init__(self, callback: ProgressCallback) -> None:
+        self.callback = callback
+        self.error: Optional[BaseException] = None
+        # Must stay alive for the whole vm_solve call: the config holds only its address.
+        self.c_function = _lib.vm_progress_fn(self._call)
+
+    def _call(self, user_data: Any, progress: Any) -> int:
+        try:
+            if self.error is not None:
+                return 1
+            p = progress.contents
+            _lib.check_written(p, "vm_progress")
+            info = Progress(
+                iteration=int(p.iteration),
+                max_iterations=int(p.max_iterations),
+                energy=float(p.energy),
+                residual=float(p.residual),
+            )
+            return 1 if self.callback(info) else 0
+        except BaseException as exc:  # noqa: B036 - must not cross into C, re-raised later
+            self.error = exc
+            return 1
+
+
+def solve(
+    body: Body,
+    quaternions: npt.ArrayLike,
+    translations: npt.ArrayLike,
+    times: Optional[npt.ArrayLike] = None,
+    scene: Optional[Scene] = None,
+    energy: str = "e2",
+    tension_weight: float = 0.0,
+    method: str = "auto",
+    cyclic: bool = False,
+    samples: Optional[int] = None,
+    clearance: float = 0.0,
+    max_iterations: Optional[int] = None,
+    tolerance: Optional[float] = None,
+    step_rule: str = "footpoint_cone",
+    progress: Optional[ProgressCallback] = None,
+    curve_scheme: str = "cubic",
+) -> Motion:
+    """Designs a motion of ``body`` through key poses (``vm_solve``).
+
+    Args:
+        body: the moving :class:`Body`.
+        quaternions: ``(k, 4)`` key rotations as unit quaternions (w, x, y, z), ``k ≥ 2``;
+            each must have norm 1 within 1e-6 (they are normalised); q and −q are the same.
+        translations: ``(k, 3)`` key translations. Key ``i`` maps body to world coordinates:
+            ``x_world = R(quaternions[i]) @ x_body + translations[i]``.
+        times: ``None`` for chord-length times in the body metric starting at 0 (consecutive
+            keys must then differ), or strictly increasing key times: ``k`` of them for open
+            motions, ``k + 1`` for cyclic ones (the last is when the motion is back at key 0).
+        scene: obstacles, or ``None``. Obstacle avoidance is not built yet: a scene with
+            obstacles raises :class:`UnsupportedError`; an empty scene equals ``None``.
+        energy: ``"e1"`` (∫‖ẋ‖², geodesics between keys), ``"e2"`` (∫‖ẍ‖², default),
+            ``"tension"`` (E2 + w·E1), ``"e3"`` or ``"smoothing"`` (not built yet:
+            :class:`UnsupportedError`).
+        tension_weight: w ≥ 0 (1/time²) for ``energy="tension"``; ignored otherwise.
+        method: ``"auto"`` (VMD without obstacles), ``"cmd"`` (projected cubic spline of the
+            keys' affine maps), ``"vmd"`` (CMD, then energy minimisation on rigid poses),
+            ``"enclosing_ball"`` or ``"full_shape"`` (obstacle methods, not built yet).
+        cyclic: design a closed (periodic) motion.
+        samples: total number of output poses (keys included; cyclic: without the closing
+            pose). ``None`` (or 0) is the library default, 50 per key interval (+1 for open
+            motions). Every key interval needs at least one interior pose.
+        clearance: margin δ ≥ 0 kept from obstacles (world units).
+        max_iterations: optimiser iteration limit, ``None`` for the default
+            (:data:`DEFAULT_MAX_ITERATIONS`). 0 returns the CMD start unoptimised.
+        tolerance: stop when the relative tangential residual is at most this; ``None`` for
+            the default (:data:`DEFAULT_TOLERANCE`).
+        step_rule: ``"footpoint_cone"`` (footpoint-cone development with Armijo guard,
+            default) or ``"armijo"`` (plain Armijo backtracking).
+        progress: optional callable, called on this thread once per optimiser iterate with a
+            :class:`Progress`. Return a truthy value to cancel the solve (which then raises
+            :class:`CancelledError`); ``None``/``False`` continues. An exception raised by the
+            callback cancels the solve and is re-raised unchanged by :func:`solve`. The
+            callback must not start another solve with ``progress`` from inside itself on the
+            same call (it may do anything else).
+        curve_scheme: the CMD curve scheme, ``"cubic"`` (the only one so far).
+
+    Returns:
+        The :class:`Motion`. Not converging within the iteration limit is not an error: see
+        ``motion.report.converged``.
+
+    Raises:
+        ValueError: unknown ``energy``, ``method``, ``step_rule`` or ``curve_scheme`` (as an
+            :class:`InvalidArgumentError`, which is a :class:`ValueError`).
+        InvalidArgumentError: fewer than 2 keys, shapes that do not match, wrong number of
+            times, non-finite values, quaternion norm off, times not increasing, equal
+            consecutive keys with ``times=None``, too few samples, negative weights.
+        UnsupportedError: obstacles, E3, smoothing, obstacle methods.
+        CancelledError: the progress callback asked to cancel.
+        LimitError: too many samples.
+    """
+    if not isinstance(body, Body):
+        raise TypeError(f"body must be a varmotion.Body, got {type(body).__name__}")
+    if scene is not None and not isinstance(scene, Scene):
+        raise TypeError(f"scene must be a varmotion.Scene or None, got {type(scene).__name__}")
+    if progress is not None and not callable(progress):
+        raise TypeError("progress must be callable or None")
+    energy_id = _choice(ENERGIES, energy, "energy")
+    method_id = _choice(METHODS, method, "method")
+    step_id = _choice(STEP_RULES, step_rule, "step_rule")
+    scheme_id = _choice(CURVE_SCHEMES, curve_scheme, "curve_scheme")
+    sample_count = 0 if samples is None else _count(samples, "samples", _SIZE_MAX)
+    iterations = (
+        DEFAULT_MAX_ITERATIONS
+        if max_iterations is None
+        else _count(max_iterations, "max_iterations", _UINT32_MAX)
+    )
+    tol = DEFAULT_TOLERANCE if tolerance is None else float(tolerance)
+
+    q = float_array(quaternions, (4,), "quaternions")
+    t = float_array(translations, (3,), "translations")
+    key_count = q.shape[0]
+    if t.shape[0] != key_count:
+        raise _lib.make_error(
+            VM_ERR_INVALID_ARGUMENT,
+            f"quaternions has {key_count} keys but translations has {t.shape[0]}",
+        )
+    keys = np.ascontiguousarray(np.concatenate([q, t], axis=1))  # k vm_pose structs
+    key_times = None
+    if times is not None:
+        key_times = float_array(times, (), "times")
+        expected = key_count + 1 if cyclic else key_count
+        if key_times.shape[0] != expected:
+            kind = "a cyclic motion needs one more time than keys" if cyclic else (
+                "an open motion needs one time per key"
+            )
+            raise _lib.make_error(
+                VM_ERR_INVALID_ARGUMENT,
+                f"times has {key_times.shape[0]} entries but {key_count} keys were given "
+                f"({kind}: expected {expected})",
+            )
+
+    lib = _lib.LIB
+    body_handle = body._live()
+    scene_handle = None if scene is None else scene._live()
+    trampoline = _Trampoline(progress) if progress is not None else None
+
+    config = ctypes.POINTER(_lib.vm_config)()
+    lib.vm_config_new(ctypes.byref(config))
+    out = ctypes.POINTER(_lib.vm_motion)()
+    failure: Optional[VarmotionError] = None
+    try:
+        lib.vm_config_set_energy(config, energy_id, float(tension_weight))
+        lib.vm_config_set_method(config, method_id)
+        lib.vm_config_set_cyclic(config, 1 if cyclic else 0)
+        lib.vm_config_set_curve_scheme(config, scheme_id)
+        lib.vm_config_set_sample_count(config, sample_count)
+        lib.vm_config_set_clearance(config, float(clearance))
+        lib.vm_config_set_iterations(config, iterations, tol)
+        lib.vm_config_set_step_rule(config, step_id)
+        if trampoline is not None:
+            # `trampoline` (and with it the C function pointer) lives until this function
+            # returns, i.e. beyond vm_solve and vm_config_free.
+            lib.vm_config_set_progress(config, trampoline.c_function, None)
+        try:
+            lib.vm_solve(
+                body_handle,
+                scene_handle,
+                _lib.as_pose_p(keys),
+                _lib.optional_double_p(key_times),
+                key_count,
+                config,
+                ctypes.byref(out),
+            )
+        except VarmotionError as exc:
+            failure = exc
+    finally:
+        lib.vm_config_free(config)
+
+    if trampoline is not None and trampoline.error is not None:
+        # The callback raised: report its exception, not the cancellation it caused. Should
+        # the library have finished all the same, the motion is dropped.
+        lib.vm_motion_free(out)
+        raise trampoline.error
+    if failure is not None:
+        raise failure
+    return Motion._wrap(out, bool(cyclic))
