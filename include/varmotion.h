@@ -163,7 +163,8 @@ typedef struct vm_body vm_body;
 
 /**
  * Solver configuration. Setters need exclusive access; a `const vm_config *` may be shared by
- * concurrent solves (the progress callback is then called from each solving thread).
+ * concurrent solves. The progress callback is then called from each solving thread with the
+ * same `user_data`, so the caller must make both safe to use from those threads.
  */
 typedef struct vm_config vm_config;
 

@@ -64,7 +64,8 @@ pub type vm_progress_fn =
     Option<unsafe extern "C" fn(user_data: *mut c_void, progress: *const vm_progress) -> i32>;
 
 /// Solver configuration. Setters need exclusive access; a `const vm_config *` may be shared by
-/// concurrent solves (the progress callback is then called from each solving thread).
+/// concurrent solves. The progress callback is then called from each solving thread with the
+/// same `user_data`, so the caller must make both safe to use from those threads.
 pub struct vm_config {
     pub(crate) options: SolveOptions,
     pub(crate) method: i32,

@@ -275,9 +275,9 @@ pub unsafe extern "C" fn vm_motion_poses(
         // SAFETY: live handle or NULL.
         let m = unsafe { handle(motion, "motion")? };
         let n = m.inner.pose_count();
-        check_capacity(capacity, n, "poses")?;
         // SAFETY: the caller guarantees `capacity` writable poses.
         let o = unsafe { slice_out(out, capacity, "out")? };
+        check_capacity(capacity, n, "poses")?;
         for (i, slot) in o.iter_mut().take(n).enumerate() {
             *slot = vm_pose {
                 rotation: m.inner.quaternions()[i],
@@ -302,9 +302,9 @@ pub unsafe extern "C" fn vm_motion_times(
         // SAFETY: live handle or NULL.
         let m = unsafe { handle(motion, "motion")? };
         let t = m.inner.times();
-        check_capacity(capacity, t.len(), "times")?;
         // SAFETY: the caller guarantees `capacity` writable doubles.
         let o = unsafe { slice_out(out, capacity, "out")? };
+        check_capacity(capacity, t.len(), "times")?;
         o[..t.len()].copy_from_slice(t);
         Ok(())
     })
@@ -344,9 +344,9 @@ pub unsafe extern "C" fn vm_motion_key_indices(
         // SAFETY: live handle or NULL.
         let m = unsafe { handle(motion, "motion")? };
         let k = m.inner.key_indices();
-        check_capacity(capacity, k.len(), "key indices")?;
         // SAFETY: the caller guarantees `capacity` writable entries.
         let o = unsafe { slice_out(out, capacity, "out")? };
+        check_capacity(capacity, k.len(), "key indices")?;
         o[..k.len()].copy_from_slice(k);
         Ok(())
     })

@@ -56,9 +56,10 @@ pub unsafe extern "C" fn vm_scene_add_obstacle(
     guard(|| {
         // SAFETY: live handle or NULL; exclusive access by contract.
         let s = unsafe { handle_mut(scene, "scene")? };
-        // SAFETY: pointer validity for the counts is the caller's contract.
-        let (v, t) = unsafe { mesh_args(vertices, vertex_count, triangles, triangle_count)? };
         let id = s.obstacles.len();
+        // SAFETY: pointer validity for the counts is the caller's contract.
+        let (v, t) = unsafe { mesh_args(vertices, vertex_count, triangles, triangle_count) }
+            .map_err(|e| Error::new(e.kind, format!("obstacle {id}: {}", e.message)))?;
         if id >= u32::MAX as usize {
             return Err(Error::new(crate::ErrorKind::Limit, "too many obstacles"));
         }

@@ -39,15 +39,9 @@ target_link_libraries(raii_cxx17 PRIVATE varmotion::varmotion Threads::Threads)
 varmotion_strict_target(raii_cxx17)
 varmotion_add_test(raii_cxx17 raii_cxx17)
 
-# Known library issue, kept as a reproducer: CMD jumps across the medial axis between two
-# output nodes without a fallback (see the file's comment). DISABLED keeps it out of the
-# pass/fail count (ctest lists it as "Not Run (Disabled)"); enable it once the library
-# detects the jump.
+# Regression test: CMD near the medial axis (adjacent keys nearly half a turn apart) falls
+# back to the geodesic instead of jumping between two output poses.
 add_executable(cmd_medial_axis cmd_medial_axis.c)
 target_link_libraries(cmd_medial_axis PRIVATE varmotion::varmotion)
 varmotion_strict_target(cmd_medial_axis)
 varmotion_add_test(cmd_medial_axis cmd_medial_axis)
-set_tests_properties(cmd_medial_axis PROPERTIES DISABLED TRUE)
-if(TEST memcheck_cmd_medial_axis)
-  set_tests_properties(memcheck_cmd_medial_axis PROPERTIES DISABLED TRUE)
-endif()

@@ -1,12 +1,12 @@
 /*
- * Known issue (registered DISABLED in CMakeLists.txt until the library handles it): CMD
- * through neighbouring keys about 170 degrees apart. Key 1 is 120 degrees about x, key 2 is
- * 200 degrees about (0, 1, 1): 170 degrees apart. The projection of the affine spline onto the
- * rigid poses switches branch between two output nodes (a jump of about 130 degrees between
- * consecutive poses near t = 1.70), yet the report says medial_axis_fallbacks = 0 and the
- * jump stays in the output. The contract (vm_report.medial_axis_fallbacks) says such
- * intervals fall back to the geodesic; this test checks that no consecutive CMD poses are
- * more than 30 degrees apart with 50 poses per key interval.
+ * Regression test: CMD through neighbouring keys nearly half a turn apart. Key 1 is 120
+ * degrees about x and key 2 is 200 degrees about (0, 1, 1), 170 degrees apart (keys 3 and 4
+ * are 175 degrees apart). The projection of the affine spline onto the rigid poses used to
+ * switch branch between two output nodes: a jump of about 130 degrees between consecutive
+ * poses near t = 1.70, energy 64185 against an affine bound of 81.5, and
+ * medial_axis_fallbacks = 0. Such intervals must fall back to the geodesic and be counted:
+ * no consecutive CMD poses more than 30 degrees apart with 50 poses per key interval, and at
+ * least one fallback reported.
  */
 #include <math.h>
 #include <stdio.h>
@@ -60,6 +60,7 @@ int main(void) {
            worst, at - 1, at, out_t[at - 1], out_t[at], r.energy_final, r.energy_affine,
            r.medial_axis_fallbacks);
     CHECK(worst <= 30.0);
+    CHECK(r.medial_axis_fallbacks >= 1);
   }
   vm_motion_free(m);
   vm_config_free(cfg);

@@ -292,9 +292,9 @@ static void test_config(vm_config *cfg) {
   EXPECT(VM_ERR_INVALID_ARGUMENT, "tolerance", vm_config_set_iterations(cfg, 10, -1e-9));
   EXPECT(VM_ERR_INVALID_ARGUMENT, "tolerance", vm_config_set_iterations(cfg, 10, NAN));
   EXPECT(VM_ERR_INVALID_ARGUMENT, "tolerance", vm_config_set_iterations(cfg, 10, INFINITY));
-  EXPECT(VM_ERR_LIMIT, NULL, vm_config_set_sample_count(cfg, 4000001));
+  EXPECT(VM_ERR_LIMIT, NULL, vm_config_set_sample_count(cfg, VM_MAX_SAMPLE_COUNT + 1));
   EXPECT(VM_ERR_LIMIT, NULL, vm_config_set_sample_count(cfg, SIZE_MAX));
-  EXPECT(VM_OK, NULL, vm_config_set_sample_count(cfg, 4000000));
+  EXPECT(VM_OK, NULL, vm_config_set_sample_count(cfg, VM_MAX_SAMPLE_COUNT));
   EXPECT(VM_OK, NULL, vm_config_set_sample_count(cfg, 0));
 
   out = DUMMY;
@@ -318,8 +318,11 @@ static vm_motion *solve_or_null(const vm_body *body, const vm_config *cfg) {
   return m;
 }
 
+/* Last max_iterations a callback saw (the config's limit, passed to every iterate). */
+static uint32_t seen_max_iterations = 0;
+
 static int32_t cancel_at_once(void *user_data, const vm_progress *p) {
-  (void)p;
+  seen_max_iterations = p->max_iterations;
   ++*(int *)user_data;
   return 1;
 }
@@ -371,13 +374,18 @@ static void test_solve(const vm_body *body, vm_config *cfg) {
   }
   EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "key 2", m, vm_solve(body, NULL, k, times, 5, cfg, &m));
   memcpy(k, keys, sizeof k);
+  for (i = 0; i < 4; ++i) {
+    k[3].rotation[i] *= 1.0 - 10.0 * VM_QUATERNION_NORM_TOLERANCE;
+  }
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "key 3", m, vm_solve(body, NULL, k, times, 5, cfg, &m));
+  memcpy(k, keys, sizeof k);
   memset(k[1].rotation, 0, sizeof k[1].rotation);
   EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "key 1", m, vm_solve(body, NULL, k, times, 5, cfg, &m));
-  /* Within 1e-6 of unit norm: normalised and accepted. */
+  /* Within VM_QUATERNION_NORM_TOLERANCE (1e-6) of unit norm: normalised and accepted. */
   memcpy(k, keys, sizeof k);
   for (i = 0; i < 4; ++i) {
     k[2].rotation[i] *= 1.0 + 1e-7;
-    k[3].rotation[i] *= 1.0 - 1e-7;
+    k[3].rotation[i] *= 1.0 - 0.5 * VM_QUATERNION_NORM_TOLERANCE;
   }
   EXPECT(VM_OK, NULL, vm_solve(body, NULL, k, times, 5, cfg, &m));
   vm_motion_free(m);
@@ -463,6 +471,13 @@ static void test_solve(const vm_body *body, vm_config *cfg) {
     ++failed_cases;
     printf("FAIL the cancelling callback was called %d times, expected once\n", calls);
   }
+  /* Every vm_config_set_iterations call so far failed: the default limit is still in force. */
+  ++cases;
+  if (seen_max_iterations != VM_DEFAULT_MAX_ITERATIONS) {
+    ++failed_cases;
+    printf("FAIL the callback saw max_iterations %u, expected the default %u\n",
+           (unsigned)seen_max_iterations, (unsigned)VM_DEFAULT_MAX_ITERATIONS);
+  }
   calls = 0;
   EXPECT(VM_OK, NULL, vm_config_set_iterations(cfg, 200, 0.0)); /* cannot converge early */
   EXPECT(VM_OK, NULL, vm_config_set_progress(cfg, cancel_at_third, &calls));
@@ -495,7 +510,7 @@ static void test_solve(const vm_body *body, vm_config *cfg) {
 
 static void test_motion(const vm_body *body, vm_config *cfg) {
   vm_motion *m = solve_or_null(body, cfg), *cyc = NULL;
-  size_t n = 0, i;
+  size_t n = 0, nk = 0, i;
   vm_pose *poses, pose;
   double *t, t0 = 0, t1 = 0;
   size_t kidx[VM_TEST_KEYS];
@@ -522,6 +537,8 @@ static void test_motion(const vm_body *body, vm_config *cfg) {
   EXPECT(VM_ERR_NULL, "out", vm_motion_poses(m, NULL, n));
   EXPECT(VM_ERR_NULL, "motion", vm_motion_times(NULL, t, n));
   EXPECT(VM_ERR_NULL, "out", vm_motion_times(m, NULL, n));
+  EXPECT(VM_ERR_NULL, "motion", vm_motion_key_count(NULL, &nk));
+  EXPECT(VM_ERR_NULL, "out_count", vm_motion_key_count(m, NULL));
   EXPECT(VM_ERR_NULL, "motion", vm_motion_key_indices(NULL, kidx, VM_TEST_KEYS));
   EXPECT(VM_ERR_NULL, "out", vm_motion_key_indices(m, NULL, VM_TEST_KEYS));
   EXPECT(VM_ERR_NULL, "motion", vm_motion_time_range(NULL, &t0, &t1));
@@ -573,7 +590,13 @@ static void test_motion(const vm_body *body, vm_config *cfg) {
     printf("%s nothing written on VM_ERR_BUFFER_TOO_SMALL (sentinels intact)\n",
            untouched ? "PASS" : "FAIL");
   }
-  /* A larger capacity than needed is fine. */
+  /* The key count sizes the key-index buffer. */
+  EXPECT(VM_OK, NULL, vm_motion_key_count(m, &nk));
+  ++cases;
+  if (nk != VM_TEST_KEYS) {
+    ++failed_cases;
+    printf("FAIL vm_motion_key_count = %zu, expected %d\n", nk, VM_TEST_KEYS);
+  }
   EXPECT(VM_OK, NULL, vm_motion_key_indices(m, kidx, VM_TEST_KEYS));
 
   /* Sampling an open motion outside its time range or at a non-finite time. */

@@ -22,6 +22,48 @@ VM_STATIC_ASSERT(offsetof(vm_mass_properties, struct_size) == 0, props_struct_si
 VM_STATIC_ASSERT(offsetof(vm_report, struct_size) == 0, report_struct_size);
 VM_STATIC_ASSERT(offsetof(vm_progress, struct_size) == 0, progress_struct_size);
 VM_STATIC_ASSERT(sizeof(vm_status) == 4, status_size);
+
+/* The offsets of every field of ABI version 1. Growing structs only ever get fields appended
+ * (which keeps these offsets); moving or changing a field bumps VM_ABI_VERSION, and then this
+ * table must be updated with it. */
+#if VM_ABI_VERSION == 1
+#define VM_CHECK_OFFSET(type, field, offset) \
+  VM_STATIC_ASSERT(offsetof(type, field) == (offset), type##_##field)
+VM_CHECK_OFFSET(vm_mass_properties, reserved, 4);
+VM_CHECK_OFFSET(vm_mass_properties, mass, 8);
+VM_CHECK_OFFSET(vm_mass_properties, barycenter, 16);
+VM_CHECK_OFFSET(vm_mass_properties, second_moments, 40);
+VM_CHECK_OFFSET(vm_mass_properties, principal_inertia, 64);
+VM_CHECK_OFFSET(vm_mass_properties, principal_frame, 88);
+VM_CHECK_OFFSET(vm_mass_properties, bounding_radius, 120);
+VM_CHECK_OFFSET(vm_mass_properties, metric_weights, 128);
+VM_CHECK_OFFSET(vm_progress, iteration, 4);
+VM_CHECK_OFFSET(vm_progress, max_iterations, 8);
+VM_CHECK_OFFSET(vm_progress, reserved, 12);
+VM_CHECK_OFFSET(vm_progress, energy, 16);
+VM_CHECK_OFFSET(vm_progress, residual, 24);
+VM_CHECK_OFFSET(vm_report, method, 4);
+VM_CHECK_OFFSET(vm_report, energy, 8);
+VM_CHECK_OFFSET(vm_report, curve_scheme, 12);
+VM_CHECK_OFFSET(vm_report, iterations, 16);
+VM_CHECK_OFFSET(vm_report, converged, 20);
+VM_CHECK_OFFSET(vm_report, energy_initial, 24);
+VM_CHECK_OFFSET(vm_report, energy_final, 32);
+VM_CHECK_OFFSET(vm_report, energy_affine, 40);
+VM_CHECK_OFFSET(vm_report, residual, 48);
+VM_CHECK_OFFSET(vm_report, min_clearance, 56);
+VM_CHECK_OFFSET(vm_report, certified, 64);
+VM_CHECK_OFFSET(vm_report, medial_axis_fallbacks, 68);
+VM_CHECK_OFFSET(vm_report, seconds, 72);
+VM_CHECK_OFFSET(vm_report, backtracks, 80);
+VM_CHECK_OFFSET(vm_report, keys_interpolated, 84);
+VM_CHECK_OFFSET(vm_report, residual_floor, 88);
+#endif
+
+/* Limits and defaults are usable in constant expressions. */
+VM_STATIC_ASSERT(VM_MAX_SAMPLE_COUNT >= 2 && VM_DEFAULT_SAMPLES_PER_INTERVAL >= 2 &&
+                     VM_DEFAULT_MAX_ITERATIONS >= 1,
+                 limits_and_defaults);
 /* The status values are part of the ABI (append-only). */
 VM_STATIC_ASSERT(VM_OK == 0 && VM_ERR_NULL == 1 && VM_ERR_INVALID_ARGUMENT == 2 &&
                      VM_ERR_INVALID_MESH == 3 && VM_ERR_KEY_COLLISION == 4 &&

@@ -206,11 +206,13 @@ static void check_motion(const vm_motion *m, const vm_pose *keys, const double *
   size_t n = 0, i, k;
   vm_pose *poses;
   double *t;
-  size_t kidx[VM_TEST_KEYS + 1];
+  size_t kidx[VM_TEST_KEYS + 1], nk = 0;
   double t_start = NAN, t_end = NAN, max_key_err = 0.0, max_sample_err = 0.0;
 
   CHECK_OK(vm_motion_pose_count(m, &n));
   CHECK(n == expected_poses);
+  CHECK_OK(vm_motion_key_count(m, &nk));
+  CHECK(nk == key_count);
   if (n < 2 || key_count > VM_TEST_KEYS + 1) {
     return;
   }
@@ -381,6 +383,15 @@ static void test_report_sizes(const vm_motion *m, const vm_report *full) {
          (unsigned)prefix, (unsigned)sizeof u, (unsigned)sizeof(vm_report));
 }
 
+/* Converged means: residual within the tolerance or at the rounding floor. */
+static void check_converged(const vm_report *r, double tolerance) {
+  CHECK(isfinite(r->residual_floor) && r->residual_floor >= 0.0);
+  CHECK(isfinite(r->residual) && r->residual >= 0.0);
+  if (r->converged) {
+    CHECK(r->residual <= fmax(tolerance, r->residual_floor) * (1.0 + 1e-12));
+  }
+}
+
 static void check_common_report(const vm_report *r, int32_t method, int32_t energy) {
   CHECK(r->method == method);
   CHECK(r->energy == energy);
@@ -402,7 +413,8 @@ static void test_open(const vm_body *body) {
   vm_config *vmd = make_config(VM_METHOD_VMD, 0, 0);
   vm_motion *m_cmd = NULL, *m_vmd = NULL;
   vm_report r_cmd, r_vmd;
-  const size_t expected = 50 * (VM_TEST_KEYS - 1) + 1; /* the documented default */
+  /* the documented default */
+  const size_t expected = VM_DEFAULT_SAMPLES_PER_INTERVAL * (VM_TEST_KEYS - 1) + 1;
   size_t n = 0;
 
   vm_test_keys(keys);
@@ -440,7 +452,9 @@ static void test_open(const vm_body *body) {
   /* VMD starts from CMD and must improve on it. */
   CHECK(rel_near(r_vmd.energy_initial, r_cmd.energy_final, 1e-9));
   CHECK(r_vmd.energy_final < r_cmd.energy_final);
-  CHECK(r_vmd.iterations >= 1 && r_vmd.iterations <= 200);
+  CHECK(r_vmd.iterations >= 1 && r_vmd.iterations <= VM_DEFAULT_MAX_ITERATIONS);
+  check_converged(&r_vmd, VM_DEFAULT_TOLERANCE);
+  CHECK(r_cmd.residual == 0.0);
   printf("ok   VMD energy %.6g < CMD energy %.6g (affine bound %.6g)\n", r_vmd.energy_final,
          r_cmd.energy_final, r_vmd.energy_affine);
   test_report_sizes(m_vmd, &r_vmd);
@@ -458,7 +472,8 @@ static void test_cyclic(const vm_body *body) {
   vm_config *cmd = make_config(VM_METHOD_CMD, 1, 0);
   vm_motion *m = NULL, *mc = NULL;
   vm_report r, rc;
-  const size_t expected = 50 * VM_TEST_KEYS; /* default: 50 per interval, no closing pose */
+  /* default: VM_DEFAULT_SAMPLES_PER_INTERVAL per interval, no closing pose */
+  const size_t expected = VM_DEFAULT_SAMPLES_PER_INTERVAL * VM_TEST_KEYS;
 
   vm_test_keys(keys);
   CHECK_OK(vm_solve(body, NULL, keys, key_times_cyclic, VM_TEST_KEYS, cfg, &m));
@@ -471,6 +486,7 @@ static void test_cyclic(const vm_body *body) {
     print_report("cyclic CMD:", &rc, expected);
     print_report("cyclic VMD:", &r, expected);
     check_common_report(&r, VM_METHOD_VMD, VM_ENERGY_E2);
+    check_converged(&r, VM_DEFAULT_TOLERANCE);
     CHECK(r.energy_final < rc.energy_final);
   }
   vm_motion_free(m);
@@ -545,10 +561,22 @@ static void test_progress(const vm_body *body) {
   vm_motion *m = NULL;
   vm_report r;
   struct progress_log log;
+  vm_test_keys(keys);
+
+  /* The default iteration limit, as the callback sees it. */
+  memset(&log, 0, sizeof log);
+  log.self = &log;
+  log.max_iterations = VM_DEFAULT_MAX_ITERATIONS;
+  CHECK_OK(vm_config_set_progress(cfg, log_progress, &log));
+  CHECK_OK(vm_solve(body, NULL, keys, key_times_open, VM_TEST_KEYS, cfg, &m));
+  CHECK(log.calls >= 1);
+  CHECK(log.bad == 0);
+  vm_motion_free(m);
+  m = NULL;
+
   memset(&log, 0, sizeof log);
   log.self = &log;
   log.max_iterations = 15;
-  vm_test_keys(keys);
   CHECK_OK(vm_config_set_iterations(cfg, 15, 1e-14));
   CHECK_OK(vm_config_set_step_rule(cfg, VM_STEP_ARMIJO));
   CHECK_OK(vm_config_set_progress(cfg, log_progress, &log));
@@ -558,7 +586,7 @@ static void test_progress(const vm_body *body) {
   if (m != NULL) {
     get_report(m, &r);
     CHECK(r.iterations <= 15);
-    CHECK(r.converged == 0 || r.residual <= 1e-14);
+    check_converged(&r, 1e-14);
     printf("ok   progress callback: %d calls, last iteration %u, report %u iterations, "
            "converged %d\n",
            log.calls, log.last_iteration, r.iterations, r.converged);
@@ -591,6 +619,7 @@ static void test_energies(const vm_body *body) {
     if (m != NULL) {
       get_report(m, &r);
       check_common_report(&r, VM_METHOD_VMD, energies[e]);
+      check_converged(&r, 1e-9);
       CHECK(r.energy_final <= r.energy_initial);
       check_motion(m, keys, key_times_open, VM_TEST_KEYS, 0, 41,
                    energies[e] == VM_ENERGY_E1 ? "energy E1" : "energy tension w = 2");
