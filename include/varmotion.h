@@ -75,6 +75,12 @@
 #define VM_QUATERNION_NORM_TOLERANCE 1e-6
 
 /**
+ * Normalised uniqueness margin of the closest rotation below which an affine map counts as
+ * near the medial axis (`vm_body_project`, CMD's fallback).
+ */
+#define VM_MEDIAL_AXIS_MARGIN 0.05
+
+/**
  * `E1 = ∫‖ẋ‖²`: geodesic motions between consecutive keys.
  */
 #define VM_ENERGY_E1 1
@@ -236,6 +242,22 @@ typedef struct vm_mass_properties {
 } vm_mass_properties;
 
 /**
+ * A rigid pose mapping body coordinates to world coordinates:
+ * `x_world = R(rotation) · x_body + translation`.
+ */
+typedef struct vm_pose {
+  /**
+   * Unit quaternion (w, x, y, z). Inputs are normalised when their norm is within 1e-6 of 1
+   * and rejected otherwise; q and −q are the same rotation.
+   */
+  double rotation[4];
+  /**
+   * Translation (world units).
+   */
+  double translation[3];
+} vm_pose;
+
+/**
  * Progress report passed to the callback once per optimiser iterate (a growing struct
  * filled by the library; read `struct_size` before reading fields added later).
  */
@@ -273,22 +295,6 @@ typedef struct vm_progress {
  */
 typedef int32_t (*vm_progress_fn)(void *user_data,
                                   const struct vm_progress *progress);
-
-/**
- * A rigid pose mapping body coordinates to world coordinates:
- * `x_world = R(rotation) · x_body + translation`.
- */
-typedef struct vm_pose {
-  /**
-   * Unit quaternion (w, x, y, z). Inputs are normalised when their norm is within 1e-6 of 1
-   * and rejected otherwise; q and −q are the same rotation.
-   */
-  double rotation[4];
-  /**
-   * Translation (world units).
-   */
-  double translation[3];
-} vm_pose;
 
 /**
  * What a solve did (a growing struct: set `struct_size = sizeof(vm_report)` before the call;
@@ -430,6 +436,12 @@ typedef struct vm_report {
  */
 #define VM_ERR_INTERNAL 10
 
+/**
+ * The closest rigid pose to an affine map is (nearly) not unique: the map lies near the
+ * medial axis of the rigid poses (`vm_body_project`).
+ */
+#define VM_ERR_NEAR_MEDIAL_AXIS 11
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -503,6 +515,26 @@ vm_status vm_body_from_points(const double *points,
  */
 vm_status vm_body_mass_properties(const struct vm_body *body,
                                   struct vm_mass_properties *props);
+
+/**
+ * Projects an affine map onto the rigid poses in the body's metric (thesis Alg. 1): the
+ * rigid pose minimising the mass-weighted mean squared distance of the body's points under
+ * both maps. This is registration with known correspondences for the body's mass.
+ *
+ * - `affine`: 12 doubles, the map `x ↦ A·x + a` from body to world coordinates: first the
+ *   translation `a` (3), then the columns of `A` (3 × 3, column-major).
+ * - `out_pose`: receives the closest rigid pose (rotation w-first).
+ * - `out_margin` (may be NULL): receives the normalised uniqueness margin of the closest
+ *   rotation: 1 for a rigid input, 0 on the medial axis where the answer is ambiguous.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (non-finite entry),
+ * `VM_ERR_NEAR_MEDIAL_AXIS` (margin below `VM_MEDIAL_AXIS_MARGIN`: `*out_margin` is written,
+ * `*out_pose` is not).
+ */
+vm_status vm_body_project(const struct vm_body *body,
+                          const double *affine,
+                          struct vm_pose *out_pose,
+                          double *out_margin);
 
 /**
  * Releases a body. NULL is a no-op. The body must not be in use by a concurrent call;

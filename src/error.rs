@@ -26,6 +26,8 @@ pub enum ErrorKind {
     Limit,
     /// A bug: a caught panic or a broken internal invariant.
     Internal,
+    /// The closest rigid pose to an affine map is (nearly) ambiguous.
+    NearMedialAxis,
 }
 
 /// An error with a human-readable message naming the argument, index and value at fault.

@@ -68,3 +68,11 @@ fn header_constants_match_the_core() {
         varmotion::motion::DEFAULT_STEPS_PER_INTERVAL
     );
 }
+
+#[test]
+fn medial_axis_margin_matches_the_core() {
+    assert_eq!(
+        varmotion::ffi::VM_MEDIAL_AXIS_MARGIN,
+        varmotion::kinematics::pose::MEDIAL_AXIS_MARGIN
+    );
+}

@@ -233,3 +233,27 @@ fn quaternion_keys_are_normalised_within_tolerance_only() {
     assert_eq!(e.kind, ErrorKind::InvalidArgument);
     assert!(e.message.contains("key 0"), "{}", e.message);
 }
+
+#[test]
+fn user_affine_projection_recovers_rigid_poses_in_any_body_frame() {
+    let body = l_body();
+    let r = Rotation3::from_euler_angles(0.3, 1.1, -0.4).into_inner();
+    let t = Vector3::new(1.0, -2.0, 0.5);
+    let mut affine = [0.0; 12];
+    affine[..3].copy_from_slice(t.as_slice());
+    affine[3..].copy_from_slice(r.as_slice());
+    let (q, tt, margin) = body.project_user_affine(&affine);
+    assert!((margin - 1.0).abs() < 1e-9);
+    assert!((rot(&q) - r).abs().max() < 1e-12);
+    assert!((Vector3::from(tt) - t).norm() < 1e-12);
+    // Scaling about the barycenter keeps the barycenter's image fixed (Lemma 2).
+    let s = body.mass_properties().barycenter;
+    let a = r * 1.3;
+    let c = r * s + t - a * s; // a·s + c = r·s + t
+    let mut affine = [0.0; 12];
+    affine[..3].copy_from_slice(c.as_slice());
+    affine[3..].copy_from_slice(a.as_slice());
+    let (q2, t2, _) = body.project_user_affine(&affine);
+    assert!((rot(&q2) - r).abs().max() < 1e-12);
+    assert!((Vector3::from(t2) - t).norm() < 1e-12);
+}

@@ -213,6 +213,66 @@ pub unsafe extern "C" fn vm_body_mass_properties(
     })
 }
 
+/// Projects an affine map onto the rigid poses in the body's metric (thesis Alg. 1): the
+/// rigid pose minimising the mass-weighted mean squared distance of the body's points under
+/// both maps. This is registration with known correspondences for the body's mass.
+///
+/// - `affine`: 12 doubles, the map `x ↦ A·x + a` from body to world coordinates: first the
+///   translation `a` (3), then the columns of `A` (3 × 3, column-major).
+/// - `out_pose`: receives the closest rigid pose (rotation w-first).
+/// - `out_margin` (may be NULL): receives the normalised uniqueness margin of the closest
+///   rotation: 1 for a rigid input, 0 on the medial axis where the answer is ambiguous.
+///
+/// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (non-finite entry),
+/// `VM_ERR_NEAR_MEDIAL_AXIS` (margin below `VM_MEDIAL_AXIS_MARGIN`: `*out_margin` is written,
+/// `*out_pose` is not).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vm_body_project(
+    body: *const vm_body,
+    affine: *const f64,
+    out_pose: *mut super::vm_pose,
+    out_margin: *mut f64,
+) -> vm_status {
+    guard(|| {
+        // SAFETY: a live handle or NULL.
+        let b = unsafe { handle(body, "body")? };
+        // SAFETY: the caller guarantees 12 doubles.
+        let a = unsafe { slice_arg(affine, 12, "affine")? };
+        if out_pose.is_null() {
+            return Err(null_error("out_pose"));
+        }
+        if let Some(i) = a.iter().position(|v| !v.is_finite()) {
+            return Err(Error::invalid(format!(
+                "affine[{i}] = {} is not finite",
+                a[i]
+            )));
+        }
+        let (q, t, margin) = b.inner.project_user_affine(a);
+        if !out_margin.is_null() {
+            // SAFETY: non-NULL and writable by contract.
+            unsafe { out_margin.write(margin) };
+        }
+        if !(margin >= super::VM_MEDIAL_AXIS_MARGIN) {
+            return Err(Error::new(
+                crate::ErrorKind::NearMedialAxis,
+                format!(
+                    "the affine map is near the medial axis of the rigid poses (margin {margin:e} \
+                     < {}): its closest rotation is nearly ambiguous",
+                    super::VM_MEDIAL_AXIS_MARGIN
+                ),
+            ));
+        }
+        // SAFETY: checked non-NULL, writable by contract.
+        unsafe {
+            out_pose.write(super::vm_pose {
+                rotation: q,
+                translation: t,
+            })
+        };
+        Ok(())
+    })
+}
+
 /// Releases a body. NULL is a no-op. The body must not be in use by a concurrent call;
 /// motions created from it stay valid (they keep their own copy).
 #[unsafe(no_mangle)]

@@ -55,6 +55,9 @@ pub const VM_ERR_UNSUPPORTED: vm_status = 8;
 pub const VM_ERR_LIMIT: vm_status = 9;
 /// An internal error (a caught panic or a broken invariant): please report it.
 pub const VM_ERR_INTERNAL: vm_status = 10;
+/// The closest rigid pose to an affine map is (nearly) not unique: the map lies near the
+/// medial axis of the rigid poses (`vm_body_project`).
+pub const VM_ERR_NEAR_MEDIAL_AXIS: vm_status = 11;
 
 /// ABI version: bumped when a signature or an existing struct field changes.
 pub const VM_ABI_VERSION: u32 = 1;
@@ -105,6 +108,7 @@ fn status_of(kind: ErrorKind) -> vm_status {
         ErrorKind::Unsupported => VM_ERR_UNSUPPORTED,
         ErrorKind::Limit => VM_ERR_LIMIT,
         ErrorKind::Internal => VM_ERR_INTERNAL,
+        ErrorKind::NearMedialAxis => VM_ERR_NEAR_MEDIAL_AXIS,
     }
 }
 
@@ -324,6 +328,7 @@ pub extern "C" fn vm_status_name(status: vm_status) -> *const c_char {
         VM_ERR_UNSUPPORTED => "VM_ERR_UNSUPPORTED\0",
         VM_ERR_LIMIT => "VM_ERR_LIMIT\0",
         VM_ERR_INTERNAL => "VM_ERR_INTERNAL\0",
+        VM_ERR_NEAR_MEDIAL_AXIS => "VM_ERR_NEAR_MEDIAL_AXIS\0",
         _ => "VM_ERR_UNKNOWN\0",
     };
     s.as_ptr().cast()
@@ -336,3 +341,6 @@ pub extern "C" fn vm_status_name(status: vm_status) -> *const c_char {
 pub const VM_MAX_SAMPLE_COUNT: u32 = 4_000_000;
 /// Quaternions whose norm differs from 1 by more than this are `VM_ERR_INVALID_ARGUMENT`.
 pub const VM_QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
+/// Normalised uniqueness margin of the closest rotation below which an affine map counts as
+/// near the medial axis (`vm_body_project`, CMD's fallback).
+pub const VM_MEDIAL_AXIS_MARGIN: f64 = 0.05;

@@ -50,6 +50,24 @@ impl Body {
         self.props.metric_weights
     }
 
+    /// Closest rigid pose (w-first quaternion, translation; user body frame) to the affine map
+    /// `x ↦ A x + a` given as `(a, columns of A)`, with the exact uniqueness margin (Alg. 1).
+    pub fn project_user_affine(&self, affine: &[f64]) -> ([f64; 4], [f64; 3], f64) {
+        let p = &self.props;
+        let a = Matrix3::from_column_slice(&affine[3..12]);
+        let t = Vector3::new(affine[0], affine[1], affine[2]);
+        // In the principal frame: A_p = A E, a0 = A s + a.
+        let ap = a * p.principal_frame;
+        let a0 = a * p.barycenter + t;
+        let fit = crate::kinematics::pose::fit_rotation(&ap, &p.metric_weights);
+        let r = fit.rotation * p.principal_frame.transpose();
+        let tr = a0 - r * p.barycenter;
+        let q =
+            UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(r));
+        let q = UnitQuaternion::new_normalize(q.into_inner());
+        ([q.w, q.i, q.j, q.k], tr.into(), fit.margin)
+    }
+
     /// Builds a body from a closed, consistently oriented triangle mesh of uniform density.
     ///
     /// `vertices` are points in body coordinates, `triangles` index them. Inward-facing

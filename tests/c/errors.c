@@ -74,11 +74,12 @@ static void test_status_names(void) {
       "VM_OK", "VM_ERR_NULL", "VM_ERR_INVALID_ARGUMENT", "VM_ERR_INVALID_MESH",
       "VM_ERR_KEY_COLLISION", "VM_ERR_INFEASIBLE", "VM_ERR_CANCELLED",
       "VM_ERR_BUFFER_TOO_SMALL", "VM_ERR_UNSUPPORTED", "VM_ERR_LIMIT", "VM_ERR_INTERNAL",
+      "VM_ERR_NEAR_MEDIAL_AXIS",
   };
-  static const vm_status unknown[] = {-1, 11, 1000, INT32_MIN, INT32_MAX};
+  static const vm_status unknown[] = {-1, 12, 1000, INT32_MIN, INT32_MAX};
   vm_status s;
   size_t i;
-  for (s = VM_OK; s <= VM_ERR_INTERNAL; ++s) {
+  for (s = VM_OK; s <= VM_ERR_NEAR_MEDIAL_AXIS; ++s) {
     const char *name = vm_status_name(s);
     int ok = name != NULL && strcmp(name, names[s]) == 0;
     ++cases;

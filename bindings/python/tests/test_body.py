@@ -279,3 +279,23 @@ def test_garbage_collection_frees() -> None:
 def test_repr() -> None:
     body = vm.Body.from_mesh(*box_mesh(1.0, 1.0, 1.0))
     assert "8 vertices" in repr(body) and "12 triangles" in repr(body)
+
+
+def test_project_recovers_rigid_poses_and_flags_the_medial_axis() -> None:
+    rng = np.random.default_rng(5)
+    body = vm.Body.from_points(rng.normal(size=(50, 3)) * [1.0, 0.5, 0.2])
+    angle = 0.8
+    r = np.array([[np.cos(angle), -np.sin(angle), 0.0], [np.sin(angle), np.cos(angle), 0.0], [0, 0, 1]])
+    q, t, margin = body.project(r, [1.0, 2.0, 3.0])
+    assert margin == pytest.approx(1.0, abs=1e-9)
+    assert np.allclose(vm.quaternion_to_matrix(q), r, atol=1e-12)
+    assert np.allclose(t, [1.0, 2.0, 3.0], atol=1e-12)
+    # A slightly deformed map projects close to the rigid one.
+    q2, _, m2 = body.project(r @ np.diag([1.05, 0.97, 1.0]), [1.0, 2.0, 3.0])
+    assert 0.05 < m2 <= 1.1
+    assert abs(abs(float(np.dot(q, q2))) - 1.0) < 1e-2
+    # A rank-one map is on the medial axis.
+    with pytest.raises(vm.NearMedialAxisError):
+        body.project(np.diag([1.0, 0.0, 0.0]), [0.0, 0.0, 0.0])
+    with pytest.raises(vm.InvalidArgumentError):
+        body.project(np.eye(2), [0.0, 0.0, 0.0])

@@ -10,7 +10,9 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _lib
+from ._lib import make_error
 from ._arrays import float_array, optional_float_vector, readonly, triangle_array
+from ._errors import VM_ERR_INVALID_ARGUMENT
 from ._handle import OwnedHandle
 
 __all__ = ["Body", "MassProperties"]
@@ -147,6 +149,34 @@ class Body(OwnedHandle):
             cached = MassProperties._from_c(props)
             self._mass_properties = cached
         return cached
+
+    def project(
+        self, matrix: npt.ArrayLike, translation: npt.ArrayLike
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        """The rigid pose closest to the affine map ``x ↦ matrix @ x + translation`` (body to
+        world) in this body's metric (thesis Alg. 1).
+
+        Returns ``(quaternion (w, x, y, z), translation, margin)``; ``margin`` is 1 for a rigid
+        input and 0 on the medial axis. Raises :class:`NearMedialAxisError` when the margin is
+        below the library's ``VM_MEDIAL_AXIS_MARGIN`` (the answer would be nearly ambiguous).
+        """
+        handle = self._live()
+        a = np.asarray(matrix, dtype=np.float64)
+        t = np.asarray(translation, dtype=np.float64)
+        if a.shape != (3, 3) or t.shape != (3,):
+            raise make_error(
+                VM_ERR_INVALID_ARGUMENT,
+                f"matrix must have shape (3, 3) and translation (3,), got {a.shape} and {t.shape}",
+            )
+        affine = np.ascontiguousarray(np.concatenate([t, a.T.reshape(9)]), dtype=np.float64)
+        pose = _lib.vm_pose()
+        margin = ctypes.c_double()
+        _lib.LIB.vm_body_project(handle, _lib.as_double_p(affine), ctypes.byref(pose), ctypes.byref(margin))
+        return (
+            np.array(pose.rotation[:], dtype=np.float64),
+            np.array(pose.translation[:], dtype=np.float64),
+            float(margin.value),
+        )
 
     def __repr__(self) -> str:
         state = "closed" if self.closed else self._description

@@ -35,6 +35,7 @@ VM_ERR_BUFFER_TOO_SMALL = 7
 VM_ERR_UNSUPPORTED = 8
 VM_ERR_LIMIT = 9
 VM_ERR_INTERNAL = 10
+VM_ERR_NEAR_MEDIAL_AXIS = 11
 
 #: Status names as defined by ``include/varmotion.h``; used when an exception is built without
 #: the library's ``vm_status_name`` at hand (the library's name wins when it is available).
@@ -50,6 +51,7 @@ STATUS_NAMES: Dict[int, str] = {
     VM_ERR_UNSUPPORTED: "VM_ERR_UNSUPPORTED",
     VM_ERR_LIMIT: "VM_ERR_LIMIT",
     VM_ERR_INTERNAL: "VM_ERR_INTERNAL",
+    VM_ERR_NEAR_MEDIAL_AXIS: "VM_ERR_NEAR_MEDIAL_AXIS",
 }
 
 
@@ -164,6 +166,13 @@ class InternalError(VarmotionError):
     STATUS = VM_ERR_INTERNAL
 
 
+class NearMedialAxisError(VarmotionError):
+    """``VM_ERR_NEAR_MEDIAL_AXIS``: the closest rigid pose to an affine map is (nearly) not
+    unique (``Body.project``)."""
+
+    STATUS = VM_ERR_NEAR_MEDIAL_AXIS
+
+
 ERROR_CLASSES: Dict[int, Type[VarmotionError]] = {
     VM_ERR_NULL: NullPointerError,
     VM_ERR_INVALID_ARGUMENT: InvalidArgumentError,
@@ -175,6 +184,7 @@ ERROR_CLASSES: Dict[int, Type[VarmotionError]] = {
     VM_ERR_UNSUPPORTED: UnsupportedError,
     VM_ERR_LIMIT: LimitError,
     VM_ERR_INTERNAL: InternalError,
+    VM_ERR_NEAR_MEDIAL_AXIS: NearMedialAxisError,
 }
 assert all(cls.STATUS == status for status, cls in ERROR_CLASSES.items())
 

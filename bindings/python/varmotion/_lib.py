@@ -348,6 +348,13 @@ def _declare_all(lib: ctypes.CDLL) -> None:
         [body_p, POINTER(vm_mass_properties)],
         errcheck=status,
     )
+    _declare(
+        lib,
+        "vm_body_project",
+        vm_status,
+        [body_p, d_p, POINTER(vm_pose), d_p],
+        errcheck=status,
+    )
     _declare(lib, "vm_body_free", None, [body_p])
 
     # Configurations.
