@@ -88,6 +88,10 @@ cargo clippy --all-targets -- -D warnings
 stage "cargo test"
 cargo test
 
+stage "cargo test --features panic-test-hook --test panic_guard"
+# A forced panic inside vm_solve must come back as VM_ERR_INTERNAL (issue 7).
+cargo test --features panic-test-hook --test panic_guard
+
 stage "cargo build --release"
 cargo build --release
 ls -l "$LIB_DIR"/libvarmotion.so "$LIB_DIR"/libvarmotion.a

@@ -28,3 +28,22 @@ pub mod motion;
 pub mod optimize;
 
 pub use error::{Error, ErrorKind, Result};
+
+/// Test-only hooks (feature `panic-test-hook`); never enable it in production builds.
+#[cfg(feature = "panic-test-hook")]
+pub mod testing {
+    use std::sync::atomic::{AtomicBool, Ordering};
+
+    static FORCE_PANIC: AtomicBool = AtomicBool::new(false);
+
+    /// While set, every solve panics right after validating its input.
+    pub fn force_panic_in_solve(on: bool) {
+        FORCE_PANIC.store(on, Ordering::SeqCst);
+    }
+
+    pub(crate) fn maybe_panic() {
+        if FORCE_PANIC.load(Ordering::SeqCst) {
+            panic!("forced panic inside a solve (panic-test-hook)");
+        }
+    }
+}

@@ -123,6 +123,8 @@ pub fn solve(
         )));
     }
     let keys = discretize::validate_keys(body, quaternions, translations)?;
+    #[cfg(feature = "panic-test-hook")]
+    crate::testing::maybe_panic();
     let key_times = discretize::key_times(body, &keys, times, opts.cyclic)?;
     let chords = discretize::key_chords(body, &keys, opts.cyclic);
     let lay = discretize::layout(&key_times, &chords, opts.cyclic, opts.sample_count)?;

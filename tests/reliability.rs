@@ -1,0 +1,917 @@
+//! Reliability through the C ABI, from Rust: a table of bad inputs with the status and message
+//! each must produce, concurrency and determinism, numerical edge cases and bounded work.
+#![allow(clippy::needless_range_loop)]
+
+mod common;
+
+use std::ffi::CStr;
+use std::ptr;
+
+use common::*;
+use varmotion::ffi::*;
+
+fn message() -> String {
+    // SAFETY: vm_last_error_message never returns NULL; the string lives until the next call.
+    unsafe { CStr::from_ptr(vm_last_error_message()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+struct Fixture {
+    v: Vec<f64>,
+    f: Vec<u32>,
+    body: *mut vm_body,
+    cfg: *mut vm_config,
+    keys: Vec<vm_pose>,
+}
+
+impl Fixture {
+    fn new() -> Fixture {
+        let (v, f) = box_mesh(1.0, 0.5, 0.25, [0.0; 3]);
+        let v: Vec<f64> = v.iter().flatten().copied().collect();
+        let f: Vec<u32> = f.iter().flatten().copied().collect();
+        let mut body = ptr::null_mut();
+        let mut cfg = ptr::null_mut();
+        // SAFETY: valid local arrays; handles freed in Drop.
+        unsafe {
+            assert_eq!(
+                vm_body_from_mesh(v.as_ptr(), 8, f.as_ptr(), 12, &mut body),
+                VM_OK
+            );
+            assert_eq!(vm_config_new(&mut cfg), VM_OK);
+        }
+        let (q, t) = five_keys();
+        let keys = q
+            .iter()
+            .zip(&t)
+            .map(|(q, t)| vm_pose {
+                rotation: *q,
+                translation: *t,
+            })
+            .collect();
+        Fixture {
+            v,
+            f,
+            body,
+            cfg,
+            keys,
+        }
+    }
+
+    fn solve(&self, keys: &[vm_pose], times: Option<&[f64]>) -> (vm_status, *mut vm_motion) {
+        let mut m = std::ptr::dangling_mut::<vm_motion>();
+        // SAFETY: valid handles and arrays; a non-NULL times has the documented length.
+        let s = unsafe {
+            vm_solve(
+                self.body,
+                ptr::null(),
+                keys.as_ptr(),
+                times.map_or(ptr::null(), |t| t.as_ptr()),
+                keys.len(),
+                self.cfg,
+                &mut m,
+            )
+        };
+        (s, m)
+    }
+}
+
+impl Drop for Fixture {
+    fn drop(&mut self) {
+        // SAFETY: handles created in new(), freed once.
+        unsafe {
+            vm_config_free(self.cfg);
+            vm_body_free(self.body);
+        }
+    }
+}
+
+/// One row of the table: a description, the status returned, the expected status and a word
+/// the message must contain.
+fn check(rows: &mut Vec<String>, what: &str, got: vm_status, want: vm_status, needle: &str) {
+    let msg = message();
+    let ok = got == want
+        && (want == VM_OK
+            || (!msg.is_empty() && msg.to_lowercase().contains(&needle.to_lowercase())));
+    rows.push(format!(
+        "{} {what}: {} ({msg})",
+        if ok { "ok  " } else { "FAIL" },
+        got
+    ));
+}
+
+#[test]
+fn bad_input_table() {
+    let fx = Fixture::new();
+    let mut rows = Vec::new();
+    let mut body = std::ptr::dangling_mut::<vm_body>();
+    let (v, f) = (&fx.v, &fx.f);
+    // SAFETY (whole block): every pointer is either NULL on purpose or points to live local
+    // data of the documented length; no handle is used after being freed.
+    unsafe {
+        // Bodies from meshes.
+        check(
+            &mut rows,
+            "mesh: vertices NULL",
+            vm_body_from_mesh(ptr::null(), 8, f.as_ptr(), 12, &mut body),
+            VM_ERR_NULL,
+            "vertices",
+        );
+        assert!(body.is_null(), "out-handle not NULL after failure");
+        check(
+            &mut rows,
+            "mesh: triangles NULL",
+            vm_body_from_mesh(v.as_ptr(), 8, ptr::null(), 12, &mut body),
+            VM_ERR_NULL,
+            "triangles",
+        );
+        check(
+            &mut rows,
+            "mesh: out_body NULL",
+            vm_body_from_mesh(v.as_ptr(), 8, f.as_ptr(), 12, ptr::null_mut()),
+            VM_ERR_NULL,
+            "out_body",
+        );
+        check(
+            &mut rows,
+            "mesh: zero vertices",
+            vm_body_from_mesh(v.as_ptr(), 0, f.as_ptr(), 12, &mut body),
+            VM_ERR_INVALID_MESH,
+            "vertex_count",
+        );
+        check(
+            &mut rows,
+            "mesh: zero triangles",
+            vm_body_from_mesh(v.as_ptr(), 8, f.as_ptr(), 0, &mut body),
+            VM_ERR_INVALID_MESH,
+            "triangle_count",
+        );
+        check(
+            &mut rows,
+            "mesh: 3×count overflows",
+            vm_body_from_mesh(v.as_ptr(), usize::MAX / 2, f.as_ptr(), 12, &mut body),
+            VM_ERR_INVALID_ARGUMENT,
+            "overflows",
+        );
+        check(
+            &mut rows,
+            "mesh: 3×triangles overflows",
+            vm_body_from_mesh(v.as_ptr(), 8, f.as_ptr(), usize::MAX / 3 + 1, &mut body),
+            VM_ERR_INVALID_ARGUMENT,
+            "overflows",
+        );
+        let mut bad = v.clone();
+        bad[4] = f64::NAN;
+        check(
+            &mut rows,
+            "mesh: NaN vertex",
+            vm_body_from_mesh(bad.as_ptr(), 8, f.as_ptr(), 12, &mut body),
+            VM_ERR_INVALID_MESH,
+            "vertex 1",
+        );
+        bad[4] = f64::INFINITY;
+        check(
+            &mut rows,
+            "mesh: Inf vertex",
+            vm_body_from_mesh(bad.as_ptr(), 8, f.as_ptr(), 12, &mut body),
+            VM_ERR_INVALID_MESH,
+            "not finite",
+        );
+        let mut badf = f.clone();
+        badf[5] = 99;
+        check(
+            &mut rows,
+            "mesh: index out of range",
+            vm_body_from_mesh(v.as_ptr(), 8, badf.as_ptr(), 12, &mut body),
+            VM_ERR_INVALID_MESH,
+            "out of range",
+        );
+        badf[5] = badf[4];
+        check(
+            &mut rows,
+            "mesh: repeated index",
+            vm_body_from_mesh(v.as_ptr(), 8, badf.as_ptr(), 12, &mut body),
+            VM_ERR_INVALID_MESH,
+            "repeats",
+        );
+        check(
+            &mut rows,
+            "mesh: open (triangle missing)",
+            vm_body_from_mesh(v.as_ptr(), 8, f.as_ptr(), 11, &mut body),
+            VM_ERR_INVALID_MESH,
+            "open",
+        );
+        let mut flip = f.clone();
+        flip.swap(1, 2);
+        check(
+            &mut rows,
+            "mesh: inconsistent orientation",
+            vm_body_from_mesh(v.as_ptr(), 8, flip.as_ptr(), 12, &mut body),
+            VM_ERR_INVALID_MESH,
+            "orient",
+        );
+        let flat: Vec<f64> = v
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| if i % 3 == 2 { 0.0 } else { x })
+            .collect();
+        check(
+            &mut rows,
+            "mesh: zero volume",
+            vm_body_from_mesh(flat.as_ptr(), 8, f.as_ptr(), 12, &mut body),
+            VM_ERR_INVALID_MESH,
+            "volume",
+        );
+        // Bodies from points.
+        let pts = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+        check(
+            &mut rows,
+            "points: NULL",
+            vm_body_from_points(ptr::null(), 4, ptr::null(), &mut body),
+            VM_ERR_NULL,
+            "points",
+        );
+        check(
+            &mut rows,
+            "points: 3 points",
+            vm_body_from_points(pts.as_ptr(), 3, ptr::null(), &mut body),
+            VM_ERR_INVALID_ARGUMENT,
+            "at least 4",
+        );
+        check(
+            &mut rows,
+            "points: zero count",
+            vm_body_from_points(pts.as_ptr(), 0, ptr::null(), &mut body),
+            VM_ERR_INVALID_ARGUMENT,
+            "point_count",
+        );
+        let w = [1.0, -1.0, 1.0, 1.0];
+        check(
+            &mut rows,
+            "points: negative weight",
+            vm_body_from_points(pts.as_ptr(), 4, w.as_ptr(), &mut body),
+            VM_ERR_INVALID_ARGUMENT,
+            "weights[1]",
+        );
+        let wn = [1.0, f64::NAN, 1.0, 1.0];
+        check(
+            &mut rows,
+            "points: NaN weight",
+            vm_body_from_points(pts.as_ptr(), 4, wn.as_ptr(), &mut body),
+            VM_ERR_INVALID_ARGUMENT,
+            "weights[1]",
+        );
+        let cop = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0];
+        check(
+            &mut rows,
+            "points: coplanar",
+            vm_body_from_points(cop.as_ptr(), 4, ptr::null(), &mut body),
+            VM_ERR_INVALID_ARGUMENT,
+            "coplanar",
+        );
+        check(
+            &mut rows,
+            "points: out NULL",
+            vm_body_from_points(pts.as_ptr(), 4, ptr::null(), ptr::null_mut()),
+            VM_ERR_NULL,
+            "out_body",
+        );
+        let mut props = vm_mass_properties {
+            struct_size: 2,
+            ..Default::default()
+        };
+        check(
+            &mut rows,
+            "mass props: struct_size < 4",
+            vm_body_mass_properties(fx.body, &mut props),
+            VM_ERR_INVALID_ARGUMENT,
+            "struct_size",
+        );
+        check(
+            &mut rows,
+            "mass props: body NULL",
+            vm_body_mass_properties(ptr::null(), &mut props),
+            VM_ERR_NULL,
+            "body",
+        );
+        check(
+            &mut rows,
+            "mass props: out NULL",
+            vm_body_mass_properties(fx.body, ptr::null_mut()),
+            VM_ERR_NULL,
+            "props",
+        );
+        // Configuration.
+        check(
+            &mut rows,
+            "config: NULL",
+            vm_config_set_energy(ptr::null_mut(), VM_ENERGY_E2, 0.0),
+            VM_ERR_NULL,
+            "config",
+        );
+        check(
+            &mut rows,
+            "config: energy 99",
+            vm_config_set_energy(fx.cfg, 99, 0.0),
+            VM_ERR_INVALID_ARGUMENT,
+            "energy",
+        );
+        check(
+            &mut rows,
+            "config: tension weight -1",
+            vm_config_set_energy(fx.cfg, VM_ENERGY_TENSION, -1.0),
+            VM_ERR_INVALID_ARGUMENT,
+            "tension_weight",
+        );
+        check(
+            &mut rows,
+            "config: tension weight NaN",
+            vm_config_set_energy(fx.cfg, VM_ENERGY_TENSION, f64::NAN),
+            VM_ERR_INVALID_ARGUMENT,
+            "tension_weight",
+        );
+        check(
+            &mut rows,
+            "config: method -1",
+            vm_config_set_method(fx.cfg, -1),
+            VM_ERR_INVALID_ARGUMENT,
+            "method",
+        );
+        check(
+            &mut rows,
+            "config: scheme 1000",
+            vm_config_set_curve_scheme(fx.cfg, 1000),
+            VM_ERR_INVALID_ARGUMENT,
+            "scheme",
+        );
+        check(
+            &mut rows,
+            "config: cyclic 2",
+            vm_config_set_cyclic(fx.cfg, 2),
+            VM_ERR_INVALID_ARGUMENT,
+            "cyclic",
+        );
+        check(
+            &mut rows,
+            "config: step rule 7",
+            vm_config_set_step_rule(fx.cfg, 7),
+            VM_ERR_INVALID_ARGUMENT,
+            "step rule",
+        );
+        check(
+            &mut rows,
+            "config: clearance -1",
+            vm_config_set_clearance(fx.cfg, -1.0),
+            VM_ERR_INVALID_ARGUMENT,
+            "clearance",
+        );
+        check(
+            &mut rows,
+            "config: clearance NaN",
+            vm_config_set_clearance(fx.cfg, f64::NAN),
+            VM_ERR_INVALID_ARGUMENT,
+            "clearance",
+        );
+        check(
+            &mut rows,
+            "config: tolerance Inf",
+            vm_config_set_iterations(fx.cfg, 10, f64::INFINITY),
+            VM_ERR_INVALID_ARGUMENT,
+            "tolerance",
+        );
+        check(
+            &mut rows,
+            "config: 1e7 poses",
+            vm_config_set_sample_count(fx.cfg, 10_000_000),
+            VM_ERR_LIMIT,
+            "limit",
+        );
+        check(
+            &mut rows,
+            "config_new: out NULL",
+            vm_config_new(ptr::null_mut()),
+            VM_ERR_NULL,
+            "out_config",
+        );
+        // Solves.
+        let k = &fx.keys;
+        let (s, m) = fx.solve(&k[..1], None);
+        check(
+            &mut rows,
+            "solve: one key",
+            s,
+            VM_ERR_INVALID_ARGUMENT,
+            "at least 2",
+        );
+        assert!(m.is_null());
+        let (s, _) = fx.solve(&k[..0], None);
+        check(
+            &mut rows,
+            "solve: zero keys",
+            s,
+            VM_ERR_INVALID_ARGUMENT,
+            "key_count",
+        );
+        let mut kk = k.clone();
+        kk[2].rotation[1] = f64::NAN;
+        let (s, _) = fx.solve(&kk, None);
+        check(
+            &mut rows,
+            "solve: NaN quaternion",
+            s,
+            VM_ERR_INVALID_ARGUMENT,
+            "key 2",
+        );
+        let mut kk = k.clone();
+        kk[1].translation[0] = f64::NEG_INFINITY;
+        let (s, _) = fx.solve(&kk, None);
+        check(
+            &mut rows,
+            "solve: Inf translation",
+            s,
+            VM_ERR_INVALID_ARGUMENT,
+            "key 1",
+        );
+        let mut kk = k.clone();
+        kk[3].rotation = [1.1, 0.0, 0.0, 0.0];
+        let (s, _) = fx.solve(&kk, None);
+        check(
+            &mut rows,
+            "solve: quaternion norm 1.1",
+            s,
+            VM_ERR_INVALID_ARGUMENT,
+            "key 3",
+        );
+        kk[3].rotation = [0.0; 4];
+        let (s, _) = fx.solve(&kk, None);
+        check(
+            &mut rows,
+            "solve: zero quaternion",
+            s,
+            VM_ERR_INVALID_ARGUMENT,
+            "norm",
+        );
+        kk[3].rotation = [1.0 + 5e-7, 0.0, 0.0, 0.0];
+        let (s, m) = fx.solve(&kk, None);
+        check(
+            &mut rows,
+            "solve: quaternion norm 1+5e-7 accepted",
+            s,
+            VM_OK,
+            "",
+        );
+        vm_motion_free(m);
+        let (s, _) = fx.solve(k, Some(&[0.0, 1.0, 1.0, 2.0, 3.0]));
+        check(
+            &mut rows,
+            "solve: equal times",
+            s,
+            VM_ERR_INVALID_ARGUMENT,
+            "increase",
+        );
+        let (s, _) = fx.solve(k, Some(&[0.0, 2.0, 1.0, 3.0, 4.0]));
+        check(
+            &mut rows,
+            "solve: decreasing times",
+            s,
+            VM_ERR_INVALID_ARGUMENT,
+            "increase",
+        );
+        let (s, _) = fx.solve(k, Some(&[0.0, 1.0, f64::NAN, 3.0, 4.0]));
+        check(
+            &mut rows,
+            "solve: NaN time",
+            s,
+            VM_ERR_INVALID_ARGUMENT,
+            "key_times[2]",
+        );
+        let mut kk = k.clone();
+        kk[2] = kk[1];
+        let (s, _) = fx.solve(&kk, None);
+        check(
+            &mut rows,
+            "solve: duplicated consecutive keys, no times",
+            s,
+            VM_ERR_INVALID_ARGUMENT,
+            "same pose",
+        );
+        let (s, m) = fx.solve(&kk, Some(&[0.0, 1.0, 2.0, 3.0, 4.0]));
+        check(
+            &mut rows,
+            "solve: duplicated consecutive keys with times (dwell)",
+            s,
+            VM_OK,
+            "",
+        );
+        vm_motion_free(m);
+        vm_config_set_sample_count(fx.cfg, 8);
+        let (s, _) = fx.solve(k, None);
+        check(
+            &mut rows,
+            "solve: sample count too small",
+            s,
+            VM_ERR_INVALID_ARGUMENT,
+            "sample_count",
+        );
+        vm_config_set_sample_count(fx.cfg, 0);
+        let mut m = std::ptr::dangling_mut::<vm_motion>();
+        check(
+            &mut rows,
+            "solve: body NULL",
+            vm_solve(
+                ptr::null(),
+                ptr::null(),
+                k.as_ptr(),
+                ptr::null(),
+                5,
+                fx.cfg,
+                &mut m,
+            ),
+            VM_ERR_NULL,
+            "body",
+        );
+        assert!(m.is_null());
+        check(
+            &mut rows,
+            "solve: keys NULL",
+            vm_solve(
+                fx.body,
+                ptr::null(),
+                ptr::null(),
+                ptr::null(),
+                5,
+                fx.cfg,
+                &mut m,
+            ),
+            VM_ERR_NULL,
+            "keys",
+        );
+        check(
+            &mut rows,
+            "solve: config NULL",
+            vm_solve(
+                fx.body,
+                ptr::null(),
+                k.as_ptr(),
+                ptr::null(),
+                5,
+                ptr::null(),
+                &mut m,
+            ),
+            VM_ERR_NULL,
+            "config",
+        );
+        check(
+            &mut rows,
+            "solve: out NULL",
+            vm_solve(
+                fx.body,
+                ptr::null(),
+                k.as_ptr(),
+                ptr::null(),
+                5,
+                fx.cfg,
+                ptr::null_mut(),
+            ),
+            VM_ERR_NULL,
+            "out_motion",
+        );
+        unsafe extern "C" fn cancel(_: *mut std::ffi::c_void, _: *const vm_progress) -> i32 {
+            1
+        }
+        vm_config_set_progress(fx.cfg, Some(cancel), ptr::null_mut());
+        let (s, m) = fx.solve(k, None);
+        check(
+            &mut rows,
+            "solve: callback cancels at once",
+            s,
+            VM_ERR_CANCELLED,
+            "cancelled",
+        );
+        assert!(m.is_null());
+        vm_config_set_progress(fx.cfg, None, ptr::null_mut());
+        // Motion accessors.
+        let (s, m) = fx.solve(k, None);
+        assert_eq!(s, VM_OK);
+        let mut buf = vec![vm_pose::default(); 10];
+        check(
+            &mut rows,
+            "poses: capacity too small",
+            vm_motion_poses(m, buf.as_mut_ptr(), 10),
+            VM_ERR_BUFFER_TOO_SMALL,
+            "capacity",
+        );
+        assert!(
+            buf.iter().all(|p| *p == vm_pose::default()),
+            "written despite the error"
+        );
+        check(
+            &mut rows,
+            "poses: out NULL",
+            vm_motion_poses(m, ptr::null_mut(), 1000),
+            VM_ERR_NULL,
+            "out",
+        );
+        let mut tb = [0.0; 3];
+        check(
+            &mut rows,
+            "times: capacity too small",
+            vm_motion_times(m, tb.as_mut_ptr(), 3),
+            VM_ERR_BUFFER_TOO_SMALL,
+            "capacity",
+        );
+        let mut ki = [0usize; 2];
+        check(
+            &mut rows,
+            "key indices: capacity too small",
+            vm_motion_key_indices(m, ki.as_mut_ptr(), 2),
+            VM_ERR_BUFFER_TOO_SMALL,
+            "capacity",
+        );
+        let mut p = vm_pose::default();
+        check(
+            &mut rows,
+            "sample: before the start",
+            vm_motion_sample(m, -1.0, &mut p),
+            VM_ERR_INVALID_ARGUMENT,
+            "outside",
+        );
+        check(
+            &mut rows,
+            "sample: NaN",
+            vm_motion_sample(m, f64::NAN, &mut p),
+            VM_ERR_INVALID_ARGUMENT,
+            "not finite",
+        );
+        check(
+            &mut rows,
+            "sample: out NULL",
+            vm_motion_sample(m, 0.0, ptr::null_mut()),
+            VM_ERR_NULL,
+            "out_pose",
+        );
+        let mut rep = vm_report {
+            struct_size: 0,
+            ..Default::default()
+        };
+        check(
+            &mut rows,
+            "report: struct_size 0",
+            vm_motion_report(m, &mut rep),
+            VM_ERR_INVALID_ARGUMENT,
+            "struct_size",
+        );
+        check(
+            &mut rows,
+            "report: motion NULL",
+            vm_motion_report(ptr::null(), &mut rep),
+            VM_ERR_NULL,
+            "motion",
+        );
+        let mut n = 0usize;
+        check(
+            &mut rows,
+            "pose count: motion NULL",
+            vm_motion_pose_count(ptr::null(), &mut n),
+            VM_ERR_NULL,
+            "motion",
+        );
+        vm_motion_free(m);
+        // Scenes.
+        let mut scene = ptr::null_mut();
+        assert_eq!(vm_scene_new(&mut scene), VM_OK);
+        check(
+            &mut rows,
+            "obstacle: open mesh",
+            vm_scene_add_obstacle(scene, v.as_ptr(), 8, f.as_ptr(), 11, ptr::null_mut()),
+            VM_ERR_INVALID_MESH,
+            "obstacle 0",
+        );
+        check(
+            &mut rows,
+            "obstacle: scene NULL",
+            vm_scene_add_obstacle(
+                ptr::null_mut(),
+                v.as_ptr(),
+                8,
+                f.as_ptr(),
+                12,
+                ptr::null_mut(),
+            ),
+            VM_ERR_NULL,
+            "scene",
+        );
+        check(
+            &mut rows,
+            "obstacle: zero vertices",
+            vm_scene_add_obstacle(scene, v.as_ptr(), 0, f.as_ptr(), 12, ptr::null_mut()),
+            VM_ERR_INVALID_MESH,
+            "obstacle 0",
+        );
+        let mut pr = vm_pose::default();
+        let aff = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        check(
+            &mut rows,
+            "project: rank-one map",
+            vm_body_project(fx.body, aff.as_ptr(), &mut pr, ptr::null_mut()),
+            VM_ERR_NEAR_MEDIAL_AXIS,
+            "medial axis",
+        );
+        vm_scene_free(scene);
+        // NULL frees are no-ops.
+        vm_body_free(ptr::null_mut());
+        vm_config_free(ptr::null_mut());
+        vm_motion_free(ptr::null_mut());
+        vm_scene_free(ptr::null_mut());
+    }
+    let failed: Vec<&String> = rows.iter().filter(|r| r.starts_with("FAIL")).collect();
+    assert!(rows.len() >= 40, "only {} cases", rows.len());
+    assert!(
+        failed.is_empty(),
+        "{} of {} cases failed:\n{}",
+        failed.len(),
+        rows.len(),
+        rows.join("\n")
+    );
+    println!("{} bad-input cases:\n{}", rows.len(), rows.join("\n"));
+}
+
+fn run_ffi(fx: &Fixture, keys: &[vm_pose], cyclic: bool, energy: i32) -> (Vec<vm_pose>, vm_report) {
+    let mut cfg = ptr::null_mut();
+    // SAFETY: valid handles and arrays; everything created here is freed here.
+    unsafe {
+        assert_eq!(vm_config_new(&mut cfg), VM_OK);
+        assert_eq!(vm_config_set_cyclic(cfg, cyclic as i32), VM_OK);
+        assert_eq!(vm_config_set_energy(cfg, energy, 0.5), VM_OK);
+        let mut m = ptr::null_mut();
+        assert_eq!(
+            vm_solve(
+                fx.body,
+                ptr::null(),
+                keys.as_ptr(),
+                ptr::null(),
+                keys.len(),
+                cfg,
+                &mut m
+            ),
+            VM_OK
+        );
+        let mut n = 0;
+        vm_motion_pose_count(m, &mut n);
+        let mut poses = vec![vm_pose::default(); n];
+        vm_motion_poses(m, poses.as_mut_ptr(), n);
+        let mut rep = vm_report {
+            struct_size: std::mem::size_of::<vm_report>() as u32,
+            ..Default::default()
+        };
+        vm_motion_report(m, &mut rep);
+        vm_motion_free(m);
+        vm_config_free(cfg);
+        (poses, rep)
+    }
+}
+
+struct Shared(Fixture);
+// SAFETY: the fixture's body and config are only read by the threads (const use, allowed
+// concurrently by the header's thread-safety rules); they are freed after the scope ends.
+unsafe impl Sync for Shared {}
+
+#[test]
+fn eight_threads_with_a_shared_body_match_serial_runs_bitwise() {
+    let fx = Shared(Fixture::new());
+    let problems: Vec<(Vec<vm_pose>, bool, i32)> = (0..8)
+        .map(|i| {
+            let mut k = fx.0.keys.clone();
+            for p in &mut k {
+                p.translation[0] += i as f64 * 0.37;
+            }
+            (
+                k,
+                i % 2 == 1,
+                [VM_ENERGY_E1, VM_ENERGY_E2, VM_ENERGY_TENSION][i % 3],
+            )
+        })
+        .collect();
+    let serial: Vec<_> = problems
+        .iter()
+        .map(|(k, c, e)| run_ffi(&fx.0, k, *c, *e))
+        .collect();
+    let parallel: Vec<_> = std::thread::scope(|s| {
+        let handles: Vec<_> = problems
+            .iter()
+            .map(|(k, c, e)| {
+                let fx = &fx;
+                s.spawn(move || run_ffi(&fx.0, k, *c, *e))
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (i, ((ps, rs), (pp, rp))) in serial.iter().zip(&parallel).enumerate() {
+        assert_eq!(ps.len(), pp.len());
+        for (a, b) in ps.iter().zip(pp) {
+            for j in 0..4 {
+                assert_eq!(
+                    a.rotation[j].to_bits(),
+                    b.rotation[j].to_bits(),
+                    "problem {i}"
+                );
+            }
+            for j in 0..3 {
+                assert_eq!(
+                    a.translation[j].to_bits(),
+                    b.translation[j].to_bits(),
+                    "problem {i}"
+                );
+            }
+        }
+        assert_eq!(rs.energy_final.to_bits(), rp.energy_final.to_bits());
+        assert_eq!(rs.iterations, rp.iterations);
+    }
+    // Repeated solves of the same input are bitwise identical.
+    let again = run_ffi(&fx.0, &problems[3].0, problems[3].1, problems[3].2);
+    assert!(again.0.iter().zip(&serial[3].0).all(|(a, b)| a == b));
+}
+
+#[test]
+fn scale_from_millimetres_to_kilometres_scales_the_motion() {
+    use varmotion::kinematics::Body;
+    use varmotion::motion::{SolveOptions, solve};
+    let (v, f) = box_mesh(1.0, 0.5, 0.25, [0.1, 0.0, 0.0]);
+    let (q, t) = five_keys();
+    let base = {
+        let b = Body::from_mesh(&v, &f).unwrap();
+        solve(&b, &q, &t, None, &SolveOptions::default(), &mut |_| true).unwrap()
+    };
+    for s in [1e-3, 1e3] {
+        let vs: Vec<[f64; 3]> = v.iter().map(|p| [p[0] * s, p[1] * s, p[2] * s]).collect();
+        let ts: Vec<[f64; 3]> = t.iter().map(|p| [p[0] * s, p[1] * s, p[2] * s]).collect();
+        let b = Body::from_mesh(&vs, &f).unwrap();
+        let m = solve(&b, &q, &ts, None, &SolveOptions::default(), &mut |_| true).unwrap();
+        assert!(m.report().converged, "scale {s}");
+        assert_eq!(m.pose_count(), base.pose_count());
+        for (i, (a, b)) in m.quaternions().iter().zip(base.quaternions()).enumerate() {
+            assert!(
+                angle_between(a, b) < 1e-6,
+                "scale {s}, pose {i}: {}",
+                angle_between(a, b)
+            );
+        }
+        for (a, b) in m.translations().iter().zip(base.translations()) {
+            for k in 0..3 {
+                assert!((a[k] / s - b[k]).abs() < 1e-6, "scale {s}");
+            }
+        }
+    }
+}
+
+#[test]
+fn keys_179_9_degrees_apart_long_and_tiny_motions_stay_finite() {
+    use varmotion::motion::{SolveOptions, solve};
+    let body = l_body();
+    // 179.9° about a tilted axis.
+    let q = [
+        quat([0.0, 0.0, 1.0], 0.0),
+        quat([0.3, 0.2, 1.0], 179.9f64.to_radians()),
+        quat([1.0, 0.0, 0.0], 0.5),
+    ];
+    let t = [[0.0; 3], [1.0, 0.5, 0.0], [2.0, 0.0, 0.5]];
+    let m = solve(&body, &q, &t, None, &SolveOptions::default(), &mut |_| true).unwrap();
+    assert!(m.quaternions().iter().flatten().all(|c| c.is_finite()));
+    let max = m
+        .quaternions()
+        .windows(2)
+        .map(|w| angle_between(&w[0], &w[1]))
+        .fold(0.0, f64::max);
+    assert!(max < 0.2, "jump of {max} rad");
+    // 10,000 poses.
+    let (q5, t5) = five_keys();
+    let o = SolveOptions {
+        sample_count: Some(10_000),
+        ..Default::default()
+    };
+    let m = solve(&body, &q5, &t5, None, &o, &mut |_| true).unwrap();
+    assert_eq!(m.pose_count(), 10_000);
+    assert!(m.report().iterations <= o.optim.max_iterations);
+    assert!(m.translations().iter().flatten().all(|c| c.is_finite()));
+    // Tiny motion: keys within 1e-9 of each other.
+    let q = [
+        quat([0.0, 0.0, 1.0], 0.0),
+        quat([0.0, 0.0, 1.0], 1e-9),
+        quat([1.0, 0.0, 0.0], 2e-9),
+    ];
+    let t = [[0.0; 3], [1e-9, 0.0, 0.0], [2e-9, 1e-9, 0.0]];
+    let m = solve(&body, &q, &t, None, &SolveOptions::default(), &mut |_| true).unwrap();
+    assert!(m.quaternions().iter().flatten().all(|c| c.is_finite()));
+    assert!(m.report().energy_final.is_finite());
+    // Keys equal to the last bit: a clear error without times.
+    let e = solve(
+        &body,
+        &[q[0], q[0]],
+        &[t[0], t[0]],
+        None,
+        &SolveOptions::default(),
+        &mut |_| true,
+    )
+    .unwrap_err();
+    assert!(e.message.contains("same pose"), "{}", e.message);
+}
