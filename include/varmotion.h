@@ -75,6 +75,18 @@
 #define VM_QUATERNION_NORM_TOLERANCE 1e-6
 
 /**
+ * Largest magnitude of a mesh vertex, sample point, weight or key translation component
+ * (larger values are `VM_ERR_INVALID_MESH` / `VM_ERR_INVALID_ARGUMENT`).
+ */
+#define VM_MAX_COORDINATE 1e15
+
+/**
+ * Shortest key interval relative to the motion's whole duration
+ * (`VM_ERR_INVALID_ARGUMENT` below).
+ */
+#define VM_MIN_RELATIVE_INTERVAL 1e-12
+
+/**
  * Normalised uniqueness margin of the closest rotation below which an affine map counts as
  * near the medial axis (`vm_body_project`, CMD's fallback).
  */

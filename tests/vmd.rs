@@ -483,34 +483,29 @@ fn each_energy_is_minimal_among_the_solutions_for_the_others() {
         .collect();
     let w = body.weights();
     for (ki, &kind) in kinds.iter().enumerate() {
-        // Independent evaluation of the energy of each motion.
-        let u = motions[0].times();
-        let d2 = dense_energy_matrix(u, false, false);
-        let d1 = dense_energy_matrix(u, false, true);
-        let d = match kind {
-            EnergyKind::E1 => d1,
-            EnergyKind::E2 => d2,
-            EnergyKind::Tension(wt) => d2 + d1 * wt,
+        // Independent evaluation of the energy of each motion on its own nodes.
+        let (a, b) = match kind {
+            EnergyKind::E1 => (0.0, 1.0),
+            EnergyKind::E2 => (1.0, 0.0),
+            EnergyKind::Tension(wt) => (1.0, wt),
         };
+        let g: Vec<f64> = (0..12)
+            .map(|c| if c < 3 { 1.0 } else { w[(c - 3) / 3] })
+            .collect();
         let energy = |m: &Motion| {
-            let p = m.principal_poses();
-            let mut e = 0.0;
-            for i in 0..p.len() {
-                for j in 0..p.len() {
-                    if d[(i, j)] == 0.0 {
-                        continue;
-                    }
-                    let mut s = p[i].translation.dot(&p[j].translation);
-                    for k in 0..3 {
-                        s += w[k] * p[i].rotation.column(k).dot(&p[j].rotation.column(k));
-                    }
-                    e += d[(i, j)] * s;
-                }
-            }
-            e
+            let x: Vec<f64> = m
+                .principal_poses()
+                .iter()
+                .flat_map(|p| p.to_vec12())
+                .collect();
+            stencil_energy(m.times(), false, a, b, &x, &g)
         };
         let own = energy(&motions[ki]);
-        assert!((own - motions[ki].report().energy_final).abs() <= 1e-9 * own);
+        assert!(
+            (own - motions[ki].report().energy_final).abs() <= 1e-9 * own,
+            "{kind:?}: {own} vs {}",
+            motions[ki].report().energy_final
+        );
         for (kj, m) in motions.iter().enumerate() {
             if kj != ki {
                 assert!(

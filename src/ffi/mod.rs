@@ -341,6 +341,12 @@ pub extern "C" fn vm_status_name(status: vm_status) -> *const c_char {
 pub const VM_MAX_SAMPLE_COUNT: u32 = 4_000_000;
 /// Quaternions whose norm differs from 1 by more than this are `VM_ERR_INVALID_ARGUMENT`.
 pub const VM_QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
+/// Largest magnitude of a mesh vertex, sample point, weight or key translation component
+/// (larger values are `VM_ERR_INVALID_MESH` / `VM_ERR_INVALID_ARGUMENT`).
+pub const VM_MAX_COORDINATE: f64 = 1e15;
+/// Shortest key interval relative to the motion's whole duration
+/// (`VM_ERR_INVALID_ARGUMENT` below).
+pub const VM_MIN_RELATIVE_INTERVAL: f64 = 1e-12;
 /// Normalised uniqueness margin of the closest rotation below which an affine map counts as
 /// near the medial axis (`vm_body_project`, CMD's fallback).
 pub const VM_MEDIAL_AXIS_MARGIN: f64 = 0.05;

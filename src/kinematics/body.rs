@@ -9,6 +9,7 @@
 use nalgebra::{Matrix3, SymmetricEigen, UnitQuaternion, Vector3};
 
 use crate::error::{Error, Result};
+use crate::motion::discretize::MAX_COORDINATE;
 
 /// Second moments below `DEGENERATE_MOMENT_FLOOR · λ_max` are raised to that value so that no
 /// direction of rotation is invisible to the metric (thin rods, flat plates).
@@ -141,12 +142,19 @@ impl Body {
                     p[0], p[1], p[2]
                 )));
             }
+            if p.iter().any(|c| c.abs() > MAX_COORDINATE) {
+                return Err(Error::invalid(format!(
+                    "points[{i}] = ({:e}, {:e}, {:e}) exceeds the coordinate limit {MAX_COORDINATE:e}",
+                    p[0], p[1], p[2]
+                )));
+            }
         }
         if let Some(w) = weights {
             for (i, &wi) in w.iter().enumerate() {
-                if !wi.is_finite() || wi < 0.0 {
+                if !(0.0..=MAX_COORDINATE).contains(&wi) {
                     return Err(Error::invalid(format!(
-                        "weights[{i}] = {wi} must be finite and non-negative"
+                        "weights[{i}] = {wi} must be finite, non-negative and at most \
+                         {MAX_COORDINATE:e}"
                     )));
                 }
             }

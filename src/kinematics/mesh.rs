@@ -3,6 +3,7 @@
 use std::collections::HashMap;
 
 use crate::error::{Error, Result};
+use crate::motion::discretize::MAX_COORDINATE;
 
 /// Checks that a triangle mesh is a closed, consistently oriented surface: finite vertices,
 /// indices in range, no degenerate (repeated-index) triangle, and every directed edge used
@@ -34,6 +35,12 @@ pub fn validate_closed_mesh(
         if !v.iter().all(|c| c.is_finite()) {
             return Err(Error::mesh(format!(
                 "{what}: vertex {i} = ({}, {}, {}) is not finite",
+                v[0], v[1], v[2]
+            )));
+        }
+        if v.iter().any(|c| c.abs() > MAX_COORDINATE) {
+            return Err(Error::mesh(format!(
+                "{what}: vertex {i} = ({:e}, {:e}, {:e}) exceeds the coordinate limit {MAX_COORDINATE:e}",
                 v[0], v[1], v[2]
             )));
         }

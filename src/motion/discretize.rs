@@ -9,6 +9,13 @@ use crate::kinematics::{Body, Pose};
 /// Quaternions whose norm differs from 1 by more than this are rejected.
 pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
 
+/// Largest magnitude accepted for key translations, mesh vertices and sample points: squares
+/// and fifth powers (mass integrals) of larger values would overflow.
+pub const MAX_COORDINATE: f64 = 1e15;
+
+/// Shortest key interval, relative to the whole motion's duration.
+pub const MIN_RELATIVE_INTERVAL: f64 = 1e-12;
+
 /// Largest number of output poses a solve accepts.
 pub const MAX_SAMPLE_COUNT: usize = 4_000_000;
 
@@ -51,6 +58,11 @@ pub fn validate_keys(
         if !q.iter().chain(t.iter()).all(|v| v.is_finite()) {
             return Err(Error::invalid(format!(
                 "key {i}: pose has a non-finite value (rotation {q:?}, translation {t:?})"
+            )));
+        }
+        if let Some(c) = t.iter().find(|c| c.abs() > MAX_COORDINATE) {
+            return Err(Error::invalid(format!(
+                "key {i}: translation component {c:e} exceeds the limit of {MAX_COORDINATE:e}"
             )));
         }
         let norm = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();

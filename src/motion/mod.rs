@@ -15,7 +15,9 @@ use crate::optimize::{
     unconstrained_minimizer,
 };
 
-pub use discretize::{DEFAULT_STEPS_PER_INTERVAL, MAX_SAMPLE_COUNT, QUATERNION_NORM_TOLERANCE};
+pub use discretize::{
+    DEFAULT_STEPS_PER_INTERVAL, MAX_COORDINATE, MAX_SAMPLE_COUNT, QUATERNION_NORM_TOLERANCE,
+};
 
 /// How the motion is computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -125,7 +127,33 @@ pub fn solve(
     let keys = discretize::validate_keys(body, quaternions, translations)?;
     #[cfg(feature = "panic-test-hook")]
     crate::testing::maybe_panic();
-    let key_times = discretize::key_times(body, &keys, times, opts.cyclic)?;
+    let user_times = discretize::key_times(body, &keys, times, opts.cyclic)?;
+    // Work in unit time (the motion spans [0, 1]) so that energies neither overflow nor
+    // underflow for any time unit; E1 scales with 1/span, E2 and Et with 1/span³ (the tension
+    // weight, in 1/time², with span²).
+    let t0 = user_times[0];
+    let span = user_times[user_times.len() - 1] - t0;
+    if !(span > 0.0) || !span.is_finite() {
+        return Err(Error::invalid(format!(
+            "the key times span {span}, which is not a positive finite duration"
+        )));
+    }
+    let key_times: Vec<f64> = user_times.iter().map(|t| (t - t0) / span).collect();
+    for (i, w) in key_times.windows(2).enumerate() {
+        if !(w[1] - w[0] >= discretize::MIN_RELATIVE_INTERVAL) {
+            return Err(Error::invalid(format!(
+                "key interval {i} lasts {:e} of the whole motion; intervals shorter than {:e} of \
+                 it cannot be resolved",
+                w[1] - w[0],
+                discretize::MIN_RELATIVE_INTERVAL
+            )));
+        }
+    }
+    let (energy, energy_scale) = match opts.energy {
+        EnergyKind::E1 => (EnergyKind::E1, 1.0 / span),
+        EnergyKind::E2 => (EnergyKind::E2, span.powi(-3)),
+        EnergyKind::Tension(w) => (EnergyKind::Tension(w * span * span), span.powi(-3)),
+    };
     let chords = discretize::key_chords(body, &keys, opts.cyclic);
     let lay = discretize::layout(&key_times, &chords, opts.cyclic, opts.sample_count)?;
     let n = lay.count;
@@ -232,13 +260,13 @@ pub fn solve(
         }
     }
 
-    let op = EnergyOperator::new(&lay.times, opts.cyclic, opts.energy)?;
+    let op = EnergyOperator::new(&lay.times, opts.cyclic, energy)?;
     let g12 = metric12(&w);
     let mut fixed = vec![false; n];
     for &kn in &lay.key_nodes {
         fixed[kn] = true;
     }
-    let energy_initial = op.energy(&x, &g12);
+    let energy_initial = op.energy(&x, &g12) * energy_scale;
     let mut report = SolveReport {
         method: Some(opts.method),
         energy_initial,
@@ -251,7 +279,7 @@ pub fn solve(
     {
         let mut p = x.clone();
         unconstrained_minimizer(&op, &fixed, &mut p, 12)?;
-        report.energy_affine = op.energy(&p, &g12);
+        report.energy_affine = op.energy(&p, &g12) * energy_scale;
     }
 
     if opts.method == Method::Vmd {
@@ -268,7 +296,7 @@ pub fn solve(
         let manifold = RotationManifold::new(w);
         let mut cb = |info: &IterationInfo| {
             progress(&IterationInfo {
-                energy: info.energy + e_trans,
+                energy: (info.energy + e_trans) * energy_scale,
                 ..*info
             })
         };
@@ -282,8 +310,12 @@ pub fn solve(
         report.residual = or.residual;
         report.residual_floor = or.residual_floor;
         report.backtracks = or.backtracks;
-        report.energies = or.energies.iter().map(|e| e + e_trans).collect();
-        report.energy_final = op.energy(&x, &g12);
+        report.energies = or
+            .energies
+            .iter()
+            .map(|e| (e + e_trans) * energy_scale)
+            .collect();
+        report.energy_final = op.energy(&x, &g12) * energy_scale;
     }
 
     // Output poses; keys exactly as given.
@@ -318,16 +350,29 @@ pub fn solve(
         quats.push(q);
         trs.push(t);
     }
+    if !x.iter().all(|v| v.is_finite()) {
+        return Err(Error::internal(
+            "the solve produced a non-finite pose; please report this input as a bug",
+        ));
+    }
+    // Back to the caller's time unit; keys (and the period's end) exactly at their times.
+    let mut times: Vec<f64> = lay.times.iter().map(|u| t0 + span * u).collect();
+    for (k, &kn) in lay.key_nodes.iter().enumerate() {
+        times[kn] = user_times[k];
+    }
+    if opts.cyclic {
+        times[n] = user_times[user_times.len() - 1];
+    }
     let interp = if opts.cyclic {
-        CubicSpline::periodic(&lay.times, &x, 12)?
+        CubicSpline::periodic(&times, &x, 12)?
     } else {
-        CubicSpline::natural(&lay.times, &x, 12)?
+        CubicSpline::natural(&times, &x, 12)?
     };
     report.seconds = start.elapsed().as_secs_f64();
     Ok(Motion {
         body: body.clone(),
         cyclic: opts.cyclic,
-        times: lay.times,
+        times,
         poses,
         quaternions: quats,
         translations: trs,

@@ -30,6 +30,13 @@ pub struct EnergyOperator {
     vals: Vec<f64>,
     /// Half-bandwidth in node steps along the polygon (cyclically for cyclic motions).
     reach: usize,
+    /// The stencil terms `w ‖Σ_k c_k x_{i_k}‖²` themselves: energies evaluated as sums of
+    /// squares avoid the cancellation of `Σ D_ij ⟨x_i, x_j⟩`. Term `t` spans
+    /// `term_ptr[t]..term_ptr[t+1]` of `term_idx`/`term_coef`.
+    term_ptr: Vec<usize>,
+    term_idx: Vec<usize>,
+    term_coef: Vec<f64>,
+    term_w: Vec<f64>,
 }
 
 impl EnergyOperator {
@@ -49,12 +56,20 @@ impl EnergyOperator {
             times[j + 1] - times[j]
         };
         let mut trip: Vec<(usize, usize, f64)> = Vec::with_capacity(9 * n);
+        let mut term_ptr = vec![0usize];
+        let mut term_idx = Vec::with_capacity(3 * n);
+        let mut term_coef = Vec::with_capacity(3 * n);
+        let mut term_w = Vec::with_capacity(n);
         let mut add_term = |w: f64, stencil: &[(usize, f64)]| {
             for &(a, ca) in stencil {
                 for &(b, cb) in stencil {
                     trip.push((a, b, w * ca * cb));
                 }
+                term_idx.push(a);
+                term_coef.push(ca);
             }
+            term_w.push(w);
+            term_ptr.push(term_idx.len());
         };
         let edges = if cyclic { n } else { n - 1 };
         let (w1, with2) = match kind {
@@ -113,6 +128,10 @@ impl EnergyOperator {
             cols,
             vals,
             reach,
+            term_ptr,
+            term_idx,
+            term_coef,
+            term_w,
         })
     }
 
@@ -154,49 +173,45 @@ impl EnergyOperator {
         }
     }
 
-    /// The bilinear form `Σ D_ij ⟨x_i, y_j⟩_G` with diagonal metric `g` (length `dim`).
+    /// The bilinear form `Σ D_ij ⟨x_i, y_j⟩_G = Σ_t w_t ⟨S_t x, S_t y⟩_G` with diagonal
+    /// metric `g` (length `dim`), evaluated term by term.
     pub fn bilinear(&self, x: &[f64], y: &[f64], g: &[f64]) -> f64 {
-        let dim = g.len();
-        let mut total = 0.0;
-        let mut acc = vec![0.0; dim];
-        for i in 0..self.n {
-            acc.fill(0.0);
-            for (j, d) in self.row(i) {
-                let yj = &y[j * dim..(j + 1) * dim];
-                for k in 0..dim {
-                    acc[k] += d * yj[k];
-                }
-            }
-            let xi = &x[i * dim..(i + 1) * dim];
-            for k in 0..dim {
-                total += g[k] * xi[k] * acc[k];
-            }
-        }
-        total
+        self.bilinear_with_magnitude(x, y, g).0
     }
 
-    /// [`bilinear`](Self::bilinear) together with `Σ |D_ij| |⟨x_i, y_j⟩_G|`-style magnitude
-    /// `Σ_i Σ_k g_k |x_ik| |(D y)_ik|`, from which callers bound the rounding error.
+    /// [`bilinear`](Self::bilinear) together with the magnitude
+    /// `Σ_t w_t Σ_k g_k (Σ|c||x_k|)(Σ|c||y_k|)`, from which callers bound its rounding error.
     pub fn bilinear_with_magnitude(&self, x: &[f64], y: &[f64], g: &[f64]) -> (f64, f64) {
         let dim = g.len();
         let mut total = 0.0;
         let mut mag = 0.0;
-        let mut acc = vec![0.0; dim];
-        for i in 0..self.n {
-            acc.fill(0.0);
-            let mut accabs = 0.0;
-            for (j, d) in self.row(i) {
-                let yj = &y[j * dim..(j + 1) * dim];
-                for k in 0..dim {
-                    acc[k] += d * yj[k];
+        let mut sx = [0.0f64; 16];
+        let mut sy = [0.0f64; 16];
+        let mut ax = [0.0f64; 16];
+        let mut ay = [0.0f64; 16];
+        for chunk in (0..dim).step_by(16) {
+            let d = (dim - chunk).min(16);
+            for t in 0..self.term_w.len() {
+                sx[..d].fill(0.0);
+                sy[..d].fill(0.0);
+                ax[..d].fill(0.0);
+                ay[..d].fill(0.0);
+                for e in self.term_ptr[t]..self.term_ptr[t + 1] {
+                    let (i, c) = (self.term_idx[e], self.term_coef[e]);
+                    let xi = &x[i * dim + chunk..i * dim + chunk + d];
+                    let yi = &y[i * dim + chunk..i * dim + chunk + d];
+                    for k in 0..d {
+                        sx[k] += c * xi[k];
+                        sy[k] += c * yi[k];
+                        ax[k] += c.abs() * xi[k].abs();
+                        ay[k] += c.abs() * yi[k].abs();
+                    }
                 }
-                accabs += d.abs();
-            }
-            let xi = &x[i * dim..(i + 1) * dim];
-            let yi_mag: f64 = (0..dim).map(|k| y[i * dim + k].abs()).fold(0.0, f64::max);
-            for k in 0..dim {
-                total += g[k] * xi[k] * acc[k];
-                mag += g[k] * xi[k].abs() * (acc[k].abs() + accabs * yi_mag);
+                let w = self.term_w[t];
+                for k in 0..d {
+                    total += w * g[chunk + k] * sx[k] * sy[k];
+                    mag += w * g[chunk + k] * ax[k] * ay[k];
+                }
             }
         }
         (total, mag)

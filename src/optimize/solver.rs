@@ -196,7 +196,10 @@ pub fn minimize<M: Manifold + ?Sized>(
         k_mat.solve_in_place(&mut v, 1);
         let tt: f64 = v.iter().zip(&r).map(|(a, b)| a * b).sum::<f64>().max(0.0);
         let tnorm = tt.sqrt();
-        let xnorm = f_c.max(0.0).sqrt();
+        // ‖X‖_Q, but not below the resolution of the energy itself: for (nearly) constant
+        // rotations the energy is pure rounding and a residual relative to it meaningless.
+        let (_, magnitude) = op.bilinear_with_magnitude(x, x, &g);
+        let xnorm = f_c.max(64.0 * f64::EPSILON * magnitude).max(0.0).sqrt();
         let residual = if xnorm > 0.0 { tnorm / xnorm } else { tnorm };
         report.residual = residual;
         report.residuals.push(residual);
@@ -236,8 +239,7 @@ pub fn minimize<M: Manifold + ?Sized>(
             }
             stagnant = 0;
         } else {
-            // The last step was only accepted because its energy change was below the
-            // rounding level, and the residual did not improve.
+            // Steps the energy cannot verify any more, and the residual did not improve.
             stagnant += 1;
             if stagnant >= MAX_STAGNANT {
                 // Steps accepted within the energy noise did not lower the residual: stop at
@@ -313,6 +315,9 @@ pub fn minimize<M: Manifold + ?Sized>(
                 }
             }
         }
+        if within_noise {
+            s = s.min(1.0);
+        }
         // Armijo-guarded step: F(x_+) ≤ F(x_c) − 1e-4 · s · ‖t‖².
         let mut accepted = false;
         for _ in 0..60 {
@@ -347,7 +352,10 @@ pub fn minimize<M: Manifold + ?Sized>(
                 // watches progress, see `stagnant`).
                 let rounding = 64.0 * f64::EPSILON * magnitude + noise;
                 if decrease >= 1e-4 * s * tt - rounding {
-                    within_noise = decrease < 1e-4 * s * tt;
+                    // Once the sufficient decrease is below the rounding level the energy no
+                    // longer tells good steps from bad ones: from then on steps are capped at
+                    // the flat-space optimum s = 1 and the residual is the merit function.
+                    within_noise = within_noise || 1e-4 * s * tt <= rounding;
                     let f_new = f_c - decrease;
                     x_prev.copy_from_slice(x);
                     f_prev = f_c;

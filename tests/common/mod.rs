@@ -232,3 +232,44 @@ pub fn reference_spline(u: &[f64], y: &[f64], dim: usize, cyclic: bool, t: f64) 
         })
         .collect()
 }
+
+/// Independent evaluation of the discrete energy `a·E2 + b·E1` of principal-frame node
+/// vectors (`dim` numbers per node, metric diagonal `g`) on nodes `u` (cyclic: one more
+/// entry), as a sum of squared divided differences (no cancellation).
+pub fn stencil_energy(u: &[f64], cyclic: bool, a: f64, b: f64, x: &[f64], g: &[f64]) -> f64 {
+    let dim = g.len();
+    let n = if cyclic { u.len() - 1 } else { u.len() };
+    let step = |j: usize| u[j + 1] - u[j];
+    let mut e = 0.0;
+    if b != 0.0 {
+        let edges = if cyclic { n } else { n - 1 };
+        for j in 0..edges {
+            let jp = (j + 1) % n;
+            let h = step(j);
+            for k in 0..dim {
+                let d = (x[jp * dim + k] - x[j * dim + k]) / h;
+                e += b * h * g[k] * d * d;
+            }
+        }
+    }
+    if a != 0.0 {
+        let range: Vec<usize> = if cyclic {
+            (0..n).collect()
+        } else {
+            (1..n - 1).collect()
+        };
+        for j in range {
+            let (jm, jp) = ((j + n - 1) % n, (j + 1) % n);
+            let hm = step(if j == 0 { n - 1 } else { j - 1 });
+            let hp = step(j);
+            let s = hm + hp;
+            for k in 0..dim {
+                let d2 = 2.0 / s
+                    * ((x[jp * dim + k] - x[j * dim + k]) / hp
+                        - (x[j * dim + k] - x[jm * dim + k]) / hm);
+                e += a * 0.5 * s * g[k] * d2 * d2;
+            }
+        }
+    }
+    e
+}
