@@ -433,6 +433,33 @@ fn bad_input_table() {
             "key 1",
         );
         let mut kk = k.clone();
+        kk[1].translation[2] = 1e300;
+        let (s, _) = fx.solve(&kk, None);
+        check(
+            &mut rows,
+            "solve: huge finite translation (fuzz find)",
+            s,
+            VM_ERR_INVALID_ARGUMENT,
+            "exceeds",
+        );
+        let (s, _) = fx.solve(k, Some(&[0.0, 1e-300, 1.0, 2.0, 3.0]));
+        check(
+            &mut rows,
+            "solve: key interval 1e-300 of the motion",
+            s,
+            VM_ERR_INVALID_ARGUMENT,
+            "key interval 0",
+        );
+        let mut big = v.clone();
+        big[7] = 1e200;
+        check(
+            &mut rows,
+            "mesh: vertex beyond 1e15",
+            vm_body_from_mesh(big.as_ptr(), 8, f.as_ptr(), 12, &mut body),
+            VM_ERR_INVALID_MESH,
+            "limit",
+        );
+        let mut kk = k.clone();
         kk[3].rotation = [1.1, 0.0, 0.0, 0.0];
         let (s, _) = fx.solve(&kk, None);
         check(
