@@ -223,7 +223,11 @@ pub fn solve(
             if lay.interval[i] != iv {
                 continue;
             }
-            let j = if i + 1 < n { i + 1 } else { 0 };
+            let j = match (i + 1 < n, opts.cyclic) {
+                (true, _) => i + 1,
+                (false, true) => 0,
+                (false, false) => break, // the last key of an open motion starts no step
+            };
             let ra = Matrix3::from_column_slice(&x[i * 12 + 3..(i + 1) * 12]);
             let rb = Matrix3::from_column_slice(&x[j * 12 + 3..(j + 1) * 12]);
             let angle = rotation_angle(&(ra.transpose() * rb));
