@@ -11,10 +11,14 @@
 #   varmotion::varmotion  the shared library (target/release/libvarmotion.so)
 #   varmotion::static     the static library (target/release/libvarmotion.a) plus the system
 #                         libraries the Rust standard library needs
-# Both carry include/ as their interface include directory. Installing/packaging is not
-# handled here yet.
+#   varmotion::cpp        the header-only C++17 wrapper (bindings/cpp/varmotion.hpp) on top of
+#                         the shared library
+# `cmake --install` puts the header(s), both libraries, a CMake package configuration
+# (find_package(varmotion)) and a pkg-config file (varmotion.pc) under CMAKE_INSTALL_PREFIX.
 cmake_minimum_required(VERSION 3.16)
 project(varmotion LANGUAGES C CXX)
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
 
 option(VARMOTION_CARGO_BUILD "Run 'cargo build --release' as part of the build" ON)
 option(VARMOTION_SANITIZE "Build the C/C++ tests with -fsanitize=address,undefined" OFF)
@@ -91,11 +95,42 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
                Threads::Threads ${CMAKE_DL_LIBS} m rt util gcc_s)
 endif()
 
+add_library(varmotion::cpp INTERFACE IMPORTED GLOBAL)
+set_target_properties(varmotion::cpp PROPERTIES
+  INTERFACE_INCLUDE_DIRECTORIES "${CMAKE_CURRENT_SOURCE_DIR}/bindings/cpp"
+  INTERFACE_LINK_LIBRARIES varmotion::varmotion
+  INTERFACE_COMPILE_FEATURES cxx_std_17)
+
 if(VARMOTION_CARGO_BUILD)
   # Dependencies of imported targets are followed by everything that links them.
   add_dependencies(varmotion::varmotion varmotion_cargo)
   add_dependencies(varmotion::static varmotion_cargo)
 endif()
+
+# --- Installation ---------------------------------------------------------------------------
+
+install(FILES "${VARMOTION_INCLUDE_DIR}/varmotion.h" "${CMAKE_CURRENT_SOURCE_DIR}/bindings/cpp/varmotion.hpp"
+        DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}")
+install(FILES "${VARMOTION_SHARED_LIB}" "${VARMOTION_STATIC_LIB}"
+        DESTINATION "${CMAKE_INSTALL_LIBDIR}")
+set(_vm_cmake_dir "${CMAKE_INSTALL_LIBDIR}/cmake/varmotion")
+file(RELATIVE_PATH VARMOTION_CONFIG_TO_PREFIX "/${_vm_cmake_dir}" "/")
+get_filename_component(VARMOTION_SHARED_NAME "${VARMOTION_SHARED_LIB}" NAME)
+get_filename_component(VARMOTION_STATIC_NAME "${VARMOTION_STATIC_LIB}" NAME)
+configure_file(cmake/varmotionConfig.cmake.in
+               "${CMAKE_CURRENT_BINARY_DIR}/varmotionConfig.cmake" @ONLY)
+write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/varmotionConfigVersion.cmake"
+                                 VERSION "${VARMOTION_CARGO_VERSION}"
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/varmotionConfig.cmake"
+              "${CMAKE_CURRENT_BINARY_DIR}/varmotionConfigVersion.cmake"
+        DESTINATION "${_vm_cmake_dir}")
+# Relocatable: prefix relative to the .pc file, so `cmake --install --prefix DIR` works.
+file(RELATIVE_PATH VARMOTION_PC_TO_PREFIX "/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/")
+string(REGEX REPLACE "/$" "" VARMOTION_PC_TO_PREFIX "${VARMOTION_PC_TO_PREFIX}")
+configure_file(cmake/varmotion.pc.in "${CMAKE_CURRENT_BINARY_DIR}/varmotion.pc" @ONLY)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/varmotion.pc"
+        DESTINATION "${CMAKE_INSTALL_LIBDIR}/pkgconfig")
 
 # --- Tests and examples -------------------------------------------------------------------
 
@@ -148,4 +183,5 @@ endfunction()
 
 enable_testing()
 add_subdirectory(tests/c)
+add_subdirectory(bindings/cpp/tests)
 add_subdirectory(examples/c)

@@ -148,6 +148,9 @@ if [[ "$memchecks" -eq 0 ]]; then
 fi
 (cd "$ROOT/build" && "$CTEST" --output-on-failure --parallel "$JOBS")
 
+stage "install + consumers (find_package and pkg-config)"
+bash "$ROOT/tests/install/check.sh" "$ROOT/build" "$CMAKE"
+
 stage "C/C++ tests in build-asan/ (AddressSanitizer + UBSan)"
 # The library was built above; ASan and valgrind do not mix, so no memcheck entries here.
 "$CMAKE" -S "$ROOT" -B "$ROOT/build-asan" -DVARMOTION_LIB_DIR="$LIB_DIR" \

@@ -1,0 +1,255 @@
+// varmotion.hpp — header-only C++17 RAII wrapper of the varmotion C ABI (varmotion.h).
+//
+//   #include <varmotion.hpp>
+//   auto body = varmotion::Body::from_mesh(vertices, triangles);   // std::vector<double/uint32_t>
+//   varmotion::Config config;
+//   config.energy(VM_ENERGY_E2).method(VM_METHOD_VMD);
+//   varmotion::Motion motion = varmotion::solve(body, keys, config);
+//   for (const vm_pose& p : motion.poses()) { ... }
+//
+// Handles are move-only and released by their destructors. Every failing call throws
+// varmotion::Error, which carries the vm_status and the library's message. The wrapper adds no
+// state of its own: the thread-safety rules of varmotion.h apply unchanged (const objects may
+// be shared by concurrent solves).
+#ifndef VARMOTION_HPP
+#define VARMOTION_HPP
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "varmotion.h"
+
+namespace varmotion {
+
+/// A failed varmotion call: status() is the vm_status, what() the library's message.
+class Error : public std::runtime_error {
+ public:
+  Error(vm_status status, const std::string& message)
+      : std::runtime_error(std::string(vm_status_name(status)) + ": " + message), status_(status) {}
+  vm_status status() const noexcept { return status_; }
+
+ private:
+  vm_status status_;
+};
+
+namespace detail {
+/// Throws Error for a non-OK status, with the thread's last error message.
+inline void check(vm_status status) {
+  if (status != VM_OK) {
+    throw Error(status, vm_last_error_message());
+  }
+}
+struct BodyDeleter {
+  void operator()(vm_body* p) const noexcept { vm_body_free(p); }
+};
+struct SceneDeleter {
+  void operator()(vm_scene* p) const noexcept { vm_scene_free(p); }
+};
+struct ConfigDeleter {
+  void operator()(vm_config* p) const noexcept { vm_config_free(p); }
+};
+struct MotionDeleter {
+  void operator()(vm_motion* p) const noexcept { vm_motion_free(p); }
+};
+}  // namespace detail
+
+/// A rigid body (vm_body): its mass distribution and the metric it induces.
+class Body {
+ public:
+  /// From a closed triangle mesh: 3 doubles per vertex, 3 indices per triangle.
+  static Body from_mesh(const std::vector<double>& vertices, const std::vector<std::uint32_t>& triangles) {
+    if (vertices.size() % 3 != 0 || triangles.size() % 3 != 0) {
+      throw Error(VM_ERR_INVALID_ARGUMENT, "vertices and triangles must hold multiples of 3 numbers");
+    }
+    vm_body* raw = nullptr;
+    detail::check(vm_body_from_mesh(vertices.data(), vertices.size() / 3, triangles.data(),
+                                    triangles.size() / 3, &raw));
+    return Body(raw);
+  }
+  /// From weighted sample points (3 doubles each); empty weights mean unit weights.
+  static Body from_points(const std::vector<double>& points, const std::vector<double>& weights = {}) {
+    if (points.size() % 3 != 0 || (!weights.empty() && weights.size() != points.size() / 3)) {
+      throw Error(VM_ERR_INVALID_ARGUMENT, "points must hold 3 numbers per point and weights one per point");
+    }
+    vm_body* raw = nullptr;
+    detail::check(vm_body_from_points(points.data(), points.size() / 3,
+                                      weights.empty() ? nullptr : weights.data(), &raw));
+    return Body(raw);
+  }
+  vm_mass_properties mass_properties() const {
+    vm_mass_properties props{};
+    props.struct_size = sizeof props;
+    detail::check(vm_body_mass_properties(handle_.get(), &props));
+    return props;
+  }
+  /// The closest rigid pose to an affine map (12 doubles: translation, then A column-major).
+  vm_pose project(const double (&affine)[12], double* margin = nullptr) const {
+    vm_pose pose{};
+    detail::check(vm_body_project(handle_.get(), affine, &pose, margin));
+    return pose;
+  }
+  const vm_body* get() const noexcept { return handle_.get(); }
+
+ private:
+  explicit Body(vm_body* raw) : handle_(raw) {}
+  std::unique_ptr<vm_body, detail::BodyDeleter> handle_;
+};
+
+/// A set of obstacles (vm_scene).
+class Scene {
+ public:
+  Scene() {
+    vm_scene* raw = nullptr;
+    detail::check(vm_scene_new(&raw));
+    handle_.reset(raw);
+  }
+  /// Adds a closed obstacle mesh and returns its id.
+  std::uint32_t add_obstacle(const std::vector<double>& vertices, const std::vector<std::uint32_t>& triangles) {
+    if (vertices.size() % 3 != 0 || triangles.size() % 3 != 0) {
+      throw Error(VM_ERR_INVALID_ARGUMENT, "vertices and triangles must hold multiples of 3 numbers");
+    }
+    std::uint32_t id = 0;
+    detail::check(vm_scene_add_obstacle(handle_.get(), vertices.data(), vertices.size() / 3,
+                                        triangles.data(), triangles.size() / 3, &id));
+    return id;
+  }
+  std::size_t obstacle_count() const {
+    std::size_t n = 0;
+    detail::check(vm_scene_obstacle_count(handle_.get(), &n));
+    return n;
+  }
+  const vm_scene* get() const noexcept { return handle_.get(); }
+
+ private:
+  std::unique_ptr<vm_scene, detail::SceneDeleter> handle_;
+};
+
+/// Solver settings (vm_config); setters return *this for chaining.
+class Config {
+ public:
+  Config() {
+    vm_config* raw = nullptr;
+    detail::check(vm_config_new(&raw));
+    handle_.reset(raw);
+  }
+  Config& energy(std::int32_t energy, double tension_weight = 0.0) {
+    detail::check(vm_config_set_energy(handle_.get(), energy, tension_weight));
+    return *this;
+  }
+  Config& cyclic(bool on) {
+    detail::check(vm_config_set_cyclic(handle_.get(), on ? 1 : 0));
+    cyclic_ = on;
+    return *this;
+  }
+  bool is_cyclic() const noexcept { return cyclic_; }
+  Config& method(std::int32_t method) {
+    detail::check(vm_config_set_method(handle_.get(), method));
+    return *this;
+  }
+  Config& curve_scheme(std::int32_t scheme) {
+    detail::check(vm_config_set_curve_scheme(handle_.get(), scheme));
+    return *this;
+  }
+  Config& sample_count(std::size_t count) {
+    detail::check(vm_config_set_sample_count(handle_.get(), count));
+    return *this;
+  }
+  Config& clearance(double clearance) {
+    detail::check(vm_config_set_clearance(handle_.get(), clearance));
+    return *this;
+  }
+  Config& iterations(std::uint32_t max_iterations, double tolerance) {
+    detail::check(vm_config_set_iterations(handle_.get(), max_iterations, tolerance));
+    return *this;
+  }
+  Config& step_rule(std::int32_t rule) {
+    detail::check(vm_config_set_step_rule(handle_.get(), rule));
+    return *this;
+  }
+  /// A C progress callback (see vm_progress_fn); user_data is passed through untouched.
+  Config& progress(vm_progress_fn callback, void* user_data) {
+    detail::check(vm_config_set_progress(handle_.get(), callback, user_data));
+    return *this;
+  }
+  const vm_config* get() const noexcept { return handle_.get(); }
+
+ private:
+  std::unique_ptr<vm_config, detail::ConfigDeleter> handle_;
+  bool cyclic_ = false;
+};
+
+/// A computed motion (vm_motion).
+class Motion {
+ public:
+  std::size_t size() const {
+    std::size_t n = 0;
+    detail::check(vm_motion_pose_count(handle_.get(), &n));
+    return n;
+  }
+  std::vector<vm_pose> poses() const {
+    std::vector<vm_pose> out(size());
+    detail::check(vm_motion_poses(handle_.get(), out.data(), out.size()));
+    return out;
+  }
+  std::vector<double> times() const {
+    std::vector<double> out(size());
+    detail::check(vm_motion_times(handle_.get(), out.data(), out.size()));
+    return out;
+  }
+  std::vector<std::size_t> key_indices() const {
+    std::size_t n = 0;
+    detail::check(vm_motion_key_count(handle_.get(), &n));
+    std::vector<std::size_t> out(n);
+    detail::check(vm_motion_key_indices(handle_.get(), out.data(), out.size()));
+    return out;
+  }
+  /// First time and last time (cyclic: the end of the period).
+  std::pair<double, double> time_range() const {
+    std::pair<double, double> r{};
+    detail::check(vm_motion_time_range(handle_.get(), &r.first, &r.second));
+    return r;
+  }
+  /// The C² interpolant through the output poses at time t.
+  vm_pose sample(double t) const {
+    vm_pose pose{};
+    detail::check(vm_motion_sample(handle_.get(), t, &pose));
+    return pose;
+  }
+  vm_report report() const {
+    vm_report r{};
+    r.struct_size = sizeof r;
+    detail::check(vm_motion_report(handle_.get(), &r));
+    return r;
+  }
+  const vm_motion* get() const noexcept { return handle_.get(); }
+
+ private:
+  friend Motion solve(const Body&, const std::vector<vm_pose>&, const Config&, const Scene*,
+                      const std::vector<double>*);
+  explicit Motion(vm_motion* raw) : handle_(raw) {}
+  std::unique_ptr<vm_motion, detail::MotionDeleter> handle_;
+};
+
+/// Designs a motion through `keys` (vm_solve). `times`: nullptr for chord-length times, else
+/// keys.size() times (open) or keys.size() + 1 (cyclic). `scene` may be nullptr.
+inline Motion solve(const Body& body, const std::vector<vm_pose>& keys, const Config& config,
+                    const Scene* scene = nullptr, const std::vector<double>* times = nullptr) {
+  if (times && times->size() != keys.size() + (config.is_cyclic() ? 1 : 0)) {
+    throw Error(VM_ERR_INVALID_ARGUMENT,
+                std::to_string(times->size()) + " times for " + std::to_string(keys.size()) +
+                    (config.is_cyclic() ? " keys of a cyclic motion (needs one more)" : " keys"));
+  }
+  vm_motion* raw = nullptr;
+  detail::check(vm_solve(body.get(), scene ? scene->get() : nullptr, keys.data(),
+                         times ? times->data() : nullptr, keys.size(), config.get(), &raw));
+  return Motion(raw);
+}
+
+}  // namespace varmotion
+
+#endif  // VARMOTION_HPP
