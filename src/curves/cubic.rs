@@ -1,6 +1,7 @@
 //! C² interpolating cubic splines with non-uniform knots, natural (open) or periodic (cyclic),
 //! for vector-valued data of any dimension.
 
+use super::Curve;
 use crate::error::{Error, Result, try_vec};
 
 /// A C² cubic spline through values `y_i ∈ R^dim` at strictly increasing knots `u_i`.
@@ -142,9 +143,18 @@ impl CubicSpline {
     }
 }
 
+impl Curve for CubicSpline {
+    fn dim(&self) -> usize {
+        self.dim
+    }
+    fn eval(&self, u: f64, out: &mut [f64]) {
+        CubicSpline::eval(self, u, out)
+    }
+}
+
 /// Solves the symmetric tridiagonal system with diagonal `diag` and off-diagonal `off`
 /// (`off[i]` couples unknowns i and i+1) for `dim` right-hand sides stored interleaved.
-fn solve_tridiagonal(diag: &[f64], off: &[f64], rhs: &[f64], dim: usize) -> Vec<f64> {
+pub(crate) fn solve_tridiagonal(diag: &[f64], off: &[f64], rhs: &[f64], dim: usize) -> Vec<f64> {
     let k = diag.len();
     let mut c = vec![0.0; k];
     let mut x = rhs.to_vec();
@@ -168,7 +178,7 @@ fn solve_tridiagonal(diag: &[f64], off: &[f64], rhs: &[f64], dim: usize) -> Vec<
 }
 
 /// Cyclic symmetric tridiagonal solve by Sherman–Morrison (`off[m-1]` couples m−1 and 0).
-fn solve_cyclic_tridiagonal(
+pub(crate) fn solve_cyclic_tridiagonal(
     diag: &[f64],
     off: &[f64],
     rhs: &[f64],
