@@ -7,7 +7,7 @@
 //! (banded, cyclically banded for cyclic motions) matrix over the nodes and `G` the per-node
 //! metric. `Q = D ⊗ G` in the thesis' notation.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, ErrorKind, Result};
 
 /// Which functional to discretise.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -18,6 +18,34 @@ pub enum EnergyKind {
     E2,
     /// `Et = E2 + w·E1` (splines in tension), `w ≥ 0` in 1/time².
     Tension(f64),
+    /// `E3 = ∫ ‖x⃛‖²` (quintic C⁴ splines).
+    E3,
+    /// Smoothing splines (eq. 4.29 with λ = 1): `∫ ‖ẍ‖² + μ Σ_i ‖x(u_i) − p_i‖²`, `μ > 0` in
+    /// 1/time³. The operator built by [`EnergyOperator::new`] holds the E2 part; the data
+    /// term is added with [`EnergyOperator::add_data`].
+    Smoothing(f64),
+}
+
+impl EnergyKind {
+    /// Whether the energy has a data term (soft keys).
+    pub fn has_data(&self) -> bool {
+        matches!(self, EnergyKind::Smoothing(_))
+    }
+
+    /// The number of fixed nodes an open polygon needs for a unique minimiser (the dimension
+    /// of the null space of the differential part: constants for E1 and tension with w > 0,
+    /// linear motions for E2, quadratic ones for E3). Cyclic polygons need one; energies with
+    /// a data term none.
+    pub fn required_fixed(&self, cyclic: bool) -> usize {
+        match self {
+            EnergyKind::Smoothing(_) => 0,
+            _ if cyclic => 1,
+            EnergyKind::E1 => 1,
+            EnergyKind::Tension(w) if *w > 0.0 => 1,
+            EnergyKind::E2 | EnergyKind::Tension(_) => 2,
+            EnergyKind::E3 => 3,
+        }
+    }
 }
 
 /// The sparse symmetric node matrix `D` of a discrete energy.
@@ -30,6 +58,22 @@ pub struct EnergyOperator {
     vals: Vec<f64>,
     /// Half-bandwidth in node steps along the polygon (cyclically for cyclic motions).
     reach: usize,
+    /// Data weights `μ_i` per node (empty: no data term). The matrix above includes them on
+    /// its diagonal.
+    data: Vec<f64>,
+    /// The stencil terms `w ‖Σ c_k x_{i_k}‖²` the matrix is assembled from: energies are
+    /// evaluated as these sums of squares, which is far better conditioned than `Xᵀ D X`
+    /// (whose entries grow like `h^{−2k+1}` for k-th differences).
+    terms: Vec<Term>,
+}
+
+/// One term `w ‖Σ_k c_k x_{idx_k}‖²` of a discrete energy.
+#[derive(Debug, Clone, Copy)]
+struct Term {
+    w: f64,
+    len: usize,
+    idx: [usize; 4],
+    c: [f64; 4],
 }
 
 impl EnergyOperator {
@@ -41,15 +85,37 @@ impl EnergyOperator {
         } else {
             times.len()
         };
-        if n < 2 || (cyclic && n < 3) {
-            return Err(Error::internal("energy: too few nodes"));
+        let min = match (kind, cyclic) {
+            (EnergyKind::E3, _) => 4,
+            (_, true) => 3,
+            _ => 2,
+        };
+        if n < min {
+            return Err(Error::internal(format!(
+                "energy: {n} nodes are too few (need {min})"
+            )));
         }
         let h = |j: usize| -> f64 {
             // Step from node j to node j+1 (cyclic: j+1 mod n, using the period's end).
             times[j + 1] - times[j]
         };
         let mut trip: Vec<(usize, usize, f64)> = Vec::with_capacity(9 * n);
+        let mut terms: Vec<Term> = Vec::new();
+        terms
+            .try_reserve_exact(2 * n)
+            .map_err(|_| Error::new(ErrorKind::Limit, "cannot allocate the energy's terms"))?;
         let mut add_term = |w: f64, stencil: &[(usize, f64)]| {
+            let mut t = Term {
+                w,
+                len: stencil.len(),
+                idx: [0; 4],
+                c: [0.0; 4],
+            };
+            for (k, &(i, c)) in stencil.iter().enumerate() {
+                t.idx[k] = i;
+                t.c[k] = c;
+            }
+            terms.push(t);
             for &(a, ca) in stencil {
                 for &(b, cb) in stencil {
                     trip.push((a, b, w * ca * cb));
@@ -57,10 +123,11 @@ impl EnergyOperator {
             }
         };
         let edges = if cyclic { n } else { n - 1 };
-        let (w1, with2) = match kind {
-            EnergyKind::E1 => (1.0, false),
-            EnergyKind::E2 => (0.0, true),
-            EnergyKind::Tension(w) => (w, true),
+        let (w1, with2, with3) = match kind {
+            EnergyKind::E1 => (1.0, false, false),
+            EnergyKind::E2 | EnergyKind::Smoothing(_) => (0.0, true, false),
+            EnergyKind::Tension(w) => (w, true, false),
+            EnergyKind::E3 => (0.0, false, true),
         };
         if w1 > 0.0 {
             for j in 0..edges {
@@ -84,6 +151,33 @@ impl EnergyOperator {
                 add_term(0.5 * s, &[(jm, a), (j, -(a + c)), (jp, c)]);
             }
         }
+        if with3 {
+            // x⃛ ≈ 3! · f[x_j, x_{j+1}, x_{j+2}, x_{j+3}] (Newton's divided difference on the
+            // node parameters), over the cell (u_{j+3} − u_j)/3.
+            let last = if cyclic { n } else { n - 3 };
+            for j in 0..last {
+                let mut u = [0.0; 4];
+                let mut idx = [0usize; 4];
+                u[0] = times[j];
+                idx[0] = j;
+                for k in 1..4 {
+                    // Unwrapped parameters along the cycle.
+                    u[k] = u[k - 1] + h((j + k - 1) % n);
+                    idx[k] = (j + k) % n;
+                }
+                let mut stencil = [(0usize, 0.0); 4];
+                for k in 0..4 {
+                    let mut den = 1.0;
+                    for l in 0..4 {
+                        if l != k {
+                            den *= u[k] - u[l];
+                        }
+                    }
+                    stencil[k] = (idx[k], 6.0 / den);
+                }
+                add_term((u[3] - u[0]) / 3.0, &stencil);
+            }
+        }
         trip.sort_unstable_by_key(|&(a, b, _)| (a, b));
         let mut row_ptr = vec![0usize; n + 1];
         let mut cols = Vec::with_capacity(trip.len());
@@ -105,7 +199,13 @@ impl EnergyOperator {
                 row_ptr[i + 1] = row_ptr[i];
             }
         }
-        let reach = if with2 { 2 } else { 1 };
+        let reach = if with3 {
+            3
+        } else if with2 {
+            2
+        } else {
+            1
+        };
         Ok(EnergyOperator {
             n,
             cyclic,
@@ -113,7 +213,51 @@ impl EnergyOperator {
             cols,
             vals,
             reach,
+            data: Vec::new(),
+            terms,
         })
+    }
+
+    /// Adds the data term `weight · Σ_{i ∈ nodes} ‖x_i − p_i‖²_G` (the targets `p_i` are given
+    /// to [`objective`](Self::objective), [`change`](Self::change) and the solvers): `weight`
+    /// joins the diagonal of the matrix, the targets make the linear term.
+    pub fn add_data(&mut self, nodes: &[usize], weight: f64) -> Result<()> {
+        if !(weight > 0.0) || !weight.is_finite() {
+            return Err(Error::invalid(format!(
+                "data weight {weight} must be finite and positive"
+            )));
+        }
+        if self.data.is_empty() {
+            self.data = vec![0.0; self.n];
+        }
+        for &i in nodes {
+            if i >= self.n {
+                return Err(Error::internal("data node out of range"));
+            }
+            let r = self.row_ptr[i]..self.row_ptr[i + 1];
+            let k = self.cols[r.clone()]
+                .iter()
+                .position(|&j| j == i)
+                .ok_or_else(|| Error::internal("energy: diagonal entry missing"))?;
+            self.vals[r.start + k] += weight;
+            self.data[i] += weight;
+        }
+        Ok(())
+    }
+
+    /// Data weight `μ_i` of node `i` (0 without a data term there).
+    #[inline]
+    pub fn data_weight(&self, i: usize) -> f64 {
+        if self.data.is_empty() {
+            0.0
+        } else {
+            self.data[i]
+        }
+    }
+
+    /// Whether the operator has a data term.
+    pub fn has_data(&self) -> bool {
+        !self.data.is_empty()
     }
 
     /// Number of nodes.
@@ -202,8 +346,95 @@ impl EnergyOperator {
         (total, mag)
     }
 
-    /// The energy `E(X) = Σ D_ij ⟨x_i, x_j⟩_G`.
+    /// The quadratic form `Σ D_ij ⟨x_i, x_j⟩_G` (with a data term: of the full matrix, data
+    /// weights included; the Q-norm of the thesis), evaluated as a sum of squares.
     pub fn energy(&self, x: &[f64], g: &[f64]) -> f64 {
-        self.bilinear(x, x, g)
+        let mut total = self.terms_energy(x, g);
+        if self.has_data() {
+            let dim = g.len();
+            for i in 0..self.n {
+                let mu = self.data[i];
+                if mu > 0.0 {
+                    for k in 0..dim {
+                        total += mu * g[k] * x[i * dim + k] * x[i * dim + k];
+                    }
+                }
+            }
+        }
+        total
+    }
+
+    /// `Σ_terms w ‖Σ c x‖²_G`: the differential part of the energy.
+    fn terms_energy(&self, x: &[f64], g: &[f64]) -> f64 {
+        let dim = g.len();
+        let mut total = 0.0;
+        let mut acc = [0.0f64; 16];
+        for t in &self.terms {
+            if dim <= 16 {
+                let a = &mut acc[..dim];
+                a.fill(0.0);
+                for l in 0..t.len {
+                    let xi = &x[t.idx[l] * dim..(t.idx[l] + 1) * dim];
+                    for k in 0..dim {
+                        a[k] += t.c[l] * xi[k];
+                    }
+                }
+                let mut s = 0.0;
+                for k in 0..dim {
+                    s += g[k] * a[k] * a[k];
+                }
+                total += t.w * s;
+            } else {
+                for k in 0..dim {
+                    let v: f64 = (0..t.len).map(|l| t.c[l] * x[t.idx[l] * dim + k]).sum();
+                    total += t.w * g[k] * v * v;
+                }
+            }
+        }
+        total
+    }
+
+    /// The energy `F(X)`: the quadratic form, and with a data term
+    /// `Σ (D − M)_ij ⟨x_i, x_j⟩_G + Σ μ_i ‖x_i − p_i‖²_G` (`M = diag μ`), evaluated without
+    /// cancellation. `targets` holds `p_i` (`g.len()` numbers per node; read at data nodes only)
+    /// and must be given when there is a data term.
+    pub fn objective(&self, x: &[f64], g: &[f64], targets: Option<&[f64]>) -> f64 {
+        let Some(p) = targets.filter(|_| self.has_data()) else {
+            return self.energy(x, g);
+        };
+        let dim = g.len();
+        let mut total = self.terms_energy(x, g);
+        for i in 0..self.n {
+            let mu = self.data[i];
+            if mu > 0.0 {
+                for k in 0..dim {
+                    let e = x[i * dim + k] - p[i * dim + k];
+                    total += mu * g[k] * e * e;
+                }
+            }
+        }
+        total
+    }
+
+    /// The linear term's contribution `−2 Σ μ_i ⟨p_i, y_i⟩_G` to `F(x + y) − F(x)` (0 without
+    /// a data term), and its magnitude for rounding bounds.
+    pub fn linear_change(&self, y: &[f64], g: &[f64], targets: Option<&[f64]>) -> (f64, f64) {
+        let Some(p) = targets.filter(|_| self.has_data()) else {
+            return (0.0, 0.0);
+        };
+        let dim = g.len();
+        let (mut total, mut mag) = (0.0, 0.0);
+        for i in 0..self.n {
+            let mu = self.data[i];
+            if mu == 0.0 {
+                continue;
+            }
+            for k in 0..dim {
+                let t = 2.0 * mu * g[k] * p[i * dim + k] * y[i * dim + k];
+                total -= t;
+                mag += t.abs();
+            }
+        }
+        (total, mag)
     }
 }

@@ -9,5 +9,6 @@ pub mod solver;
 pub use energy::{EnergyKind, EnergyOperator};
 pub use manifold::{Manifold, RigidManifold, RotationManifold};
 pub use solver::{
-    IterationInfo, OptimOptions, OptimReport, StepRule, minimize, unconstrained_minimizer,
+    IterationInfo, OptimOptions, OptimReport, StepRule, minimize, minimize_with_targets,
+    unconstrained_minimizer, unconstrained_minimizer_with_targets,
 };

@@ -99,6 +99,22 @@ pub fn minimize<M: Manifold + ?Sized>(
     opts: &OptimOptions,
     progress: &mut dyn FnMut(&IterationInfo) -> bool,
 ) -> Result<OptimReport> {
+    minimize_with_targets(manifold, op, None, fixed, x, opts, progress)
+}
+
+/// [`minimize`] for an energy with a data term (see [`EnergyOperator::add_data`]):
+/// `F(X) = Xᵀ Q X + 2 qᵀ X + c` with `q = −M P`, `c = Pᵀ M P` for the data weights `M` and
+/// the `targets` `P` (`n · D` numbers, read at data nodes). All distances stay Q-norms and
+/// `‖x − p‖²_Q = F(x) − F(p)` for the unconstrained minimiser `p`.
+pub fn minimize_with_targets<M: Manifold + ?Sized>(
+    manifold: &M,
+    op: &EnergyOperator,
+    targets: Option<&[f64]>,
+    fixed: &[bool],
+    x: &mut [f64],
+    opts: &OptimOptions,
+    progress: &mut dyn FnMut(&IterationInfo) -> bool,
+) -> Result<OptimReport> {
     let n = op.nodes();
     let dd = manifold.ambient_dim();
     let m = manifold.tangent_dim();
@@ -106,10 +122,14 @@ pub fn minimize<M: Manifold + ?Sized>(
     if x.len() != n * dd || fixed.len() != n {
         return Err(Error::internal("minimize: size mismatch"));
     }
+    let targets = targets.filter(|_| op.has_data());
+    if op.has_data() && targets.is_none_or(|p| p.len() != n * dd) {
+        return Err(Error::internal("minimize: data term without targets"));
+    }
     let pat = FreePattern::new(op, fixed);
     let (free, fidx, nf, bw, border) = (&pat.free, &pat.fidx, pat.free.len(), pat.bw, pat.border);
     let mut report = OptimReport::default();
-    let f0 = op.energy(x, &g);
+    let f0 = op.objective(x, &g, targets);
     report.energy_initial = f0;
     report.energy_final = f0;
     report.energies.push(f0);
@@ -119,8 +139,8 @@ pub fn minimize<M: Manifold + ?Sized>(
         return Ok(report);
     }
     let mut p = x.to_vec();
-    unconstrained_minimizer_with(op, &pat, &mut p, dd)?;
-    let fp = op.energy(&p, &g);
+    unconstrained_minimizer_with(op, targets, &pat, &mut p, dd)?;
+    let fp = op.objective(&p, &g, targets);
     report.energy_unconstrained = fp;
     drop(p);
 
@@ -151,8 +171,18 @@ pub fn minimize<M: Manifold + ?Sized>(
     let mut last_kappa: Option<f64> = None;
 
     for iter in 0..=opts.max_iterations {
-        // Gradient Q X and the tangent bases at the free nodes.
+        // Gradient Q X + q and the tangent bases at the free nodes.
         op.apply(x, dd, &mut dx);
+        if let Some(pt) = targets {
+            for i in 0..n {
+                let mu = op.data_weight(i);
+                if mu != 0.0 {
+                    for c in 0..dd {
+                        dx[i * dd + c] -= mu * pt[i * dd + c];
+                    }
+                }
+            }
+        }
         for (k, &i) in free.iter().enumerate() {
             let b = &mut basis[k * m * dd..(k + 1) * m * dd];
             manifold.tangent_basis(&x[i * dd..(i + 1) * dd], b);
@@ -211,6 +241,12 @@ pub fn minimize<M: Manifold + ?Sized>(
                 for (j, d) in op.row(i) {
                     for c in 0..acc.len() {
                         acc[c] += d.abs() * x[j * dd + c].abs();
+                    }
+                }
+                if let Some(pt) = targets {
+                    let mu = op.data_weight(i);
+                    for c in 0..acc.len() {
+                        acc[c] += mu * pt[i * dd + c].abs();
                     }
                 }
                 let b = &basis[k * m * dd..(k + 1) * m * dd];
@@ -339,7 +375,9 @@ pub fn minimize<M: Manifold + ?Sized>(
                 }
                 // The sufficient-decrease test holds up to the rounding error of evaluating
                 // the change; below that level the energies cannot be told apart.
-                let (change, magnitude) = op.bilinear_with_magnitude(&diff, &sum, &g);
+                let (quad, quad_mag) = op.bilinear_with_magnitude(&diff, &sum, &g);
+                let (lin, lin_mag) = op.linear_change(&diff, &g, targets);
+                let (change, magnitude) = (quad + lin, quad_mag + lin_mag);
                 let decrease = -change;
                 // Besides evaluation rounding, every projected coordinate carries a rounding
                 // error that changes the energy by up to ~ε·Σ g |x| |(D X)|: decreases below
@@ -477,12 +515,34 @@ pub fn unconstrained_minimizer(
     if x.len() != op.nodes() * dim || fixed.len() != op.nodes() {
         return Err(Error::internal("unconstrained_minimizer: size mismatch"));
     }
+    unconstrained_minimizer_with_targets(op, None, fixed, x, dim)
+}
+
+/// [`unconstrained_minimizer`] for an energy with a data term: `Q_ff X_f = −Q_fk X_k + M_f P_f`
+/// with the data weights `M` and the `targets` `P` (`n · dim` numbers, read at data nodes).
+pub fn unconstrained_minimizer_with_targets(
+    op: &EnergyOperator,
+    targets: Option<&[f64]>,
+    fixed: &[bool],
+    x: &mut [f64],
+    dim: usize,
+) -> Result<()> {
+    if x.len() != op.nodes() * dim || fixed.len() != op.nodes() {
+        return Err(Error::internal("unconstrained_minimizer: size mismatch"));
+    }
+    let targets = targets.filter(|_| op.has_data());
+    if op.has_data() && targets.is_none_or(|p| p.len() != op.nodes() * dim) {
+        return Err(Error::internal(
+            "unconstrained_minimizer: data term without targets",
+        ));
+    }
     let pat = FreePattern::new(op, fixed);
-    unconstrained_minimizer_with(op, &pat, x, dim)
+    unconstrained_minimizer_with(op, targets, &pat, x, dim)
 }
 
 fn unconstrained_minimizer_with(
     op: &EnergyOperator,
+    targets: Option<&[f64]>,
     pat: &FreePattern,
     x: &mut [f64],
     dim: usize,
@@ -495,6 +555,12 @@ fn unconstrained_minimizer_with(
     let mut rhs = try_vec(nf * dim, 0.0, "optimiser right-hand side")?;
     for &i in &pat.free {
         let fi = pat.fidx[i];
+        if let Some(pt) = targets {
+            let mu = op.data_weight(i);
+            for c in 0..dim {
+                rhs[fi * dim + c] += mu * pt[i * dim + c];
+            }
+        }
         for (j, d) in op.row(i) {
             let fj = pat.fidx[j];
             if fj == usize::MAX {

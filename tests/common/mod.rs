@@ -232,3 +232,49 @@ pub fn reference_spline(u: &[f64], y: &[f64], dim: usize, cyclic: bool, t: f64) 
         })
         .collect()
 }
+
+/// The terms `(w_j, nodes, coefficients)` of the discrete E3 on nodes `u` (cyclic: one more
+/// entry, the period's end): `E3 = Σ_j w_j ‖Σ_k c_k x_{nodes_k}‖²` with the third divided
+/// difference `3!·x[u_j, …, u_{j+3}]` computed independently by the recursion
+/// `f[a..b] = (f[a+1..b] − f[a..b−1]) / (u_b − u_a)`, and `w_j = (u_{j+3} − u_j)/3`.
+pub fn e3_stencils(u: &[f64], cyclic: bool) -> Vec<(f64, [usize; 4], [f64; 4])> {
+    let n = if cyclic { u.len() - 1 } else { u.len() };
+    let period = u[u.len() - 1] - u[0];
+    let last = if cyclic { n } else { n - 3 };
+    let mut out = Vec::new();
+    for j in 0..last {
+        let ts: Vec<f64> = (0..4)
+            .map(|k| {
+                let idx = j + k;
+                if idx < n { u[idx] } else { u[idx - n] + period }
+            })
+            .collect();
+        let ids: [usize; 4] = std::array::from_fn(|k| (j + k) % n);
+        let mut coef = [0.0; 4];
+        for (e, c) in coef.iter_mut().enumerate() {
+            let mut f: Vec<f64> = (0..4).map(|k| if k == e { 1.0 } else { 0.0 }).collect();
+            for level in 1..4 {
+                f = (0..4 - level)
+                    .map(|a| (f[a + 1] - f[a]) / (ts[a + level] - ts[a]))
+                    .collect();
+            }
+            *c = 6.0 * f[0];
+        }
+        out.push(((ts[3] - ts[0]) / 3.0, ids, coef));
+    }
+    out
+}
+
+/// Independent dense assembly of the discrete E3 node matrix from [`e3_stencils`].
+pub fn dense_e3_matrix(u: &[f64], cyclic: bool) -> nalgebra::DMatrix<f64> {
+    let n = if cyclic { u.len() - 1 } else { u.len() };
+    let mut d = nalgebra::DMatrix::<f64>::zeros(n, n);
+    for (w, ids, coef) in e3_stencils(u, cyclic) {
+        for a in 0..4 {
+            for b in 0..4 {
+                d[(ids[a], ids[b])] += w * coef[a] * coef[b];
+            }
+        }
+    }
+    d
+}
