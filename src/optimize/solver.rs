@@ -169,6 +169,9 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
     let mut f_prev = f64::NAN;
     let mut have_prev = false;
     let mut last_kappa: Option<f64> = None;
+    // Residual of the previous iterate and whether its step came from the cone estimate.
+    let mut prev_residual = f64::INFINITY;
+    let mut cone_step = false;
 
     for iter in 0..=opts.max_iterations {
         // Gradient Q X + q and the tangent bases at the free nodes.
@@ -325,9 +328,16 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
             }
         }
         noise *= 16.0 * f64::EPSILON;
-        // Step size.
+        // Step size. Safeguard: a curvature estimate from a tiny previous step is dominated by
+        // rounding and may be kept for many iterations; when a cone step did not even halve
+        // the residual, drop it and take the Sobolev step s = 1 (exact for the quadratic part).
         let mut s = 1.0;
-        if opts.step_rule == StepRule::FootpointCone {
+        let distrust = cone_step && residual > POOR_PROGRESS * prev_residual;
+        prev_residual = residual;
+        cone_step = false;
+        if distrust {
+            last_kappa = None;
+        } else if opts.step_rule == StepRule::FootpointCone {
             let c2 = (f_c - fp).max(0.0);
             let kappa = if have_prev {
                 for idx in 0..n * dd {
@@ -346,6 +356,7 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
                 let denom = ((kappa * tnorm).powi(2) + (kappa * nu - 1.0).powi(2)).sqrt();
                 if denom > 0.0 && denom.is_finite() {
                     s = (1.0 / denom).clamp(1e-2, 1e2);
+                    cone_step = true;
                 }
             }
         }
@@ -409,6 +420,10 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
     report.energy_final = f_c;
     Ok(report)
 }
+
+/// A footpoint-cone step that leaves more than this fraction of the residual is followed by a
+/// plain Sobolev step (s = 1) with the curvature estimate dropped.
+const POOR_PROGRESS: f64 = 0.5;
 
 /// Iterations without a new smallest residual after which the iteration stops.
 const MAX_STAGNANT: usize = 6;
