@@ -147,13 +147,13 @@ fn main() {
     };
     let cmd_opts = SolveOptions {
         method: Method::Cmd,
-        ..opts
+        ..opts.clone()
     };
     let (cmd_s, _) = run(&cmd_opts);
     let (vmd_s, vmd_m) = run(&opts);
     let vr = vmd_m.report();
     let armijo_opts = {
-        let mut o = opts;
+        let mut o = opts.clone();
         o.optim.step_rule = StepRule::Armijo;
         o
     };
@@ -178,7 +178,7 @@ fn main() {
     // Per-iteration cost against pose count (fixed 20 iterations, no early stop).
     let mut scaling = Vec::new();
     for &n in &[300usize, 1000, 3000, 10000] {
-        let mut o = opts;
+        let mut o = opts.clone();
         o.sample_count = Some(n);
         o.optim.tolerance = 0.0;
         o.optim.max_iterations = 20;
@@ -189,7 +189,7 @@ fn main() {
             let it = m.report().iterations.max(1);
             let total = start.elapsed().as_secs_f64();
             // Subtract the CMD start (measured separately) to isolate the iterations.
-            let mut c = o;
+            let mut c = o.clone();
             c.method = Method::Cmd;
             let s2 = Instant::now();
             let _ = solve(&body, &q, &t, None, &c, &mut |_| true).expect("cmd");

@@ -4,7 +4,7 @@ mod common;
 
 use common::*;
 use varmotion::ErrorKind;
-use varmotion::motion::{Method, SolveOptions, solve};
+use varmotion::motion::{MedialAxisPolicy, Method, SolveOptions, solve};
 use varmotion::optimize::EnergyKind;
 
 #[test]
@@ -61,10 +61,11 @@ fn nodes_are_distributed_by_segment_length() {
 }
 
 #[test]
-fn keys_180_degrees_apart_trigger_the_medial_axis_fallback() {
+fn keys_180_degrees_apart_trigger_the_medial_axis_refinement() {
     // Two keys half a turn apart about a principal axis: the linear (two-key natural spline)
     // interpolation of the affine maps passes through a singular map at the middle, where
-    // the closest rotation is not unique (Remark 2.4).
+    // the closest rotation is not unique (Remark 2.4). With the geodesic policy the interval
+    // falls back to the geodesic at once.
     let (v, f) = box_mesh(1.0, 0.5, 0.25, [0.0; 3]);
     let body = varmotion::kinematics::Body::from_mesh(&v, &f).unwrap();
     let q = [
@@ -78,7 +79,16 @@ fn keys_180_degrees_apart_trigger_the_medial_axis_fallback() {
             ..Default::default()
         };
         let m = solve(&body, &q, &t, None, &o, &mut |_| true).unwrap();
-        assert_eq!(m.report().medial_axis_fallbacks, 1, "{method:?}");
+        let r = m.report();
+        // Detected and handled: a rotation key is inserted in the middle (the geodesic
+        // midpoint, a quarter turn from both keys), which clears the axis.
+        assert!(
+            r.medial_axis_refinements >= 1,
+            "{method:?}: refinements {}, fallbacks {}",
+            r.medial_axis_refinements,
+            r.medial_axis_fallbacks
+        );
+        assert_eq!(r.medial_axis_fallbacks, 0, "{method:?}");
         // No jump: consecutive poses differ by a small angle.
         let qs = m.quaternions();
         let max = qs
@@ -91,6 +101,20 @@ fn keys_180_degrees_apart_trigger_the_medial_axis_fallback() {
         if method == Method::Vmd {
             assert!(m.report().converged);
         }
+        let o = SolveOptions {
+            method,
+            medial_axis: MedialAxisPolicy::Geodesic,
+            ..Default::default()
+        };
+        let g = solve(&body, &q, &t, None, &o, &mut |_| true).unwrap();
+        assert_eq!(g.report().medial_axis_fallbacks, 1, "{method:?}");
+        assert_eq!(g.report().medial_axis_refinements, 0, "{method:?}");
+        let max = g
+            .quaternions()
+            .windows(2)
+            .map(|w| angle_between(&w[0], &w[1]))
+            .fold(0.0, f64::max);
+        assert!(max < 0.1, "{method:?}, geodesic: angular jump {max}");
     }
 }
 
@@ -162,7 +186,7 @@ fn a_medial_axis_dip_between_samples_is_found() {
     // Adjacent keys exactly half a turn apart about a non-principal axis: the cubic spline of
     // the affine maps passes near a singular map between two samples. Checking the samples
     // alone missed it (a 139° jump between consecutive poses); the certified step check
-    // finds it and falls back.
+    // finds it and refines.
     let (v, f) = box_mesh(1.0, 2.0, 3.0, [0.0; 3]);
     let body = varmotion::kinematics::Body::from_mesh(&v, &f).unwrap();
     let q = [
@@ -189,9 +213,27 @@ fn a_medial_axis_dip_between_samples_is_found() {
         .windows(2)
         .map(|w| angle_between(&w[0], &w[1]))
         .fold(0.0, f64::max);
+    let r = m.report();
     assert!(
-        m.report().medial_axis_fallbacks >= 1,
+        r.medial_axis_refinements + r.medial_axis_fallbacks >= 1,
         "dip not detected (largest step {max})"
+    );
+    // Without the check the projection jumps.
+    let raw = SolveOptions {
+        method: Method::Cmd,
+        medial_axis: MedialAxisPolicy::Ignore,
+        ..Default::default()
+    };
+    let m = solve(&body, &q, &t, None, &raw, &mut |_| true).unwrap();
+    let raw_max = m
+        .quaternions()
+        .windows(2)
+        .map(|w| angle_between(&w[0], &w[1]))
+        .fold(0.0, f64::max);
+    assert!(
+        raw_max.to_degrees() > 90.0,
+        "raw CMD step {}°",
+        raw_max.to_degrees()
     );
     assert!(
         max.to_degrees() < 30.0,

@@ -5,8 +5,9 @@ mod common;
 
 use common::*;
 use nalgebra::{Matrix3, Vector3};
+use varmotion::curves::{KnotKind, Scheme};
 use varmotion::kinematics::Body;
-use varmotion::motion::{Method, Motion, SolveOptions, solve};
+use varmotion::motion::{MedialAxisPolicy, Method, Motion, SolveOptions, solve};
 use varmotion::optimize::{EnergyKind, StepRule};
 
 fn run(
@@ -101,9 +102,10 @@ fn five_keys_with_a_170_degree_pair_vmd_beats_cmd_and_converges() {
 #[test]
 fn the_170_degree_pair_is_detected_in_cmd_and_spread_by_vmd() {
     // CMD's affine curve passes near the medial axis between the keys 170° apart and would
-    // make "a rather sudden movement" (thesis 5.3); it is detected and that interval falls
-    // back to the geodesic. VMD distributes the turn: the largest angular step between
-    // consecutive poses in the interval is at most 3× the mean step there.
+    // make "a rather sudden movement" (thesis 5.3); it is detected and handled (a rotation key
+    // is inserted, or the interval falls back to the geodesic). VMD distributes the turn: the
+    // ratio of the largest to the mean angular step between consecutive poses in that key
+    // interval is at most 3, and below the raw CMD's.
     let body = l_body();
     let (q, t) = five_keys();
     let ratio = |m: &Motion| {
@@ -116,14 +118,72 @@ fn the_170_degree_pair_is_detected_in_cmd_and_spread_by_vmd() {
         let mean = steps.iter().sum::<f64>() / steps.len() as f64;
         max / mean
     };
+    let detected =
+        |m: &Motion| m.report().medial_axis_refinements + m.report().medial_axis_fallbacks;
+    let mut raw = cmd(false);
+    raw.medial_axis = MedialAxisPolicy::Ignore;
+    let r = run(&body, &q, &t, None, &raw);
     let c = run(&body, &q, &t, None, &cmd(false));
-    assert!(c.report().medial_axis_fallbacks >= 1);
+    assert!(detected(&c) >= 1);
     let v = run(&body, &q, &t, None, &vmd(EnergyKind::E2, false));
-    assert!(v.report().medial_axis_fallbacks >= 1);
+    assert!(detected(&v) >= 1);
     assert!(v.report().converged);
-    let rv = ratio(&v);
+    let (rr, rc, rv) = (ratio(&r), ratio(&c), ratio(&v));
+    eprintln!("max/mean angular step: raw CMD {rr:.2}, CMD {rc:.2}, VMD {rv:.2}");
     assert!(rv <= 3.0, "VMD max/mean angular step {rv}");
+    assert!(rv < rr, "VMD {rv} not below raw CMD {rr}");
+    assert!(rv < rc, "VMD {rv} not below CMD {rc}");
     assert!(v.report().energy_final < c.report().energy_final);
+    // Every scheme detects and handles it (none jumps by more than 30° between poses).
+    for scheme in all_schemes() {
+        let mut o = cmd(false);
+        o.scheme = scheme.clone();
+        let m = run(&body, &q, &t, None, &o);
+        let max = m
+            .quaternions()
+            .windows(2)
+            .map(|w| angle_between(&w[0], &w[1]))
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{scheme:?}: refinements {}, fallbacks {}, largest step {:.1}°",
+            m.report().medial_axis_refinements,
+            m.report().medial_axis_fallbacks,
+            max.to_degrees()
+        );
+        assert!(
+            max.to_degrees() < 30.0,
+            "{scheme:?}: step {}°",
+            max.to_degrees()
+        );
+    }
+}
+
+/// One instance of every CMD scheme.
+fn all_schemes() -> Vec<Scheme> {
+    vec![
+        Scheme::Cubic,
+        Scheme::BSpline {
+            degree: 1,
+            knots: KnotKind::Uniform,
+        },
+        Scheme::BSpline {
+            degree: 2,
+            knots: KnotKind::ChordLength,
+        },
+        Scheme::BSpline {
+            degree: 3,
+            knots: KnotKind::Uniform,
+        },
+        Scheme::BSpline {
+            degree: 4,
+            knots: KnotKind::ChordLength,
+        },
+        Scheme::Tension { tension: 2.0 },
+        Scheme::Nu {
+            nu: vec![0.0, 5.0, 20.0, 1.0, 0.0],
+        },
+        Scheme::Subdivision { rounds: 5 },
+    ]
 }
 
 /// Barycenter path of a motion (world coordinates), 3 numbers per pose.
@@ -476,7 +536,12 @@ fn each_energy_is_minimal_among_the_solutions_for_the_others() {
     let body = l_body();
     let (q, t) = five_keys();
     let times = [0.0, 1.0, 2.5, 3.0, 4.2];
-    let kinds = [EnergyKind::E1, EnergyKind::E2, EnergyKind::Tension(2.0)];
+    let kinds = [
+        EnergyKind::E1,
+        EnergyKind::E2,
+        EnergyKind::Tension(2.0),
+        EnergyKind::E3,
+    ];
     let motions: Vec<Motion> = kinds
         .iter()
         .map(|&k| run(&body, &q, &t, Some(&times), &vmd(k, false)))
@@ -491,6 +556,8 @@ fn each_energy_is_minimal_among_the_solutions_for_the_others() {
             EnergyKind::E1 => d1,
             EnergyKind::E2 => d2,
             EnergyKind::Tension(wt) => d2 + d1 * wt,
+            EnergyKind::E3 => dense_e3_matrix(u, false),
+            EnergyKind::Smoothing(_) => unreachable!("not in this test"),
         };
         let energy = |m: &Motion| {
             let p = m.principal_poses();
@@ -509,8 +576,39 @@ fn each_energy_is_minimal_among_the_solutions_for_the_others() {
             }
             e
         };
+        // E3's node matrix has entries ~h⁻⁵: evaluate it as its sum of squared third
+        // differences, which does not cancel.
+        let e3 = |m: &Motion| {
+            let p = m.principal_poses();
+            let mut e = 0.0;
+            for (wj, ids, c) in e3_stencils(u, false) {
+                let mut t = Vector3::zeros();
+                let mut r = Matrix3::zeros();
+                for k in 0..4 {
+                    t += p[ids[k]].translation * c[k];
+                    r += p[ids[k]].rotation * c[k];
+                }
+                let mut s = t.norm_squared();
+                for k in 0..3 {
+                    s += w[k] * r.column(k).norm_squared();
+                }
+                e += wj * s;
+            }
+            e
+        };
+        let energy = |m: &Motion| {
+            if kind == EnergyKind::E3 {
+                e3(m)
+            } else {
+                energy(m)
+            }
+        };
         let own = energy(&motions[ki]);
-        assert!((own - motions[ki].report().energy_final).abs() <= 1e-9 * own);
+        assert!(
+            (own - motions[ki].report().energy_final).abs() <= 1e-9 * own,
+            "{kind:?}: {own} vs reported {}",
+            motions[ki].report().energy_final
+        );
         for (kj, m) in motions.iter().enumerate() {
             if kj != ki {
                 assert!(

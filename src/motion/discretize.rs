@@ -33,6 +33,16 @@ pub fn validate_keys(
     quaternions: &[[f64; 4]],
     translations: &[[f64; 3]],
 ) -> Result<Vec<Key>> {
+    validate_poses(body, quaternions, translations, "key")
+}
+
+/// [`validate_keys`] with `noun` ("key", "pose") in the messages.
+pub fn validate_poses(
+    body: &Body,
+    quaternions: &[[f64; 4]],
+    translations: &[[f64; 3]],
+    noun: &str,
+) -> Result<Vec<Key>> {
     if quaternions.len() != translations.len() {
         return Err(Error::invalid(format!(
             "{} quaternions but {} translations",
@@ -42,7 +52,7 @@ pub fn validate_keys(
     }
     if quaternions.len() < 2 {
         return Err(Error::invalid(format!(
-            "key_count = {}: a motion needs at least 2 key poses",
+            "{noun}_count = {}: a motion needs at least 2 {noun} poses",
             quaternions.len()
         )));
     }
@@ -50,13 +60,13 @@ pub fn validate_keys(
     for (i, (q, t)) in quaternions.iter().zip(translations).enumerate() {
         if !q.iter().chain(t.iter()).all(|v| v.is_finite()) {
             return Err(Error::invalid(format!(
-                "key {i}: pose has a non-finite value (rotation {q:?}, translation {t:?})"
+                "{noun} {i}: pose has a non-finite value (rotation {q:?}, translation {t:?})"
             )));
         }
         let norm = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
         if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
             return Err(Error::invalid(format!(
-                "key {i}: quaternion ({}, {}, {}, {}) has norm {norm}, not 1 within {:e}",
+                "{noun} {i}: quaternion ({}, {}, {}, {}) has norm {norm}, not 1 within {:e}",
                 q[0], q[1], q[2], q[3], QUATERNION_NORM_TOLERANCE
             )));
         }
@@ -248,6 +258,38 @@ pub fn layout(
     }
     let durations: Vec<f64> = key_times.windows(2).map(|w| w[1] - w[0]).collect();
     let interior = allocate_nodes(chords, &durations, count - nkeys);
+    Ok(build_layout(key_times, &interior, cyclic))
+}
+
+/// Lays out `steps` uniform node steps in every key interval (the points of `log2(steps)`
+/// subdivision rounds when `steps` is a power of two).
+pub fn layout_uniform(key_times: &[f64], cyclic: bool, steps: usize) -> Result<NodeLayout> {
+    let intervals = key_times.len() - 1;
+    let count = steps
+        .checked_mul(intervals)
+        .and_then(|c| c.checked_add(usize::from(!cyclic)))
+        .filter(|&c| c <= MAX_SAMPLE_COUNT)
+        .ok_or_else(|| {
+            Error::new(
+                ErrorKind::Limit,
+                format!(
+                    "{steps} steps in each of {intervals} key intervals exceed the limit of \
+                     {MAX_SAMPLE_COUNT} poses"
+                ),
+            )
+        })?;
+    if steps < 2 {
+        return Err(Error::invalid(format!(
+            "{count} poses leave a key interval without an interior pose"
+        )));
+    }
+    Ok(build_layout(key_times, &vec![steps - 1; intervals], cyclic))
+}
+
+fn build_layout(key_times: &[f64], interior: &[usize], cyclic: bool) -> NodeLayout {
+    let intervals = interior.len();
+    let nkeys = if cyclic { intervals } else { intervals + 1 };
+    let count = nkeys + interior.iter().sum::<usize>();
     let mut times = Vec::with_capacity(count + 1);
     let mut key_nodes = Vec::with_capacity(nkeys);
     let mut interval = Vec::with_capacity(count);
@@ -270,10 +312,10 @@ pub fn layout(
     }
     times.push(key_times[intervals]);
     debug_assert_eq!(interval.len(), count);
-    Ok(NodeLayout {
+    NodeLayout {
         times,
         key_nodes,
         interval,
         count,
-    })
+    }
 }

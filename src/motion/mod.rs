@@ -1,34 +1,55 @@
-//! Motion design: CMD (Alg. 2), VMD (Alg. 5) and the motion that a solve returns.
+//! Motion design: CMD (Alg. 2), VMD (Alg. 5), motion smoothing (Remark 4.7) and the motion
+//! that a solve returns.
 
+pub mod cmd;
 pub mod discretize;
+pub mod smooth;
 
 use std::time::Instant;
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
-use crate::curves::CubicSpline;
+use crate::curves::{CubicSpline, Scheme};
 use crate::error::{Error, Result, try_vec};
-use crate::kinematics::pose::{MEDIAL_AXIS_MARGIN, fit_rotation_bounded, project_vec12};
+use crate::kinematics::pose::{MEDIAL_AXIS_MARGIN, fit_rotation_bounded};
 use crate::kinematics::{Body, Pose};
 use crate::optimize::{
-    EnergyKind, EnergyOperator, IterationInfo, OptimOptions, RotationManifold, minimize,
-    unconstrained_minimizer,
+    EnergyKind, EnergyOperator, IterationInfo, OptimOptions, RotationManifold,
+    minimize_with_targets, unconstrained_minimizer_with_targets,
 };
 
+pub use cmd::MAX_REFINEMENT_ROUNDS;
 pub use discretize::{DEFAULT_STEPS_PER_INTERVAL, MAX_SAMPLE_COUNT, QUATERNION_NORM_TOLERANCE};
+pub use smooth::smooth;
 
 /// How the motion is computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Method {
-    /// CMD (Alg. 2): the C² cubic spline through the keys' affine maps, projected onto the
+    /// CMD (Alg. 2): the curve scheme applied to the keys' affine maps, projected onto the
     /// rigid poses. Fast; does not minimise the energy.
     Cmd,
     /// VMD (Alg. 5): CMD as the start, then the projected-gradient optimiser.
     Vmd,
 }
 
+/// What CMD does where its affine curve comes near the medial axis of the rigid poses
+/// (sect. 3.3: the closest rotation nearly ambiguous).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MedialAxisPolicy {
+    /// Insert rotation keys (the geodesic midpoint of the flagged control interval's end
+    /// rotations, at its parameter midpoint) for up to [`MAX_REFINEMENT_ROUNDS`] rounds, then
+    /// fall back to the geodesic where that did not help. Keeps the scheme's smoothness where
+    /// refinement succeeds.
+    #[default]
+    Refine,
+    /// Replace the flagged control intervals by the geodesic of their end rotations at once.
+    Geodesic,
+    /// Do nothing (diagnostics: the raw projection, which may jump).
+    Ignore,
+}
+
 /// Options of [`solve`].
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct SolveOptions {
     /// The energy VMD minimises (and in which CMD's energy is reported).
     pub energy: EnergyKind,
@@ -36,7 +57,12 @@ pub struct SolveOptions {
     pub cyclic: bool,
     /// CMD or VMD.
     pub method: Method,
-    /// Total number of output poses (`None`: 50 per key interval, + 1 for open motions).
+    /// The CMD curve scheme (also VMD's start).
+    pub scheme: Scheme,
+    /// What CMD does near the medial axis.
+    pub medial_axis: MedialAxisPolicy,
+    /// Total number of output poses (`None`: 50 per key interval, + 1 for open motions; for
+    /// the subdivision scheme the points of its rounds, `2^rounds` steps per key interval).
     pub sample_count: Option<usize>,
     /// Optimiser settings.
     pub optim: OptimOptions,
@@ -48,6 +74,8 @@ impl Default for SolveOptions {
             energy: EnergyKind::E2,
             cyclic: false,
             method: Method::Vmd,
+            scheme: Scheme::Cubic,
+            medial_axis: MedialAxisPolicy::Refine,
             sample_count: None,
             optim: OptimOptions::default(),
         }
@@ -63,11 +91,12 @@ pub struct SolveReport {
     pub iterations: usize,
     /// Whether the optimiser met its tolerance (CMD: true, nothing to converge).
     pub converged: bool,
-    /// Discrete energy of the CMD start, per unit mass.
+    /// Discrete energy of the start (CMD; for smoothing the input motion), per unit mass.
     pub energy_initial: f64,
     /// Discrete energy of the result, per unit mass.
     pub energy_final: f64,
-    /// Energy of the unconstrained affine minimiser through the keys (a lower bound).
+    /// Energy of the unconstrained affine minimiser with the same fixed poses and data (a
+    /// lower bound).
     pub energy_affine: f64,
     /// Final relative tangential residual `‖T v‖_Q / ‖X‖_Q` (0 for CMD).
     pub residual: f64,
@@ -75,9 +104,14 @@ pub struct SolveReport {
     /// optimiser counts reaching it as convergence, since no floating-point polygon can do
     /// much better.
     pub residual_floor: f64,
-    /// Key intervals where a CMD sample came within the medial-axis margin and the start was
-    /// replaced by the geodesic (slerp) of the principal-frame rotations.
+    /// Rotation keys CMD inserted where its affine curve came near the medial axis.
+    pub medial_axis_refinements: usize,
+    /// Control intervals where refinement did not clear the medial axis and the CMD samples
+    /// were replaced by the geodesic (slerp) of the principal-frame rotations.
     pub medial_axis_fallbacks: usize,
+    /// Whether every key pose is reproduced exactly by its output pose (false for
+    /// approximating CMD schemes and for smoothing energies, which move the keys).
+    pub keys_interpolated: bool,
     /// Armijo step halvings.
     pub backtracks: usize,
     /// Wall-clock seconds of the solve.
@@ -103,9 +137,26 @@ pub struct Motion {
     report: SolveReport,
 }
 
+/// Checks the energy's parameters.
+pub(crate) fn validate_energy(energy: EnergyKind) -> Result<()> {
+    match energy {
+        EnergyKind::Tension(w) if !(w >= 0.0) || !w.is_finite() => Err(Error::invalid(format!(
+            "tension weight {w} must be finite and non-negative"
+        ))),
+        EnergyKind::Smoothing(mu) if !(mu > 0.0) || !mu.is_finite() => Err(Error::invalid(
+            format!("smoothing weight {mu} must be finite and positive"),
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// Designs a motion through the key poses (`quaternions` w-first, body → world). `times`:
 /// open motions `n` strictly increasing values, cyclic `n + 1`; `None`: chord length in the
 /// body metric. `progress` is called once per optimiser iterate; `false` cancels.
+///
+/// CMD evaluates `opts.scheme` at the node times. VMD always interpolates the keys (they are
+/// its fixed nodes, also when CMD's scheme is approximating), except with the smoothing
+/// energy, whose keys are soft: every node is free and the keys enter through the data term.
 pub fn solve(
     body: &Body,
     quaternions: &[[f64; 4]],
@@ -115,291 +166,220 @@ pub fn solve(
     progress: &mut dyn FnMut(&IterationInfo) -> bool,
 ) -> Result<Motion> {
     let start = Instant::now();
-    if let EnergyKind::Tension(w) = opts.energy
-        && (!(w >= 0.0) || !w.is_finite())
-    {
+    validate_energy(opts.energy)?;
+    let keys = discretize::validate_keys(body, quaternions, translations)?;
+    let nk = keys.len();
+    opts.scheme.validate(nk, opts.cyclic)?;
+    let needed = opts.energy.required_fixed(opts.cyclic);
+    if opts.method == Method::Vmd && nk < needed {
         return Err(Error::invalid(format!(
-            "tension weight {w} must be finite and non-negative"
+            "{nk} keys are too few for this energy: an open motion minimising it needs at \
+             least {needed} keys (with fewer, motions of zero energy pass through them all)"
         )));
     }
-    let keys = discretize::validate_keys(body, quaternions, translations)?;
     let key_times = discretize::key_times(body, &keys, times, opts.cyclic)?;
     let chords = discretize::key_chords(body, &keys, opts.cyclic);
-    let lay = discretize::layout(&key_times, &chords, opts.cyclic, opts.sample_count)?;
+    let lay = match (&opts.scheme, opts.sample_count) {
+        (Scheme::Subdivision { rounds }, None) => {
+            discretize::layout_uniform(&key_times, opts.cyclic, 1usize << rounds)?
+        }
+        _ => discretize::layout(&key_times, &chords, opts.cyclic, opts.sample_count)?,
+    };
     let n = lay.count;
     let w = body.weights();
 
-    // CMD: the spline through the keys' 12-vectors, sampled at the nodes and projected.
-    let nk = keys.len();
-    let mut key_vals = try_vec(nk * 12, 0.0, "key poses")?;
-    for (i, k) in keys.iter().enumerate() {
-        key_vals[i * 12..(i + 1) * 12].copy_from_slice(&k.pose.to_vec12());
-    }
-    let spline = if opts.cyclic {
-        CubicSpline::periodic(&key_times, &key_vals, 12)?
-    } else {
-        CubicSpline::natural(&key_times, &key_vals, 12)?
-    };
-    let mut x = try_vec(n * 12, 0.0, "motion nodes")?;
-    let mut affine = try_vec(n * 12, 0.0, "affine samples")?;
-    let mut margins = try_vec(n, 0.0, "sample margins")?;
-    let mut fallback = vec![false; lay.key_nodes.len()];
-    for i in 0..n {
-        let iv = lay.interval[i];
-        let buf = &mut affine[i * 12..(i + 1) * 12];
-        spline.eval_in(iv, lay.times[i], buf);
-        let (pose, margin) = project_vec12(buf, &w);
-        margins[i] = margin;
-        if !(margin >= MEDIAL_AXIS_MARGIN) {
-            fallback[iv] = true;
-        }
-        x[i * 12..(i + 1) * 12].copy_from_slice(&pose.to_vec12());
-    }
-    // The affine curve may dip towards the medial axis between samples: certify every step
-    // between consecutive samples (the margin is Lipschitz in the affine map) or find the dip.
-    let medial = MedialCheck::new(&spline, &w);
-    for i in 0..n {
-        let iv = lay.interval[i];
-        if fallback[iv] {
-            continue;
-        }
-        let (ub, bb, mb) = if i + 1 < n && lay.interval[i + 1] == iv {
-            (
-                lay.times[i + 1],
-                affine[(i + 1) * 12..(i + 2) * 12].to_vec(),
-                margins[i + 1],
-            )
-        } else {
-            // The step to the next key (or, cyclic, back to key 0 at the period's end).
-            let next = &keys[(iv + 1) % nk];
-            (key_times[iv + 1], next.pose.to_vec12().to_vec(), 1.0)
-        };
-        let a = &affine[i * 12..(i + 1) * 12];
-        if !medial.clear(iv, lay.times[i], a, margins[i], ub, &bb, mb, 12) {
-            fallback[iv] = true;
-        }
-    }
-    for (k, &kn) in lay.key_nodes.iter().enumerate() {
-        x[kn * 12..(kn + 1) * 12].copy_from_slice(&keys[k].pose.to_vec12());
-    }
-    // The symptom of passing near the axis (thesis 5.3: "a rather sudden movement"): one step
-    // turning far more than the interval's mean step.
-    for (iv, fb) in fallback.iter_mut().enumerate() {
-        if *fb {
-            continue;
-        }
-        let (mut max, mut sum, mut count) = (0.0f64, 0.0, 0usize);
-        for i in 0..n {
-            if lay.interval[i] != iv {
-                continue;
-            }
-            let j = if i + 1 < n { i + 1 } else { 0 };
-            let ra = Matrix3::from_column_slice(&x[i * 12 + 3..(i + 1) * 12]);
-            let rb = Matrix3::from_column_slice(&x[j * 12 + 3..(j + 1) * 12]);
-            let angle = rotation_angle(&(ra.transpose() * rb));
-            max = max.max(angle);
-            sum += angle;
-            count += 1;
-        }
-        let mean = sum / count.max(1) as f64;
-        if max > SUDDEN_STEP_MIN_ANGLE && max > SUDDEN_STEP_RATIO * mean {
-            *fb = true;
-        }
-    }
-    let mut fallbacks = 0;
-    for (iv, &fb) in fallback.iter().enumerate() {
-        if !fb {
-            continue;
-        }
-        fallbacks += 1;
-        let qa = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
-            keys[iv].pose.rotation,
-        ));
-        let qb = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
-            keys[(iv + 1) % nk].pose.rotation,
-        ));
-        let (t0, t1) = (key_times[iv], key_times[iv + 1]);
-        for i in 0..n {
-            if lay.interval[i] != iv || lay.key_nodes.contains(&i) {
-                continue;
-            }
-            let tau = (lay.times[i] - t0) / (t1 - t0);
-            let q = slerp_shortest(&qa, &qb, tau);
-            let r = q.to_rotation_matrix().into_inner();
-            x[i * 12 + 3..(i + 1) * 12].copy_from_slice(r.as_slice());
-        }
-    }
+    let c = cmd::cmd(
+        &keys,
+        &key_times,
+        &chords,
+        &lay,
+        &opts.scheme,
+        opts.cyclic,
+        opts.medial_axis,
+        &w,
+    )?;
+    let mut x = c.x;
+    let mut exact: Vec<bool> = c.key_matched;
 
-    let op = EnergyOperator::new(&lay.times, opts.cyclic, opts.energy)?;
+    let mut op = EnergyOperator::new(&lay.times, opts.cyclic, opts.energy)?;
+    let soft = opts.energy.has_data();
+    let mut targets12: Option<Vec<f64>> = None;
+    if let EnergyKind::Smoothing(mu) = opts.energy {
+        op.add_data(&lay.key_nodes, mu)?;
+        let mut p = try_vec(n * 12, 0.0, "data targets")?;
+        for (k, &kn) in lay.key_nodes.iter().enumerate() {
+            p[kn * 12..(kn + 1) * 12].copy_from_slice(&keys[k].pose.to_vec12());
+        }
+        targets12 = Some(p);
+    }
     let g12 = metric12(&w);
     let mut fixed = vec![false; n];
-    for &kn in &lay.key_nodes {
-        fixed[kn] = true;
+    if !soft {
+        for &kn in &lay.key_nodes {
+            fixed[kn] = true;
+        }
     }
-    let energy_initial = op.energy(&x, &g12);
+    let energy_initial = op.objective(&x, &g12, targets12.as_deref());
     let mut report = SolveReport {
         method: Some(opts.method),
         energy_initial,
         energy_final: energy_initial,
-        medial_axis_fallbacks: fallbacks,
+        medial_axis_refinements: c.refinements,
+        medial_axis_fallbacks: c.fallbacks,
         converged: true,
         ..Default::default()
     };
     // Lower bound: the unconstrained (affine) minimiser through the keys.
     {
         let mut p = x.clone();
-        unconstrained_minimizer(&op, &fixed, &mut p, 12)?;
-        report.energy_affine = op.energy(&p, &g12);
+        for (k, &kn) in lay.key_nodes.iter().enumerate() {
+            p[kn * 12..(kn + 1) * 12].copy_from_slice(&keys[k].pose.to_vec12());
+        }
+        unconstrained_minimizer_with_targets(&op, targets12.as_deref(), &fixed, &mut p, 12)?;
+        report.energy_affine = op.objective(&p, &g12, targets12.as_deref());
     }
 
     if opts.method == Method::Vmd {
-        // The barycenter decouples (Thm. 6): its path is the discrete minimiser through the
-        // key barycenters. The rotations are a spline on M^3 (Alg. 5 step 3).
-        let mut trans = try_vec(n * 3, 0.0, "translations")?;
-        let mut rot = try_vec(n * 9, 0.0, "rotations")?;
-        for i in 0..n {
-            trans[i * 3..(i + 1) * 3].copy_from_slice(&x[i * 12..i * 12 + 3]);
-            rot[i * 9..(i + 1) * 9].copy_from_slice(&x[i * 12 + 3..(i + 1) * 12]);
-        }
-        unconstrained_minimizer(&op, &fixed, &mut trans, 3)?;
-        let e_trans = op.energy(&trans, &[1.0; 3]);
-        let manifold = RotationManifold::new(w);
-        let mut cb = |info: &IterationInfo| {
-            progress(&IterationInfo {
-                energy: info.energy + e_trans,
-                ..*info
-            })
-        };
-        let or = minimize(&manifold, &op, &fixed, &mut rot, &opts.optim, &mut cb)?;
-        for i in 0..n {
-            x[i * 12..i * 12 + 3].copy_from_slice(&trans[i * 3..(i + 1) * 3]);
-            x[i * 12 + 3..(i + 1) * 12].copy_from_slice(&rot[i * 9..(i + 1) * 9]);
-        }
-        report.iterations = or.iterations;
-        report.converged = or.converged;
-        report.residual = or.residual;
-        report.residual_floor = or.residual_floor;
-        report.backtracks = or.backtracks;
-        report.energies = or.energies.iter().map(|e| e + e_trans).collect();
-        report.energy_final = op.energy(&x, &g12);
-    }
-
-    // Output poses; keys exactly as given.
-    let mut poses = Vec::new();
-    poses
-        .try_reserve_exact(n)
-        .map_err(|_| Error::new(crate::error::ErrorKind::Limit, "cannot allocate poses"))?;
-    for i in 0..n {
-        poses.push(Pose::from_vec12_unchecked(&x[i * 12..(i + 1) * 12]));
-    }
-    let mut quats = Vec::with_capacity(n);
-    let mut trs = Vec::with_capacity(n);
-    let mut key_of_node = vec![usize::MAX; n];
-    for (k, &kn) in lay.key_nodes.iter().enumerate() {
-        key_of_node[kn] = k;
-    }
-    let mut prev: Option<[f64; 4]> = None;
-    for i in 0..n {
-        let (mut q, t) = if key_of_node[i] != usize::MAX {
-            let k = &keys[key_of_node[i]];
-            (quat_wxyz(&k.quaternion), k.translation.into())
-        } else {
-            user_pose(body, &poses[i])
-        };
-        if let Some(p) = prev {
-            let dot: f64 = (0..4).map(|j| p[j] * q[j]).sum();
-            if dot < 0.0 {
-                q.iter_mut().for_each(|c| *c = -*c);
+        if !soft {
+            // VMD interpolates: the keys are its fixed nodes whatever CMD's scheme did there.
+            for (k, &kn) in lay.key_nodes.iter().enumerate() {
+                x[kn * 12..(kn + 1) * 12].copy_from_slice(&keys[k].pose.to_vec12());
+                exact[k] = true;
             }
         }
-        prev = Some(q);
-        quats.push(q);
-        trs.push(t);
+        let (e_final, opt) = optimize_split(
+            &op,
+            &fixed,
+            targets12.as_deref(),
+            &mut x,
+            &w,
+            &opts.optim,
+            progress,
+        )?;
+        report.iterations = opt.iterations;
+        report.converged = opt.converged;
+        report.residual = opt.residual;
+        report.residual_floor = opt.residual_floor;
+        report.backtracks = opt.backtracks;
+        report.energies = opt.energies;
+        report.energy_final = e_final;
+        if soft {
+            exact.iter_mut().for_each(|e| *e = false);
+        }
     }
-    let interp = if opts.cyclic {
-        CubicSpline::periodic(&lay.times, &x, 12)?
-    } else {
-        CubicSpline::natural(&lay.times, &x, 12)?
-    };
-    report.seconds = start.elapsed().as_secs_f64();
-    Ok(Motion {
-        body: body.clone(),
-        cyclic: opts.cyclic,
-        times: lay.times,
-        poses,
-        quaternions: quats,
-        translations: trs,
-        key_nodes: lay.key_nodes,
-        spline: interp,
+    report.keys_interpolated = exact.iter().all(|&e| e);
+
+    let mut exact_nodes = vec![None; n];
+    for (k, &kn) in lay.key_nodes.iter().enumerate() {
+        if exact[k] {
+            exact_nodes[kn] = Some(k);
+        }
+    }
+    let user: Vec<([f64; 4], [f64; 3])> = keys
+        .iter()
+        .map(|k| (quat_wxyz(&k.quaternion), k.translation.into()))
+        .collect();
+    let mut m = Motion::from_nodes(
+        body,
+        opts.cyclic,
+        lay.times,
+        &x,
+        lay.key_nodes,
+        &exact_nodes,
+        &user,
         report,
-    })
+    )?;
+    m.report.seconds = start.elapsed().as_secs_f64();
+    Ok(m)
 }
 
-/// Certifies that a CMD spline segment stays at least [`MEDIAL_AXIS_MARGIN`] away from the
-/// medial axis between two samples.
-///
-/// The normalised margin of an affine map `A` is `(σ2 + sgn(det)·σ3) / (w_min + w_mid)` for the
-/// singular values σ of `A·diag(w)`; singular values are 1-Lipschitz, so the margin changes
-/// by at most `lip · ‖ΔA‖_F` with `lip = 2 w_max / (w_min + w_mid)`. A step whose end margins
-/// exceed the threshold by more than that (with slack for the arc being longer than its
-/// chord) is clear; otherwise it is bisected.
-struct MedialCheck<'a> {
-    spline: &'a CubicSpline,
-    w: [f64; 3],
-    lip: f64,
+/// Summary of [`optimize_split`].
+pub(crate) struct SplitReport {
+    pub(crate) iterations: usize,
+    pub(crate) converged: bool,
+    pub(crate) residual: f64,
+    pub(crate) residual_floor: f64,
+    pub(crate) backtracks: usize,
+    pub(crate) energies: Vec<f64>,
 }
 
-impl<'a> MedialCheck<'a> {
-    fn new(spline: &'a CubicSpline, w: &[f64; 3]) -> Self {
-        let mut ws = *w;
-        ws.sort_by(f64::total_cmp);
-        MedialCheck {
-            spline,
-            w: *w,
-            lip: 2.0 * ws[2] / (ws[0] + ws[1]),
+/// Minimises the energy over rigid polygons `x` (12 numbers per node) with `fixed` nodes held:
+/// the barycenter path decouples (Thm. 6; with a data term too, since the metric and the data
+/// term split into translation and rotation parts) and is the exact discrete minimiser; the
+/// rotations are optimised on M^3 (Alg. 5 step 3). Returns the final energy.
+pub(crate) fn optimize_split(
+    op: &EnergyOperator,
+    fixed: &[bool],
+    targets12: Option<&[f64]>,
+    x: &mut [f64],
+    w: &[f64; 3],
+    optim: &OptimOptions,
+    progress: &mut dyn FnMut(&IterationInfo) -> bool,
+) -> Result<(f64, SplitReport)> {
+    let n = op.nodes();
+    let split = |v: &[f64]| -> Result<(Vec<f64>, Vec<f64>)> {
+        let mut t = try_vec(n * 3, 0.0, "translations")?;
+        let mut r = try_vec(n * 9, 0.0, "rotations")?;
+        for i in 0..n {
+            t[i * 3..(i + 1) * 3].copy_from_slice(&v[i * 12..i * 12 + 3]);
+            r[i * 9..(i + 1) * 9].copy_from_slice(&v[i * 12 + 3..(i + 1) * 12]);
         }
+        Ok((t, r))
+    };
+    let (mut trans, mut rot) = split(x)?;
+    let (pt, pr) = match targets12 {
+        Some(p) => {
+            let (a, b) = split(p)?;
+            (Some(a), Some(b))
+        }
+        None => (None, None),
+    };
+    unconstrained_minimizer_with_targets(op, pt.as_deref(), fixed, &mut trans, 3)?;
+    let e_trans = op.objective(&trans, &[1.0; 3], pt.as_deref());
+    let manifold = RotationManifold::new(*w);
+    let mut cb = |info: &IterationInfo| {
+        progress(&IterationInfo {
+            energy: info.energy + e_trans,
+            ..*info
+        })
+    };
+    let or = minimize_with_targets(
+        &manifold,
+        op,
+        pr.as_deref(),
+        fixed,
+        &mut rot,
+        optim,
+        &mut cb,
+    )?;
+    for i in 0..n {
+        x[i * 12..i * 12 + 3].copy_from_slice(&trans[i * 3..(i + 1) * 3]);
+        x[i * 12 + 3..(i + 1) * 12].copy_from_slice(&rot[i * 9..(i + 1) * 9]);
     }
-
-    #[allow(clippy::too_many_arguments)]
-    fn clear(
-        &self,
-        iv: usize,
-        ua: f64,
-        a: &[f64],
-        ma: f64,
-        ub: f64,
-        b: &[f64],
-        mb: f64,
-        depth: u32,
-    ) -> bool {
-        if !(ma >= MEDIAL_AXIS_MARGIN) || !(mb >= MEDIAL_AXIS_MARGIN) {
-            return false;
-        }
-        let chord = (3..12).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt();
-        if ma.min(mb) - 1.5 * self.lip * chord >= MEDIAL_AXIS_MARGIN {
-            return true;
-        }
-        if depth == 0 {
-            return false;
-        }
-        let um = 0.5 * (ua + ub);
-        let mut mid = [0.0; 12];
-        self.spline.eval_in(iv, um, &mut mid);
-        let (_, mm) = project_vec12(&mid, &self.w);
-        self.clear(iv, ua, a, ma, um, &mid, mm, depth - 1)
-            && self.clear(iv, um, &mid, mm, ub, b, mb, depth - 1)
-    }
+    let g12 = metric12(w);
+    let e = op.objective(x, &g12, targets12);
+    Ok((
+        e,
+        SplitReport {
+            iterations: or.iterations,
+            converged: or.converged,
+            residual: or.residual,
+            residual_floor: or.residual_floor,
+            backtracks: or.backtracks,
+            energies: or.energies.iter().map(|e| e + e_trans).collect(),
+        },
+    ))
 }
 
 /// A CMD key interval whose largest angular step between consecutive samples exceeds this
 /// multiple of its mean step (and [`SUDDEN_STEP_MIN_ANGLE`]) counts as passing near the
 /// medial axis.
-const SUDDEN_STEP_RATIO: f64 = 4.0;
+pub(crate) const SUDDEN_STEP_RATIO: f64 = 4.0;
 /// Angular steps below this (radians) are never "sudden".
-const SUDDEN_STEP_MIN_ANGLE: f64 = 0.1;
+pub(crate) const SUDDEN_STEP_MIN_ANGLE: f64 = 0.1;
 
 /// Rotation angle of a rotation matrix, stable near 0 and π.
-fn rotation_angle(r: &Matrix3<f64>) -> f64 {
+pub(crate) fn rotation_angle(r: &Matrix3<f64>) -> f64 {
     let s = Vector3::new(
         r[(2, 1)] - r[(1, 2)],
         r[(0, 2)] - r[(2, 0)],
@@ -419,11 +399,15 @@ pub fn metric12(w: &[f64; 3]) -> [f64; 12] {
     g
 }
 
-fn quat_wxyz(q: &UnitQuaternion<f64>) -> [f64; 4] {
+pub(crate) fn quat_wxyz(q: &UnitQuaternion<f64>) -> [f64; 4] {
     [q.w, q.i, q.j, q.k]
 }
 
-fn slerp_shortest(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>, t: f64) -> UnitQuaternion<f64> {
+pub(crate) fn slerp_shortest(
+    a: &UnitQuaternion<f64>,
+    b: &UnitQuaternion<f64>,
+    t: f64,
+) -> UnitQuaternion<f64> {
     let b = if a.coords.dot(&b.coords) < 0.0 {
         UnitQuaternion::new_unchecked(-b.into_inner())
     } else {
@@ -446,6 +430,64 @@ fn quat_from_matrix(r: &Matrix3<f64>) -> UnitQuaternion<f64> {
 }
 
 impl Motion {
+    /// Builds the output from principal-frame nodes `x` (12 numbers each) at `times` (cyclic:
+    /// with the period's end). Nodes with `exact[i] = Some(k)` output the user pose `user[k]`
+    /// as given (normalised quaternion, sign adjusted for continuity).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn from_nodes(
+        body: &Body,
+        cyclic: bool,
+        times: Vec<f64>,
+        x: &[f64],
+        key_nodes: Vec<usize>,
+        exact: &[Option<usize>],
+        user: &[([f64; 4], [f64; 3])],
+        report: SolveReport,
+    ) -> Result<Motion> {
+        let n = x.len() / 12;
+        let mut poses = Vec::new();
+        poses
+            .try_reserve_exact(n)
+            .map_err(|_| Error::new(crate::error::ErrorKind::Limit, "cannot allocate poses"))?;
+        for i in 0..n {
+            poses.push(Pose::from_vec12_unchecked(&x[i * 12..(i + 1) * 12]));
+        }
+        let mut quats = Vec::with_capacity(n);
+        let mut trs = Vec::with_capacity(n);
+        let mut prev: Option<[f64; 4]> = None;
+        for i in 0..n {
+            let (mut q, t) = match exact[i] {
+                Some(k) => user[k],
+                None => user_pose(body, &poses[i]),
+            };
+            if let Some(p) = prev {
+                let dot: f64 = (0..4).map(|j| p[j] * q[j]).sum();
+                if dot < 0.0 {
+                    q.iter_mut().for_each(|c| *c = -*c);
+                }
+            }
+            prev = Some(q);
+            quats.push(q);
+            trs.push(t);
+        }
+        let interp = if cyclic {
+            CubicSpline::periodic(&times, x, 12)?
+        } else {
+            CubicSpline::natural(&times, x, 12)?
+        };
+        Ok(Motion {
+            body: body.clone(),
+            cyclic,
+            times,
+            poses,
+            quaternions: quats,
+            translations: trs,
+            key_nodes,
+            spline: interp,
+            report,
+        })
+    }
+
     /// Whether the motion is closed.
     pub fn cyclic(&self) -> bool {
         self.cyclic
