@@ -40,6 +40,31 @@
 #include <stdint.h>
 
 /**
+ * Lowest supported B-spline degree.
+ */
+#define MIN_BSPLINE_DEGREE 1
+
+/**
+ * Highest supported B-spline degree.
+ */
+#define MAX_BSPLINE_DEGREE 4
+
+/**
+ * Largest number of variational subdivision rounds.
+ */
+#define MAX_SUBDIVISION_ROUNDS 20
+
+/**
+ * Default number of variational subdivision rounds (the thesis' Remark 4.8 uses 5).
+ */
+#define DEFAULT_SUBDIVISION_ROUNDS 5
+
+/**
+ * Largest number of polygon points a subdivision curve builds.
+ */
+#define MAX_SUBDIVISION_POINTS (1 << 24)
+
+/**
  * ABI version: bumped when a signature or an existing struct field changes.
  */
 #define VM_ABI_VERSION 1
@@ -96,12 +121,13 @@
 #define VM_ENERGY_TENSION 3
 
 /**
- * `E3 = ∫‖x⃛‖²` (quintic): not built yet (`VM_ERR_UNSUPPORTED`).
+ * `E3 = ∫‖x⃛‖²`: the counterpart of quintic C⁴ splines (open motions need at least 3 keys).
  */
 #define VM_ENERGY_E3 4
 
 /**
- * Smoothing splines (soft keys): not built yet (`VM_ERR_UNSUPPORTED`).
+ * Smoothing splines (eq. 4.29 with λ = 1): `∫‖ẍ‖² + μ Σ_i ‖x(t_i) − key_i‖²`, `μ > 0` in
+ * 1/time³. The keys are soft: VMD moves them (`keys_interpolated = 0`); μ → ∞ gives E2.
  */
 #define VM_ENERGY_SMOOTHING 5
 
@@ -132,9 +158,75 @@
 #define VM_METHOD_FULL_SHAPE 4
 
 /**
- * CMD curve scheme: C² interpolating cubic splines (natural open, periodic cyclic).
+ * CMD curve scheme: C² interpolating cubic splines (natural open, periodic cyclic), knots at
+ * the key times.
  */
 #define VM_SCHEME_CUBIC 0
+
+/**
+ * CMD curve scheme: B-spline with the keys as control points, degree 1–4 and knot kind set by
+ * `vm_config_set_bspline` (default: cubic, uniform). Clamped ends for open motions (starts at
+ * the first key, ends at the last), periodic for cyclic ones; approximating: the report's
+ * `keys_interpolated` is 0 for CMD. C^(degree−1).
+ */
+#define VM_SCHEME_BSPLINE 1
+
+/**
+ * CMD curve scheme: Schweikert's interpolating spline in tension with the tension σ of
+ * `vm_config_set_spline_tension` (default 0: the cubic spline). C².
+ */
+#define VM_SCHEME_TENSION 2
+
+/**
+ * CMD curve scheme: Nielson's interpolating ν-spline with the per-key ν of
+ * `vm_config_set_nu` (default 0: the cubic spline). C¹ and curvature continuous.
+ */
+#define VM_SCHEME_NU_SPLINE 3
+
+/**
+ * CMD curve scheme: Kobbelt's interpolating variational subdivision with the rounds of
+ * `vm_config_set_subdivision_rounds` (default `VM_DEFAULT_SUBDIVISION_ROUNDS`). Its curve is
+ * the polygon of the last round, linear in time between its points. With the default sample
+ * count (0) the output poses are exactly the subdivision points, `2^rounds` steps per key
+ * interval; with an explicit count the poses are laid out as usual and sample that polygon.
+ */
+#define VM_SCHEME_SUBDIVISION 4
+
+/**
+ * B-spline knots: control points at uniformly spaced parameters over the key times' range.
+ */
+#define VM_KNOTS_UNIFORM 0
+
+/**
+ * B-spline knots: control points at parameters proportional to the cumulative chord length
+ * of the keys in the body metric, over the key times' range.
+ */
+#define VM_KNOTS_CHORD_LENGTH 1
+
+/**
+ * Default B-spline degree of a new configuration.
+ */
+#define VM_DEFAULT_BSPLINE_DEGREE 3
+
+/**
+ * Lowest B-spline degree.
+ */
+#define VM_MIN_BSPLINE_DEGREE 1
+
+/**
+ * Highest B-spline degree.
+ */
+#define VM_MAX_BSPLINE_DEGREE 4
+
+/**
+ * Default number of variational subdivision rounds.
+ */
+#define VM_DEFAULT_SUBDIVISION_ROUNDS 5
+
+/**
+ * Largest number of variational subdivision rounds.
+ */
+#define VM_MAX_SUBDIVISION_ROUNDS 20
 
 /**
  * Optimiser step size: footpoint-cone development with Armijo guard (Alg. 3, default).
@@ -160,6 +252,12 @@
  * Default number of output poses per key interval (open motions add 1).
  */
 #define VM_DEFAULT_SAMPLES_PER_INTERVAL 50
+
+/**
+ * Rounds of medial-axis refinement (each inserts a rotation key in the middle of every
+ * flagged control interval) before the geodesic fallback.
+ */
+#define MAX_REFINEMENT_ROUNDS 4
 
 /**
  * A rigid body: its mass distribution and the metric it induces. Immutable once created;
@@ -314,7 +412,8 @@ typedef struct vm_report {
    */
   int32_t energy;
   /**
-   * The CMD curve scheme used for the start (`VM_SCHEME_*`).
+   * The CMD curve scheme used for the start (`VM_SCHEME_*`); -1 for `vm_smooth_motion`,
+   * whose start is the input motion.
    */
   int32_t curve_scheme;
   /**
@@ -355,9 +454,10 @@ typedef struct vm_report {
    */
   int32_t certified;
   /**
-   * Key intervals in which a CMD sample came near the medial axis of the rigid poses (the
-   * closest rotation nearly ambiguous, e.g. adjacent keys almost opposite) and the start was
-   * replaced by the geodesic of the principal-frame rotations.
+   * Control intervals in which CMD's affine curve still came near the medial axis of the
+   * rigid poses (the closest rotation nearly ambiguous, e.g. adjacent keys almost opposite)
+   * after `medial_axis_refinements`, so that their samples were replaced by the geodesic of
+   * the principal-frame rotations (C⁰ at the interval's ends).
    */
   uint32_t medial_axis_fallbacks;
   /**
@@ -369,7 +469,10 @@ typedef struct vm_report {
    */
   uint32_t backtracks;
   /**
-   * 1 when every key pose is interpolated exactly (true for all schemes built so far).
+   * 1 when every key pose is reproduced exactly by its output pose: always for VMD except
+   * with the smoothing energy (soft keys: 0), for CMD when the scheme interpolates (0 for
+   * B-splines, whose keys are control points), for `vm_smooth_motion` (its keys are the
+   * fixed poses).
    */
   int32_t keys_interpolated;
   /**
@@ -378,6 +481,17 @@ typedef struct vm_report {
    * floating-point motion can resolve it.
    */
   double residual_floor;
+  /**
+   * Rotation keys CMD inserted (each the geodesic midpoint of a control interval's end
+   * rotations, at the interval's parameter midpoint) where its affine curve came near the
+   * medial axis; the barycenter path is not affected. Refinement keeps the scheme's
+   * smoothness; intervals it did not clear after 4 rounds are `medial_axis_fallbacks`.
+   */
+  uint32_t medial_axis_refinements;
+  /**
+   * Padding, always 0 (keeps `sizeof(vm_report)` equal to the bytes a full write covers).
+   */
+  uint32_t reserved;
 } vm_report;
 
 /**
@@ -544,7 +658,9 @@ void vm_body_free(struct vm_body *body);
 
 /**
  * Creates a configuration with the defaults: energy E2, open motion, method auto, cubic
- * scheme, `VM_DEFAULT_SAMPLES_PER_INTERVAL` poses per key interval (+1 for open motions),
+ * scheme (B-spline parameters: degree `VM_DEFAULT_BSPLINE_DEGREE`, uniform knots; spline
+ * tension 0; ν = 0; `VM_DEFAULT_SUBDIVISION_ROUNDS` subdivision rounds),
+ * `VM_DEFAULT_SAMPLES_PER_INTERVAL` poses per key interval (+1 for open motions),
  * clearance 0, `VM_DEFAULT_MAX_ITERATIONS` iterations, tolerance `VM_DEFAULT_TOLERANCE`,
  * footpoint-cone steps, no progress callback.
  * `out_config` receives a handle owned by the caller (release with `vm_config_free`).
@@ -559,15 +675,16 @@ vm_status vm_config_new(struct vm_config **out_config);
 void vm_config_free(struct vm_config *config);
 
 /**
- * Sets the energy: `VM_ENERGY_E1`, `VM_ENERGY_E2` or `VM_ENERGY_TENSION` with
- * `tension_weight` w ≥ 0 (ignored for the others). E3 and smoothing are not built yet.
+ * Sets the energy: `VM_ENERGY_E1`, `VM_ENERGY_E2`, `VM_ENERGY_E3` (`weight` ignored),
+ * `VM_ENERGY_TENSION` with `weight` w ≥ 0 (in 1/time²: E2 + w·E1) or `VM_ENERGY_SMOOTHING`
+ * with `weight` μ > 0 (in 1/time³: ∫‖ẍ‖² + μ Σ ‖x(t_i) − key_i‖²).
  *
- * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (unknown energy, negative or
- * non-finite weight), `VM_ERR_UNSUPPORTED` (E3, smoothing).
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (unknown energy; tension weight
+ * negative or non-finite; smoothing weight not positive or non-finite).
  */
 vm_status vm_config_set_energy(struct vm_config *config,
                                int32_t energy,
-                               double tension_weight);
+                               double weight);
 
 /**
  * Open (`cyclic = 0`) or closed (`cyclic = 1`) motion. Cyclic motions take `key_count + 1`
@@ -589,12 +706,63 @@ vm_status vm_config_set_method(struct vm_config *config,
                                int32_t method);
 
 /**
- * Sets the CMD curve scheme (also the start of VMD). Only `VM_SCHEME_CUBIC` exists so far.
+ * Sets the CMD curve scheme (also the start of VMD): `VM_SCHEME_CUBIC`, `VM_SCHEME_BSPLINE`,
+ * `VM_SCHEME_TENSION`, `VM_SCHEME_NU_SPLINE` or `VM_SCHEME_SUBDIVISION`. The schemes'
+ * parameters have their own setters and are kept when the scheme changes. VMD always
+ * interpolates the keys (except with the smoothing energy), also from an approximating start.
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (unknown scheme).
  */
 vm_status vm_config_set_curve_scheme(struct vm_config *config,
                                      int32_t scheme);
+
+/**
+ * Sets the B-spline parameters of `VM_SCHEME_BSPLINE`: `degree` 1 to 4 (1: the polygon of
+ * the keys at their parameters; 3: the cubic B-spline) and `knots` `VM_KNOTS_UNIFORM` or
+ * `VM_KNOTS_CHORD_LENGTH`. Knots are de Boor's averages of the control parameters. Open
+ * motions need at least `degree + 1` keys (`vm_solve` checks).
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (degree out of range, unknown
+ * knot kind; the configuration is then unchanged).
+ */
+vm_status vm_config_set_bspline(struct vm_config *config,
+                                int32_t degree,
+                                int32_t knots);
+
+/**
+ * Sets the tension σ ≥ 0 (in 1/time) of `VM_SCHEME_TENSION`: on every key interval the
+ * curve solves `x⁽⁴⁾ = σ² ẍ`; σ = 0 is the cubic spline, large σ approaches the key polygon.
+ * With σ² = w it is the Euclidean counterpart of `VM_ENERGY_TENSION` with weight w.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (negative or non-finite).
+ */
+vm_status vm_config_set_spline_tension(struct vm_config *config,
+                                       double tension);
+
+/**
+ * Sets ν ≥ 0 (in 1/time) of `VM_SCHEME_NU_SPLINE`: `count = 0` (then `nu` may be NULL)
+ * resets every key's ν to 0 (the cubic spline); `count = 1` gives all keys `nu[0]`;
+ * otherwise `nu` holds one value per key and `vm_solve` requires `count = key_count`. The
+ * second derivative jumps by `ν_i` times the velocity at key i; large ν approaches the key
+ * polygon. The values are copied.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL` (`nu` NULL with `count > 0`), `VM_ERR_INVALID_ARGUMENT`
+ * (a negative or non-finite value, named by index; the configuration is then unchanged),
+ * `VM_ERR_LIMIT` (count above `VM_MAX_SAMPLE_COUNT`).
+ */
+vm_status vm_config_set_nu(struct vm_config *config,
+                           const double *nu,
+                           size_t count);
+
+/**
+ * Sets the number of rounds of `VM_SCHEME_SUBDIVISION`, 1 to `VM_MAX_SUBDIVISION_ROUNDS`.
+ * With the default sample count the output has `2^rounds` steps per key interval, which
+ * `vm_solve` refuses with `VM_ERR_LIMIT` above `VM_MAX_SAMPLE_COUNT` poses.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (out of range).
+ */
+vm_status vm_config_set_subdivision_rounds(struct vm_config *config,
+                                           uint32_t rounds);
 
 /**
  * Sets the total number of output poses (keys included; cyclic: without the closing pose).
@@ -662,15 +830,20 @@ vm_status vm_config_set_progress(struct vm_config *config,
  *
  * The output has exactly the configured number of poses, keys included at their times,
  * shared out over the key intervals in proportion to their lengths in the body metric (also
- * when times are given). CMD key intervals that pass near the medial axis of the rigid poses
- * (a closest rotation nearly ambiguous, e.g. adjacent keys nearly half a turn apart) are
- * replaced by the geodesic of the rotations and counted in `medial_axis_fallbacks`.
- * Not converging within the iteration limit is `VM_OK` with `converged = 0` in the report.
+ * when times are given; the subdivision scheme with the default count: its points). CMD
+ * evaluates the configured curve scheme at the output times; where its affine curve passes
+ * near the medial axis of the rigid poses (a closest rotation nearly ambiguous, e.g. adjacent
+ * keys nearly half a turn apart) it inserts rotation keys (`medial_axis_refinements`) and,
+ * where that does not help, falls back to the geodesic of the rotations
+ * (`medial_axis_fallbacks`). VMD starts from CMD and interpolates the keys whatever the
+ * scheme (the smoothing energy makes them soft). Not converging within the iteration limit is
+ * `VM_OK` with `converged = 0` in the report.
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (fewer than 2 keys, non-finite
  * value, quaternion norm off, times not increasing, equal consecutive keys with NULL times,
- * sample count too small), `VM_ERR_UNSUPPORTED` (obstacles), `VM_ERR_CANCELLED`,
- * `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+ * sample count too small, fewer keys than a clamped B-spline's degree + 1 or than E3 needs
+ * (3, open), a ν count other than 0, 1 or `key_count`), `VM_ERR_UNSUPPORTED` (obstacles),
+ * `VM_ERR_CANCELLED`, `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
  */
 vm_status vm_solve(const struct vm_body *body,
                    const struct vm_scene *scene,
@@ -679,6 +852,46 @@ vm_status vm_solve(const struct vm_body *body,
                    size_t key_count,
                    const struct vm_config *config,
                    struct vm_motion **out_motion);
+
+/**
+ * Smooths a dense (e.g. noisy) motion (thesis Remark 4.7, Fig. 5.4): the poses marked in
+ * `fixed_mask` stay exactly in place, the others are moved by the optimiser to lower the
+ * configured energy, for the configured number of iterations or until the configured
+ * tolerance is met (`vm_config_set_iterations`). The barycenter path decouples (Thm. 6) and is
+ * set to its exact optimum; the iterations move the rotations.
+ *
+ * - `body`: the moving body (shared, read only).
+ * - `poses`: `count` poses (body → world), quaternions of norm 1 within 1e-6, at least 3 (4
+ *   for E3).
+ * - `times`: NULL for chord-length times in the body metric starting at 0, or strictly
+ *   increasing times: `count` of them for open motions, `count + 1` for cyclic ones (the last
+ *   is when the motion is back at pose 0).
+ * - `fixed_mask`, `mask_len`: `mask_len = count` bytes, 1 to hold pose i fixed, 0 to let it
+ *   move (other values are `VM_ERR_INVALID_ARGUMENT`); or NULL with `mask_len = 0` for no
+ *   fixed pose. Open motions need at least 2 fixed poses with E2 (3 with E3, 1 with E1 or
+ *   tension w > 0), cyclic ones 1; with `VM_ENERGY_SMOOTHING` (every pose becomes a soft key
+ *   with weight μ) none.
+ * - `config`: energy, cyclic flag, iteration limit and tolerance, step rule and progress
+ *   callback (shared, read only); method, curve scheme and sample count do not apply.
+ * - `out_motion`: receives a new motion owned by the caller (release with `vm_motion_free`)
+ *   with the `count` smoothed poses at the input times; NULL on failure. Its keys
+ *   (`vm_motion_key_indices`) are the fixed poses, reproduced exactly as given. The report
+ *   names `VM_METHOD_VMD`, curve scheme -1, and `energy_initial` is the input's energy.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (too few poses or fixed poses,
+ * `mask_len` not `count`, a mask value other than 0/1, non-finite value, quaternion norm
+ * off, times not increasing or of the wrong count, equal consecutive poses with NULL times),
+ * `VM_ERR_CANCELLED`, `VM_ERR_LIMIT` (more than `VM_MAX_SAMPLE_COUNT` poses),
+ * `VM_ERR_INTERNAL`.
+ */
+vm_status vm_smooth_motion(const struct vm_body *body,
+                           const struct vm_pose *poses,
+                           const double *times,
+                           size_t count,
+                           const uint8_t *fixed_mask,
+                           size_t mask_len,
+                           const struct vm_config *config,
+                           struct vm_motion **out_motion);
 
 /**
  * Writes the number of output poses to `*out_count`.

@@ -3,6 +3,7 @@
 use std::ffi::c_void;
 
 use super::{clear_out, guard, guard_void, handle_mut, null_error, vm_status};
+use crate::curves::{DEFAULT_SUBDIVISION_ROUNDS, KnotKind, MAX_SUBDIVISION_ROUNDS, Scheme};
 use crate::error::{Error, ErrorKind};
 use crate::motion::{Method, SolveOptions};
 use crate::optimize::{EnergyKind, StepRule};
@@ -13,9 +14,10 @@ pub const VM_ENERGY_E1: i32 = 1;
 pub const VM_ENERGY_E2: i32 = 2;
 /// `Et = E2 + w·E1`: splines in tension, `w ≥ 0` in 1/time².
 pub const VM_ENERGY_TENSION: i32 = 3;
-/// `E3 = ∫‖x⃛‖²` (quintic): not built yet (`VM_ERR_UNSUPPORTED`).
+/// `E3 = ∫‖x⃛‖²`: the counterpart of quintic C⁴ splines (open motions need at least 3 keys).
 pub const VM_ENERGY_E3: i32 = 4;
-/// Smoothing splines (soft keys): not built yet (`VM_ERR_UNSUPPORTED`).
+/// Smoothing splines (eq. 4.29 with λ = 1): `∫‖ẍ‖² + μ Σ_i ‖x(t_i) − key_i‖²`, `μ > 0` in
+/// 1/time³. The keys are soft: VMD moves them (`keys_interpolated = 0`); μ → ∞ gives E2.
 pub const VM_ENERGY_SMOOTHING: i32 = 5;
 
 /// Auto: VMD when there are no obstacles; with obstacles the strongest obstacle method built
@@ -30,8 +32,43 @@ pub const VM_METHOD_ENCLOSING_BALL: i32 = 3;
 /// VMDPO II, the full-shape barrier manifold: not built yet (`VM_ERR_UNSUPPORTED`).
 pub const VM_METHOD_FULL_SHAPE: i32 = 4;
 
-/// CMD curve scheme: C² interpolating cubic splines (natural open, periodic cyclic).
+/// CMD curve scheme: C² interpolating cubic splines (natural open, periodic cyclic), knots at
+/// the key times.
 pub const VM_SCHEME_CUBIC: i32 = 0;
+/// CMD curve scheme: B-spline with the keys as control points, degree 1–4 and knot kind set by
+/// `vm_config_set_bspline` (default: cubic, uniform). Clamped ends for open motions (starts at
+/// the first key, ends at the last), periodic for cyclic ones; approximating: the report's
+/// `keys_interpolated` is 0 for CMD. C^(degree−1).
+pub const VM_SCHEME_BSPLINE: i32 = 1;
+/// CMD curve scheme: Schweikert's interpolating spline in tension with the tension σ of
+/// `vm_config_set_spline_tension` (default 0: the cubic spline). C².
+pub const VM_SCHEME_TENSION: i32 = 2;
+/// CMD curve scheme: Nielson's interpolating ν-spline with the per-key ν of
+/// `vm_config_set_nu` (default 0: the cubic spline). C¹ and curvature continuous.
+pub const VM_SCHEME_NU_SPLINE: i32 = 3;
+/// CMD curve scheme: Kobbelt's interpolating variational subdivision with the rounds of
+/// `vm_config_set_subdivision_rounds` (default `VM_DEFAULT_SUBDIVISION_ROUNDS`). Its curve is
+/// the polygon of the last round, linear in time between its points. With the default sample
+/// count (0) the output poses are exactly the subdivision points, `2^rounds` steps per key
+/// interval; with an explicit count the poses are laid out as usual and sample that polygon.
+pub const VM_SCHEME_SUBDIVISION: i32 = 4;
+
+/// B-spline knots: control points at uniformly spaced parameters over the key times' range.
+pub const VM_KNOTS_UNIFORM: i32 = 0;
+/// B-spline knots: control points at parameters proportional to the cumulative chord length
+/// of the keys in the body metric, over the key times' range.
+pub const VM_KNOTS_CHORD_LENGTH: i32 = 1;
+
+/// Default B-spline degree of a new configuration.
+pub const VM_DEFAULT_BSPLINE_DEGREE: i32 = 3;
+/// Lowest B-spline degree.
+pub const VM_MIN_BSPLINE_DEGREE: i32 = 1;
+/// Highest B-spline degree.
+pub const VM_MAX_BSPLINE_DEGREE: i32 = 4;
+/// Default number of variational subdivision rounds.
+pub const VM_DEFAULT_SUBDIVISION_ROUNDS: u32 = 5;
+/// Largest number of variational subdivision rounds.
+pub const VM_MAX_SUBDIVISION_ROUNDS: u32 = 20;
 
 /// Optimiser step size: footpoint-cone development with Armijo guard (Alg. 3, default).
 pub const VM_STEP_FOOTPOINT_CONE: i32 = 0;
@@ -71,8 +108,35 @@ pub struct vm_config {
     pub(crate) method: i32,
     pub(crate) clearance: f64,
     pub(crate) scheme: i32,
+    pub(crate) bspline_degree: usize,
+    pub(crate) bspline_knots: KnotKind,
+    pub(crate) spline_tension: f64,
+    pub(crate) nu: Vec<f64>,
+    pub(crate) subdivision_rounds: u32,
     pub(crate) progress: vm_progress_fn,
     pub(crate) user_data: *mut c_void,
+}
+
+impl vm_config {
+    /// Rebuilds `options.scheme` from the scheme id and its parameters.
+    fn sync_scheme(&mut self) {
+        self.options.scheme = match self.scheme {
+            VM_SCHEME_BSPLINE => Scheme::BSpline {
+                degree: self.bspline_degree,
+                knots: self.bspline_knots,
+            },
+            VM_SCHEME_TENSION => Scheme::Tension {
+                tension: self.spline_tension,
+            },
+            VM_SCHEME_NU_SPLINE => Scheme::Nu {
+                nu: self.nu.clone(),
+            },
+            VM_SCHEME_SUBDIVISION => Scheme::Subdivision {
+                rounds: self.subdivision_rounds,
+            },
+            _ => Scheme::Cubic,
+        };
+    }
 }
 
 // SAFETY: the config only stores the user's callback pointer and user_data; the header states
@@ -89,7 +153,9 @@ pub const VM_DEFAULT_TOLERANCE: f64 = 1e-9;
 pub const VM_DEFAULT_SAMPLES_PER_INTERVAL: u32 = 50;
 
 /// Creates a configuration with the defaults: energy E2, open motion, method auto, cubic
-/// scheme, `VM_DEFAULT_SAMPLES_PER_INTERVAL` poses per key interval (+1 for open motions),
+/// scheme (B-spline parameters: degree `VM_DEFAULT_BSPLINE_DEGREE`, uniform knots; spline
+/// tension 0; ν = 0; `VM_DEFAULT_SUBDIVISION_ROUNDS` subdivision rounds),
+/// `VM_DEFAULT_SAMPLES_PER_INTERVAL` poses per key interval (+1 for open motions),
 /// clearance 0, `VM_DEFAULT_MAX_ITERATIONS` iterations, tolerance `VM_DEFAULT_TOLERANCE`,
 /// footpoint-cone steps, no progress callback.
 /// `out_config` receives a handle owned by the caller (release with `vm_config_free`).
@@ -107,6 +173,11 @@ pub unsafe extern "C" fn vm_config_new(out_config: *mut *mut vm_config) -> vm_st
             method: VM_METHOD_AUTO,
             clearance: 0.0,
             scheme: VM_SCHEME_CUBIC,
+            bspline_degree: VM_DEFAULT_BSPLINE_DEGREE as usize,
+            bspline_knots: KnotKind::Uniform,
+            spline_tension: 0.0,
+            nu: Vec::new(),
+            subdivision_rounds: DEFAULT_SUBDIVISION_ROUNDS,
             progress: None,
             user_data: std::ptr::null_mut(),
         });
@@ -138,34 +209,38 @@ fn with_config(
     })
 }
 
-/// Sets the energy: `VM_ENERGY_E1`, `VM_ENERGY_E2` or `VM_ENERGY_TENSION` with
-/// `tension_weight` w ≥ 0 (ignored for the others). E3 and smoothing are not built yet.
+/// Sets the energy: `VM_ENERGY_E1`, `VM_ENERGY_E2`, `VM_ENERGY_E3` (`weight` ignored),
+/// `VM_ENERGY_TENSION` with `weight` w ≥ 0 (in 1/time²: E2 + w·E1) or `VM_ENERGY_SMOOTHING`
+/// with `weight` μ > 0 (in 1/time³: ∫‖ẍ‖² + μ Σ ‖x(t_i) − key_i‖²).
 ///
-/// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (unknown energy, negative or
-/// non-finite weight), `VM_ERR_UNSUPPORTED` (E3, smoothing).
+/// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (unknown energy; tension weight
+/// negative or non-finite; smoothing weight not positive or non-finite).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_config_set_energy(
     config: *mut vm_config,
     energy: i32,
-    tension_weight: f64,
+    weight: f64,
 ) -> vm_status {
     with_config(config, |c| {
         let kind = match energy {
             VM_ENERGY_E1 => EnergyKind::E1,
             VM_ENERGY_E2 => EnergyKind::E2,
+            VM_ENERGY_E3 => EnergyKind::E3,
             VM_ENERGY_TENSION => {
-                if !(tension_weight >= 0.0) || !tension_weight.is_finite() {
+                if !(weight >= 0.0) || !weight.is_finite() {
                     return Err(Error::invalid(format!(
-                        "tension_weight = {tension_weight} must be finite and non-negative"
+                        "tension weight = {weight} must be finite and non-negative"
                     )));
                 }
-                EnergyKind::Tension(tension_weight)
+                EnergyKind::Tension(weight)
             }
-            VM_ENERGY_E3 | VM_ENERGY_SMOOTHING => {
-                return Err(Error::new(
-                    ErrorKind::Unsupported,
-                    format!("energy {energy} (E3 / smoothing) is not built yet"),
-                ));
+            VM_ENERGY_SMOOTHING => {
+                if !(weight > 0.0) || !weight.is_finite() {
+                    return Err(Error::invalid(format!(
+                        "smoothing weight = {weight} must be finite and positive"
+                    )));
+                }
+                EnergyKind::Smoothing(weight)
             }
             _ => {
                 return Err(Error::invalid(format!(
@@ -228,7 +303,10 @@ pub unsafe extern "C" fn vm_config_set_method(config: *mut vm_config, method: i3
     })
 }
 
-/// Sets the CMD curve scheme (also the start of VMD). Only `VM_SCHEME_CUBIC` exists so far.
+/// Sets the CMD curve scheme (also the start of VMD): `VM_SCHEME_CUBIC`, `VM_SCHEME_BSPLINE`,
+/// `VM_SCHEME_TENSION`, `VM_SCHEME_NU_SPLINE` or `VM_SCHEME_SUBDIVISION`. The schemes'
+/// parameters have their own setters and are kept when the scheme changes. VMD always
+/// interpolates the keys (except with the smoothing energy), also from an approximating start.
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (unknown scheme).
 #[unsafe(no_mangle)]
@@ -237,12 +315,140 @@ pub unsafe extern "C" fn vm_config_set_curve_scheme(
     scheme: i32,
 ) -> vm_status {
     with_config(config, |c| {
-        if scheme != VM_SCHEME_CUBIC {
+        if !(VM_SCHEME_CUBIC..=VM_SCHEME_SUBDIVISION).contains(&scheme) {
             return Err(Error::invalid(format!(
                 "curve scheme = {scheme} is not a VM_SCHEME_* value"
             )));
         }
         c.scheme = scheme;
+        c.sync_scheme();
+        Ok(())
+    })
+}
+
+/// Sets the B-spline parameters of `VM_SCHEME_BSPLINE`: `degree` 1 to 4 (1: the polygon of
+/// the keys at their parameters; 3: the cubic B-spline) and `knots` `VM_KNOTS_UNIFORM` or
+/// `VM_KNOTS_CHORD_LENGTH`. Knots are de Boor's averages of the control parameters. Open
+/// motions need at least `degree + 1` keys (`vm_solve` checks).
+///
+/// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (degree out of range, unknown
+/// knot kind; the configuration is then unchanged).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vm_config_set_bspline(
+    config: *mut vm_config,
+    degree: i32,
+    knots: i32,
+) -> vm_status {
+    with_config(config, |c| {
+        if !(VM_MIN_BSPLINE_DEGREE..=VM_MAX_BSPLINE_DEGREE).contains(&degree) {
+            return Err(Error::invalid(format!(
+                "B-spline degree = {degree} is out of range [{VM_MIN_BSPLINE_DEGREE}, \
+                 {VM_MAX_BSPLINE_DEGREE}]"
+            )));
+        }
+        let kind = match knots {
+            VM_KNOTS_UNIFORM => KnotKind::Uniform,
+            VM_KNOTS_CHORD_LENGTH => KnotKind::ChordLength,
+            _ => {
+                return Err(Error::invalid(format!(
+                    "knots = {knots} is not a VM_KNOTS_* value"
+                )));
+            }
+        };
+        c.bspline_degree = degree as usize;
+        c.bspline_knots = kind;
+        c.sync_scheme();
+        Ok(())
+    })
+}
+
+/// Sets the tension σ ≥ 0 (in 1/time) of `VM_SCHEME_TENSION`: on every key interval the
+/// curve solves `x⁽⁴⁾ = σ² ẍ`; σ = 0 is the cubic spline, large σ approaches the key polygon.
+/// With σ² = w it is the Euclidean counterpart of `VM_ENERGY_TENSION` with weight w.
+///
+/// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (negative or non-finite).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vm_config_set_spline_tension(
+    config: *mut vm_config,
+    tension: f64,
+) -> vm_status {
+    with_config(config, |c| {
+        if !(tension >= 0.0) || !tension.is_finite() {
+            return Err(Error::invalid(format!(
+                "spline tension = {tension} must be finite and non-negative"
+            )));
+        }
+        c.spline_tension = tension;
+        c.sync_scheme();
+        Ok(())
+    })
+}
+
+/// Sets ν ≥ 0 (in 1/time) of `VM_SCHEME_NU_SPLINE`: `count = 0` (then `nu` may be NULL)
+/// resets every key's ν to 0 (the cubic spline); `count = 1` gives all keys `nu[0]`;
+/// otherwise `nu` holds one value per key and `vm_solve` requires `count = key_count`. The
+/// second derivative jumps by `ν_i` times the velocity at key i; large ν approaches the key
+/// polygon. The values are copied.
+///
+/// Returns `VM_OK`, `VM_ERR_NULL` (`nu` NULL with `count > 0`), `VM_ERR_INVALID_ARGUMENT`
+/// (a negative or non-finite value, named by index; the configuration is then unchanged),
+/// `VM_ERR_LIMIT` (count above `VM_MAX_SAMPLE_COUNT`).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vm_config_set_nu(
+    config: *mut vm_config,
+    nu: *const f64,
+    count: usize,
+) -> vm_status {
+    with_config(config, |c| {
+        if count > super::VM_MAX_SAMPLE_COUNT as usize {
+            return Err(Error::new(
+                ErrorKind::Limit,
+                format!(
+                    "nu count = {count} exceeds the limit of {} keys",
+                    super::VM_MAX_SAMPLE_COUNT
+                ),
+            ));
+        }
+        let values: &[f64] = if count == 0 {
+            &[]
+        } else {
+            // SAFETY: the caller guarantees `count` readable doubles at `nu` (header contract);
+            // slice_arg checks NULL and alignment.
+            unsafe { super::slice_arg(nu, count, "nu")? }
+        };
+        for (i, &v) in values.iter().enumerate() {
+            if !(v >= 0.0) || !v.is_finite() {
+                return Err(Error::invalid(format!(
+                    "nu[{i}] = {v} must be finite and non-negative"
+                )));
+            }
+        }
+        let mut stored = crate::error::try_vec(count, 0.0, "nu")?;
+        stored.copy_from_slice(values);
+        c.nu = stored;
+        c.sync_scheme();
+        Ok(())
+    })
+}
+
+/// Sets the number of rounds of `VM_SCHEME_SUBDIVISION`, 1 to `VM_MAX_SUBDIVISION_ROUNDS`.
+/// With the default sample count the output has `2^rounds` steps per key interval, which
+/// `vm_solve` refuses with `VM_ERR_LIMIT` above `VM_MAX_SAMPLE_COUNT` poses.
+///
+/// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (out of range).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vm_config_set_subdivision_rounds(
+    config: *mut vm_config,
+    rounds: u32,
+) -> vm_status {
+    with_config(config, |c| {
+        if !(1..=MAX_SUBDIVISION_ROUNDS).contains(&rounds) {
+            return Err(Error::invalid(format!(
+                "subdivision rounds = {rounds} is out of range [1, {VM_MAX_SUBDIVISION_ROUNDS}]"
+            )));
+        }
+        c.subdivision_rounds = rounds;
+        c.sync_scheme();
         Ok(())
     })
 }

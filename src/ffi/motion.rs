@@ -2,14 +2,14 @@
 
 use std::mem::offset_of;
 
-use super::config::{VM_METHOD_CMD, VM_METHOD_VMD, VM_SCHEME_CUBIC, vm_config, vm_progress};
+use super::config::{VM_METHOD_CMD, VM_METHOD_VMD, vm_config, vm_progress};
 use super::scene::vm_scene;
 use super::{
     clear_out, guard, guard_void, handle, null_error, slice_arg, slice_out, vm_body, vm_status,
     write_sized,
 };
 use crate::error::{Error, ErrorKind};
-use crate::motion::{Method, Motion, solve};
+use crate::motion::{Method, Motion, smooth, solve};
 use crate::optimize::EnergyKind;
 
 /// A rigid pose mapping body coordinates to world coordinates:
@@ -45,7 +45,8 @@ pub struct vm_report {
     pub method: i32,
     /// The energy (`VM_ENERGY_*`) minimised and in which the energies below are measured.
     pub energy: i32,
-    /// The CMD curve scheme used for the start (`VM_SCHEME_*`).
+    /// The CMD curve scheme used for the start (`VM_SCHEME_*`); -1 for `vm_smooth_motion`,
+    /// whose start is the input motion.
     pub curve_scheme: i32,
     /// Optimiser iterations performed (0 for CMD).
     pub iterations: u32,
@@ -68,20 +69,31 @@ pub struct vm_report {
     /// 1 when the motion is certified collision-free between all output poses (vacuously
     /// 1 without obstacles).
     pub certified: i32,
-    /// Key intervals in which a CMD sample came near the medial axis of the rigid poses (the
-    /// closest rotation nearly ambiguous, e.g. adjacent keys almost opposite) and the start was
-    /// replaced by the geodesic of the principal-frame rotations.
+    /// Control intervals in which CMD's affine curve still came near the medial axis of the
+    /// rigid poses (the closest rotation nearly ambiguous, e.g. adjacent keys almost opposite)
+    /// after `medial_axis_refinements`, so that their samples were replaced by the geodesic of
+    /// the principal-frame rotations (C⁰ at the interval's ends).
     pub medial_axis_fallbacks: u32,
     /// Wall-clock seconds spent in `vm_solve`.
     pub seconds: f64,
     /// Step halvings done by the Armijo guard.
     pub backtracks: u32,
-    /// 1 when every key pose is interpolated exactly (true for all schemes built so far).
+    /// 1 when every key pose is reproduced exactly by its output pose: always for VMD except
+    /// with the smoothing energy (soft keys: 0), for CMD when the scheme interpolates (0 for
+    /// B-splines, whose keys are control points), for `vm_smooth_motion` (its keys are the
+    /// fixed poses).
     pub keys_interpolated: i32,
     /// Estimated rounding floor of the relative residual (0 when not estimated). The optimiser
     /// also reports convergence when the residual reaches this floor, below which no
     /// floating-point motion can resolve it.
     pub residual_floor: f64,
+    /// Rotation keys CMD inserted (each the geodesic midpoint of a control interval's end
+    /// rotations, at the interval's parameter midpoint) where its affine curve came near the
+    /// medial axis; the barycenter path is not affected. Refinement keeps the scheme's
+    /// smoothness; intervals it did not clear after 4 rounds are `medial_axis_fallbacks`.
+    pub medial_axis_refinements: u32,
+    /// Padding, always 0 (keeps `sizeof(vm_report)` equal to the bytes a full write covers).
+    pub reserved: u32,
 }
 
 const REPORT_FIELDS: &[usize] = &[
@@ -101,6 +113,8 @@ const REPORT_FIELDS: &[usize] = &[
     offset_of!(vm_report, backtracks) + 4,
     offset_of!(vm_report, keys_interpolated) + 4,
     offset_of!(vm_report, residual_floor) + 8,
+    offset_of!(vm_report, medial_axis_refinements) + 4,
+    offset_of!(vm_report, reserved) + 4,
 ];
 
 fn energy_id(kind: EnergyKind) -> i32 {
@@ -108,6 +122,8 @@ fn energy_id(kind: EnergyKind) -> i32 {
         EnergyKind::E1 => super::config::VM_ENERGY_E1,
         EnergyKind::E2 => super::config::VM_ENERGY_E2,
         EnergyKind::Tension(_) => super::config::VM_ENERGY_TENSION,
+        EnergyKind::E3 => super::config::VM_ENERGY_E3,
+        EnergyKind::Smoothing(_) => super::config::VM_ENERGY_SMOOTHING,
     }
 }
 
@@ -126,15 +142,20 @@ fn energy_id(kind: EnergyKind) -> i32 {
 ///
 /// The output has exactly the configured number of poses, keys included at their times,
 /// shared out over the key intervals in proportion to their lengths in the body metric (also
-/// when times are given). CMD key intervals that pass near the medial axis of the rigid poses
-/// (a closest rotation nearly ambiguous, e.g. adjacent keys nearly half a turn apart) are
-/// replaced by the geodesic of the rotations and counted in `medial_axis_fallbacks`.
-/// Not converging within the iteration limit is `VM_OK` with `converged = 0` in the report.
+/// when times are given; the subdivision scheme with the default count: its points). CMD
+/// evaluates the configured curve scheme at the output times; where its affine curve passes
+/// near the medial axis of the rigid poses (a closest rotation nearly ambiguous, e.g. adjacent
+/// keys nearly half a turn apart) it inserts rotation keys (`medial_axis_refinements`) and,
+/// where that does not help, falls back to the geodesic of the rotations
+/// (`medial_axis_fallbacks`). VMD starts from CMD and interpolates the keys whatever the
+/// scheme (the smoothing energy makes them soft). Not converging within the iteration limit is
+/// `VM_OK` with `converged = 0` in the report.
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (fewer than 2 keys, non-finite
 /// value, quaternion norm off, times not increasing, equal consecutive keys with NULL times,
-/// sample count too small), `VM_ERR_UNSUPPORTED` (obstacles), `VM_ERR_CANCELLED`,
-/// `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+/// sample count too small, fewer keys than a clamped B-spline's degree + 1 or than E3 needs
+/// (3, open), a ν count other than 0, 1 or `key_count`), `VM_ERR_UNSUPPORTED` (obstacles),
+/// `VM_ERR_CANCELLED`, `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_solve(
     body: *const vm_body,
@@ -190,25 +211,7 @@ pub unsafe extern "C" fn vm_solve(
         }
         let q: Vec<[f64; 4]> = k.iter().map(|p| p.rotation).collect();
         let t: Vec<[f64; 3]> = k.iter().map(|p| p.translation).collect();
-        let max_iterations = cfg.options.optim.max_iterations.min(u32::MAX as usize) as u32;
-        let mut progress = |info: &crate::optimize::IterationInfo| -> bool {
-            match cfg.progress {
-                None => true,
-                Some(cb) => {
-                    let p = vm_progress {
-                        struct_size: std::mem::size_of::<vm_progress>() as u32,
-                        iteration: info.iteration.min(u32::MAX as usize) as u32,
-                        max_iterations,
-                        reserved: 0,
-                        energy: info.energy,
-                        residual: info.residual,
-                    };
-                    // SAFETY: the callback and user_data were supplied by the caller, who
-                    // guarantees they are valid to call on this thread (header contract).
-                    unsafe { cb(cfg.user_data, &p) == 0 }
-                }
-            }
-        };
+        let mut progress = progress_adapter(cfg);
         let motion = solve(&b.inner, &q, &t, times, &cfg.options, &mut progress)?;
         let method = match motion.report().method {
             Some(Method::Cmd) => VM_METHOD_CMD,
@@ -217,7 +220,147 @@ pub unsafe extern "C" fn vm_solve(
         let m = Box::new(vm_motion {
             method,
             energy: energy_id(cfg.options.energy),
-            scheme: VM_SCHEME_CUBIC,
+            scheme: cfg.scheme,
+            certified: true,
+            min_clearance: f64::INFINITY,
+            inner: motion,
+        });
+        // SAFETY: checked non-NULL above.
+        unsafe { out_motion.write(Box::into_raw(m)) };
+        Ok(())
+    })
+}
+
+/// The optimiser's progress callback calling the config's C callback (if any).
+fn progress_adapter(cfg: &vm_config) -> impl FnMut(&crate::optimize::IterationInfo) -> bool + '_ {
+    let max_iterations = cfg.options.optim.max_iterations.min(u32::MAX as usize) as u32;
+    move |info: &crate::optimize::IterationInfo| -> bool {
+        match cfg.progress {
+            None => true,
+            Some(cb) => {
+                let p = vm_progress {
+                    struct_size: std::mem::size_of::<vm_progress>() as u32,
+                    iteration: info.iteration.min(u32::MAX as usize) as u32,
+                    max_iterations,
+                    reserved: 0,
+                    energy: info.energy,
+                    residual: info.residual,
+                };
+                // SAFETY: the callback and user_data were supplied by the caller, who
+                // guarantees they are valid to call on this thread (header contract).
+                unsafe { cb(cfg.user_data, &p) == 0 }
+            }
+        }
+    }
+}
+
+/// Smooths a dense (e.g. noisy) motion (thesis Remark 4.7, Fig. 5.4): the poses marked in
+/// `fixed_mask` stay exactly in place, the others are moved by the optimiser to lower the
+/// configured energy, for the configured number of iterations or until the configured
+/// tolerance is met (`vm_config_set_iterations`). The barycenter path decouples (Thm. 6) and is
+/// set to its exact optimum; the iterations move the rotations.
+///
+/// - `body`: the moving body (shared, read only).
+/// - `poses`: `count` poses (body → world), quaternions of norm 1 within 1e-6, at least 3 (4
+///   for E3).
+/// - `times`: NULL for chord-length times in the body metric starting at 0, or strictly
+///   increasing times: `count` of them for open motions, `count + 1` for cyclic ones (the last
+///   is when the motion is back at pose 0).
+/// - `fixed_mask`, `mask_len`: `mask_len = count` bytes, 1 to hold pose i fixed, 0 to let it
+///   move (other values are `VM_ERR_INVALID_ARGUMENT`); or NULL with `mask_len = 0` for no
+///   fixed pose. Open motions need at least 2 fixed poses with E2 (3 with E3, 1 with E1 or
+///   tension w > 0), cyclic ones 1; with `VM_ENERGY_SMOOTHING` (every pose becomes a soft key
+///   with weight μ) none.
+/// - `config`: energy, cyclic flag, iteration limit and tolerance, step rule and progress
+///   callback (shared, read only); method, curve scheme and sample count do not apply.
+/// - `out_motion`: receives a new motion owned by the caller (release with `vm_motion_free`)
+///   with the `count` smoothed poses at the input times; NULL on failure. Its keys
+///   (`vm_motion_key_indices`) are the fixed poses, reproduced exactly as given. The report
+///   names `VM_METHOD_VMD`, curve scheme -1, and `energy_initial` is the input's energy.
+///
+/// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (too few poses or fixed poses,
+/// `mask_len` not `count`, a mask value other than 0/1, non-finite value, quaternion norm
+/// off, times not increasing or of the wrong count, equal consecutive poses with NULL times),
+/// `VM_ERR_CANCELLED`, `VM_ERR_LIMIT` (more than `VM_MAX_SAMPLE_COUNT` poses),
+/// `VM_ERR_INTERNAL`.
+#[unsafe(no_mangle)]
+#[allow(clippy::too_many_arguments)]
+pub unsafe extern "C" fn vm_smooth_motion(
+    body: *const vm_body,
+    poses: *const vm_pose,
+    times: *const f64,
+    count: usize,
+    fixed_mask: *const u8,
+    mask_len: usize,
+    config: *const vm_config,
+    out_motion: *mut *mut vm_motion,
+) -> vm_status {
+    guard(|| {
+        // SAFETY: NULL or writable.
+        if !unsafe { clear_out(out_motion) } {
+            return Err(null_error("out_motion"));
+        }
+        // SAFETY: live handles or NULL (contract).
+        let b = unsafe { handle(body, "body")? };
+        // SAFETY: as above.
+        let cfg = unsafe { handle(config, "config")? };
+        if count > crate::motion::MAX_SAMPLE_COUNT {
+            return Err(Error::new(
+                ErrorKind::Limit,
+                format!(
+                    "count = {count} exceeds the limit of {} poses",
+                    crate::motion::MAX_SAMPLE_COUNT
+                ),
+            ));
+        }
+        // SAFETY: the caller guarantees `count` poses.
+        let p = unsafe { slice_arg(poses, count, "poses")? };
+        let fixed: Vec<bool> = if mask_len == 0 && fixed_mask.is_null() {
+            vec![false; count]
+        } else {
+            if mask_len != count {
+                return Err(Error::invalid(format!(
+                    "mask_len = {mask_len} but count = {count}: the fixed mask needs one entry \
+                     per pose"
+                )));
+            }
+            // SAFETY: the caller guarantees `mask_len` bytes at `fixed_mask`.
+            let mask = unsafe { slice_arg(fixed_mask, mask_len, "fixed_mask")? };
+            let mut out = Vec::with_capacity(count);
+            for (i, &v) in mask.iter().enumerate() {
+                match v {
+                    0 => out.push(false),
+                    1 => out.push(true),
+                    _ => {
+                        return Err(Error::invalid(format!(
+                            "fixed_mask[{i}] = {v}: use 0 (free) or 1 (fixed)"
+                        )));
+                    }
+                }
+            }
+            out
+        };
+        let t = if times.is_null() {
+            None
+        } else {
+            let nt = if cfg.options.cyclic {
+                count
+                    .checked_add(1)
+                    .ok_or_else(|| Error::invalid("count too large"))?
+            } else {
+                count
+            };
+            // SAFETY: the caller guarantees nt doubles (documented above).
+            Some(unsafe { slice_arg(times, nt, "times")? })
+        };
+        let q: Vec<[f64; 4]> = p.iter().map(|x| x.rotation).collect();
+        let tr: Vec<[f64; 3]> = p.iter().map(|x| x.translation).collect();
+        let mut progress = progress_adapter(cfg);
+        let motion = smooth(&b.inner, &q, &tr, t, &fixed, &cfg.options, &mut progress)?;
+        let m = Box::new(vm_motion {
+            method: VM_METHOD_VMD,
+            energy: energy_id(cfg.options.energy),
+            scheme: -1,
             certified: true,
             min_clearance: f64::INFINITY,
             inner: motion,
@@ -442,8 +585,10 @@ pub unsafe extern "C" fn vm_motion_report(
             medial_axis_fallbacks: r.medial_axis_fallbacks.min(u32::MAX as usize) as u32,
             seconds: r.seconds,
             backtracks: r.backtracks.min(u32::MAX as usize) as u32,
-            keys_interpolated: 1,
+            keys_interpolated: r.keys_interpolated as i32,
             residual_floor: r.residual_floor,
+            medial_axis_refinements: r.medial_axis_refinements.min(u32::MAX as usize) as u32,
+            reserved: 0,
         };
         // SAFETY: `report` is valid for its declared struct_size (contract).
         unsafe { write_sized(report, &out, REPORT_FIELDS, "report") }

@@ -4,9 +4,9 @@
  * are 175 degrees apart). The projection of the affine spline onto the rigid poses used to
  * switch branch between two output nodes: a jump of about 130 degrees between consecutive
  * poses near t = 1.70, energy 64185 against an affine bound of 81.5, and
- * medial_axis_fallbacks = 0. Such intervals must fall back to the geodesic and be counted:
- * no consecutive CMD poses more than 30 degrees apart with 50 poses per key interval, and at
- * least one fallback reported.
+ * medial_axis_fallbacks = 0. Such intervals must be refined (rotation keys inserted) or fall
+ * back to the geodesic, and be counted: no consecutive CMD poses more than 30 degrees apart
+ * with 50 poses per key interval, and at least one refinement or fallback reported.
  */
 #include <math.h>
 #include <stdio.h>
@@ -56,11 +56,12 @@ int main(void) {
       }
     }
     printf("CMD: largest step %.1f degrees between poses %zu and %zu (t = %.4f .. %.4f); "
-           "energy %.6g, affine bound %.6g, medial_axis_fallbacks %u\n",
+           "energy %.6g, affine bound %.6g, medial_axis_refinements %u, "
+           "medial_axis_fallbacks %u\n",
            worst, at - 1, at, out_t[at - 1], out_t[at], r.energy_final, r.energy_affine,
-           r.medial_axis_fallbacks);
+           r.medial_axis_refinements, r.medial_axis_fallbacks);
     CHECK(worst <= 30.0);
-    CHECK(r.medial_axis_fallbacks >= 1);
+    CHECK(r.medial_axis_refinements + r.medial_axis_fallbacks >= 1);
   }
   vm_motion_free(m);
   vm_config_free(cfg);

@@ -258,6 +258,10 @@ static void test_config(vm_config *cfg) {
   EXPECT(VM_ERR_NULL, "config", vm_config_set_iterations(NULL, 10, 1e-9));
   EXPECT(VM_ERR_NULL, "config", vm_config_set_step_rule(NULL, VM_STEP_ARMIJO));
   EXPECT(VM_ERR_NULL, "config", vm_config_set_progress(NULL, NULL, NULL));
+  EXPECT(VM_ERR_NULL, "config", vm_config_set_bspline(NULL, 3, VM_KNOTS_UNIFORM));
+  EXPECT(VM_ERR_NULL, "config", vm_config_set_spline_tension(NULL, 1.0));
+  EXPECT(VM_ERR_NULL, "config", vm_config_set_nu(NULL, NULL, 0));
+  EXPECT(VM_ERR_NULL, "config", vm_config_set_subdivision_rounds(NULL, 3));
 
   /* Enums out of range. */
   EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_energy(cfg, 0, 0.0));
@@ -267,15 +271,14 @@ static void test_config(vm_config *cfg) {
   EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_method(cfg, -1));
   EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_method(cfg, 5));
   EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_curve_scheme(cfg, -1));
-  EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_curve_scheme(cfg, 1));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "curve scheme", vm_config_set_curve_scheme(cfg, 5));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "curve scheme", vm_config_set_curve_scheme(cfg, INT32_MIN));
   EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_step_rule(cfg, -1));
   EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_step_rule(cfg, 2));
   EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_cyclic(cfg, -1));
   EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_cyclic(cfg, 2));
 
   /* Options that are not built yet. */
-  EXPECT(VM_ERR_UNSUPPORTED, NULL, vm_config_set_energy(cfg, VM_ENERGY_E3, 0.0));
-  EXPECT(VM_ERR_UNSUPPORTED, NULL, vm_config_set_energy(cfg, VM_ENERGY_SMOOTHING, 0.0));
   EXPECT(VM_ERR_UNSUPPORTED, NULL, vm_config_set_method(cfg, VM_METHOD_ENCLOSING_BALL));
   EXPECT(VM_ERR_UNSUPPORTED, NULL, vm_config_set_method(cfg, VM_METHOD_FULL_SHAPE));
 
@@ -284,7 +287,15 @@ static void test_config(vm_config *cfg) {
   EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_energy(cfg, VM_ENERGY_TENSION, NAN));
   EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_energy(cfg, VM_ENERGY_TENSION, INFINITY));
   EXPECT(VM_OK, NULL, vm_config_set_energy(cfg, VM_ENERGY_TENSION, 0.0));
+  /* The smoothing weight must be positive. */
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "smoothing", vm_config_set_energy(cfg, VM_ENERGY_SMOOTHING, 0.0));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "smoothing", vm_config_set_energy(cfg, VM_ENERGY_SMOOTHING, -1.0));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "smoothing", vm_config_set_energy(cfg, VM_ENERGY_SMOOTHING, NAN));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "smoothing",
+         vm_config_set_energy(cfg, VM_ENERGY_SMOOTHING, INFINITY));
+  EXPECT(VM_OK, NULL, vm_config_set_energy(cfg, VM_ENERGY_SMOOTHING, 1e3));
   /* The weight is ignored for the other energies. */
+  EXPECT(VM_OK, NULL, vm_config_set_energy(cfg, VM_ENERGY_E3, NAN));
   EXPECT(VM_OK, NULL, vm_config_set_energy(cfg, VM_ENERGY_E2, NAN));
   EXPECT(VM_ERR_INVALID_ARGUMENT, "clearance", vm_config_set_clearance(cfg, -0.1));
   EXPECT(VM_ERR_INVALID_ARGUMENT, "clearance", vm_config_set_clearance(cfg, NAN));
@@ -509,6 +520,229 @@ static void test_solve(const vm_body *body, vm_config *cfg) {
   vm_motion_free(m);
 }
 
+/* Curve schemes and their parameters, and the solve-time checks that depend on the keys. */
+static void test_schemes(const vm_body *body, vm_config *cfg) {
+  static const int32_t schemes[] = {VM_SCHEME_CUBIC, VM_SCHEME_BSPLINE, VM_SCHEME_TENSION,
+                                    VM_SCHEME_NU_SPLINE, VM_SCHEME_SUBDIVISION};
+  static const int32_t interpolating[] = {1, 0, 1, 1, 1};
+  const double nu_bad[2] = {1.0, NAN};
+  const double nu_neg[1] = {-1.0};
+  const double nu3[3] = {1.0, 2.0, 3.0};
+  const double nu5[5] = {0.0, 4.0, 8.0, 4.0, 0.0};
+  vm_motion *m = NULL;
+  size_t i;
+
+  /* B-spline degree and knots. */
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "degree", vm_config_set_bspline(cfg, 0, VM_KNOTS_UNIFORM));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "degree", vm_config_set_bspline(cfg, 5, VM_KNOTS_UNIFORM));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "degree", vm_config_set_bspline(cfg, -1, VM_KNOTS_UNIFORM));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "degree",
+         vm_config_set_bspline(cfg, INT32_MAX, VM_KNOTS_CHORD_LENGTH));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "knots", vm_config_set_bspline(cfg, 3, 2));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "knots", vm_config_set_bspline(cfg, 3, -1));
+  EXPECT(VM_OK, NULL, vm_config_set_bspline(cfg, VM_MAX_BSPLINE_DEGREE, VM_KNOTS_CHORD_LENGTH));
+  EXPECT(VM_OK, NULL, vm_config_set_bspline(cfg, VM_MIN_BSPLINE_DEGREE, VM_KNOTS_UNIFORM));
+  EXPECT(VM_OK, NULL, vm_config_set_bspline(cfg, VM_DEFAULT_BSPLINE_DEGREE, VM_KNOTS_UNIFORM));
+
+  /* Tension. */
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "tension", vm_config_set_spline_tension(cfg, -0.5));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "tension", vm_config_set_spline_tension(cfg, NAN));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "tension", vm_config_set_spline_tension(cfg, INFINITY));
+  EXPECT(VM_OK, NULL, vm_config_set_spline_tension(cfg, 0.0));
+  EXPECT(VM_OK, NULL, vm_config_set_spline_tension(cfg, 2.5));
+
+  /* ν: NULL only with count 0; negative and NaN values named by index; too many. */
+  EXPECT(VM_ERR_NULL, "nu", vm_config_set_nu(cfg, NULL, 1));
+  EXPECT(VM_OK, NULL, vm_config_set_nu(cfg, NULL, 0));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "nu[0]", vm_config_set_nu(cfg, nu_neg, 1));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "nu[1]", vm_config_set_nu(cfg, nu_bad, 2));
+  EXPECT(VM_ERR_LIMIT, NULL, vm_config_set_nu(cfg, nu3, (size_t)VM_MAX_SAMPLE_COUNT + 1));
+  EXPECT(VM_OK, NULL, vm_config_set_nu(cfg, nu3, 3));
+  /* Three values for five keys are rejected when solving. */
+  EXPECT(VM_OK, NULL, vm_config_set_curve_scheme(cfg, VM_SCHEME_NU_SPLINE));
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "nu has 3 values", m,
+                  vm_solve(body, NULL, keys, times, 5, cfg, &m));
+  EXPECT(VM_OK, NULL, vm_config_set_nu(cfg, nu5, 5));
+
+  /* Subdivision rounds. */
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "rounds", vm_config_set_subdivision_rounds(cfg, 0));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "rounds",
+         vm_config_set_subdivision_rounds(cfg, VM_MAX_SUBDIVISION_ROUNDS + 1));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "rounds", vm_config_set_subdivision_rounds(cfg, UINT32_MAX));
+  EXPECT(VM_OK, NULL, vm_config_set_subdivision_rounds(cfg, VM_MAX_SUBDIVISION_ROUNDS));
+  /* 2^20 steps per key interval with the default sample count exceed the pose limit. */
+  EXPECT(VM_OK, NULL, vm_config_set_curve_scheme(cfg, VM_SCHEME_SUBDIVISION));
+  EXPECT(VM_OK, NULL, vm_config_set_sample_count(cfg, 0));
+  EXPECT_OUT_NULL(VM_ERR_LIMIT, NULL, m, vm_solve(body, NULL, keys, times, 5, cfg, &m));
+  EXPECT(VM_OK, NULL, vm_config_set_subdivision_rounds(cfg, 2));
+  EXPECT(VM_OK, NULL, vm_solve(body, NULL, keys, times, 5, cfg, &m));
+  {
+    size_t count = 0;
+    EXPECT(VM_OK, NULL, vm_motion_pose_count(m, &count));
+    ++cases;
+    if (count != 4 * 4 + 1) {
+      ++failed_cases;
+      printf("FAIL subdivision with 2 rounds gave %zu poses, expected 17\n", count);
+    }
+  }
+  vm_motion_free(m);
+  m = NULL;
+  EXPECT(VM_OK, NULL, vm_config_set_sample_count(cfg, 21));
+
+  /* A clamped B-spline needs degree + 1 keys. */
+  EXPECT(VM_OK, NULL, vm_config_set_curve_scheme(cfg, VM_SCHEME_BSPLINE));
+  EXPECT(VM_OK, NULL, vm_config_set_bspline(cfg, 4, VM_KNOTS_UNIFORM));
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "at least 5 keys", m,
+                  vm_solve(body, NULL, keys, times, 4, cfg, &m));
+  EXPECT(VM_OK, NULL, vm_config_set_cyclic(cfg, 1));
+  EXPECT(VM_OK, NULL, vm_solve(body, NULL, keys, times, 4, cfg, &m)); /* periodic: fine */
+  vm_motion_free(m);
+  m = NULL;
+  EXPECT(VM_OK, NULL, vm_config_set_cyclic(cfg, 0));
+  EXPECT(VM_OK, NULL, vm_config_set_bspline(cfg, 3, VM_KNOTS_UNIFORM));
+
+  /* E3 needs three keys for an open VMD motion. */
+  EXPECT(VM_OK, NULL, vm_config_set_method(cfg, VM_METHOD_VMD));
+  EXPECT(VM_OK, NULL, vm_config_set_curve_scheme(cfg, VM_SCHEME_CUBIC));
+  EXPECT(VM_OK, NULL, vm_config_set_energy(cfg, VM_ENERGY_E3, 0.0));
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "too few", m,
+                  vm_solve(body, NULL, keys, times, 2, cfg, &m));
+  EXPECT(VM_OK, NULL, vm_config_set_energy(cfg, VM_ENERGY_E2, 0.0));
+  EXPECT(VM_OK, NULL, vm_config_set_method(cfg, VM_METHOD_CMD));
+
+  /* Every scheme solves; the report names it and whether the keys are interpolated. */
+  for (i = 0; i < sizeof schemes / sizeof schemes[0]; ++i) {
+    vm_report r;
+    EXPECT(VM_OK, NULL, vm_config_set_curve_scheme(cfg, schemes[i]));
+    EXPECT(VM_OK, NULL, vm_solve(body, NULL, keys, times, 5, cfg, &m));
+    memset(&r, 0, sizeof r);
+    r.struct_size = sizeof r;
+    EXPECT(VM_OK, NULL, vm_motion_report(m, &r));
+    ++cases;
+    if (r.curve_scheme != schemes[i] || r.keys_interpolated != interpolating[i] ||
+        r.struct_size != sizeof r) {
+      ++failed_cases;
+      printf("FAIL scheme %d: report curve_scheme %d, keys_interpolated %d, struct_size %u\n",
+             (int)schemes[i], (int)r.curve_scheme, (int)r.keys_interpolated,
+             (unsigned)r.struct_size);
+    }
+    vm_motion_free(m);
+    m = NULL;
+  }
+  EXPECT(VM_OK, NULL, vm_config_set_curve_scheme(cfg, VM_SCHEME_CUBIC));
+}
+
+/* vm_smooth_motion: every pointer, the mask, counts, poses and times. */
+static void test_smooth(const vm_body *body, vm_config *cfg) {
+  enum { N = 24 };
+  vm_pose p[N];
+  double t[N + 1];
+  uint8_t mask[N];
+  vm_motion *m = NULL;
+  size_t i;
+  int calls = 0;
+
+  for (i = 0; i < N; ++i) {
+    double a = 0.15 * (double)i;
+    vm_test_axis_angle(0.3, 1.0, 0.2, a + 0.02 * sin(7.0 * (double)i), p[i].rotation);
+    p[i].translation[0] = (double)i * 0.2;
+    p[i].translation[1] = sin(a) + 0.01 * cos(11.0 * (double)i);
+    p[i].translation[2] = 0.1 * (double)i;
+    t[i] = 0.1 * (double)i;
+    mask[i] = (uint8_t)(i % 8 == 0 || i == N - 1);
+  }
+  t[N] = 0.1 * N;
+
+  EXPECT_OUT_NULL(VM_ERR_NULL, "body", m, vm_smooth_motion(NULL, p, t, N, mask, N, cfg, &m));
+  EXPECT_OUT_NULL(VM_ERR_NULL, "poses", m, vm_smooth_motion(body, NULL, t, N, mask, N, cfg, &m));
+  EXPECT_OUT_NULL(VM_ERR_NULL, "config", m, vm_smooth_motion(body, p, t, N, mask, N, NULL, &m));
+  EXPECT(VM_ERR_NULL, "out_motion", vm_smooth_motion(body, p, t, N, mask, N, cfg, NULL));
+  EXPECT_OUT_NULL(VM_ERR_NULL, "fixed_mask", m,
+                  vm_smooth_motion(body, p, t, N, NULL, N, cfg, &m));
+
+  /* Mask length mismatch, bad mask values. */
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "mask_len", m,
+                  vm_smooth_motion(body, p, t, N, mask, N - 1, cfg, &m));
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "mask_len", m,
+                  vm_smooth_motion(body, p, t, N, mask, N + 1, cfg, &m));
+  mask[3] = 2;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "fixed_mask[3]", m,
+                  vm_smooth_motion(body, p, t, N, mask, N, cfg, &m));
+  mask[3] = 0;
+
+  /* Counts: too few poses, too many. */
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "count", m,
+                  vm_smooth_motion(body, p, t, 2, mask, 2, cfg, &m));
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "count", m,
+                  vm_smooth_motion(body, p, t, 0, NULL, 0, cfg, &m));
+  EXPECT_OUT_NULL(VM_ERR_LIMIT, NULL, m,
+                  vm_smooth_motion(body, p, t, SIZE_MAX, mask, N, cfg, &m));
+
+  /* Too few fixed poses for E2 (an open motion needs 2); none is fine with smoothing. */
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "fixed poses", m,
+                  vm_smooth_motion(body, p, t, N, NULL, 0, cfg, &m));
+  {
+    uint8_t one[N];
+    memset(one, 0, sizeof one);
+    one[5] = 1;
+    EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "fixed poses", m,
+                    vm_smooth_motion(body, p, t, N, one, N, cfg, &m));
+  }
+  EXPECT(VM_OK, NULL, vm_config_set_energy(cfg, VM_ENERGY_SMOOTHING, 100.0));
+  EXPECT(VM_OK, NULL, vm_smooth_motion(body, p, t, N, NULL, 0, cfg, &m));
+  vm_motion_free(m);
+  m = NULL;
+  EXPECT(VM_OK, NULL, vm_config_set_energy(cfg, VM_ENERGY_E2, 0.0));
+
+  /* Bad poses and times. */
+  p[5].rotation[0] *= 1.01;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "pose 5", m,
+                  vm_smooth_motion(body, p, t, N, mask, N, cfg, &m));
+  p[5].rotation[0] /= 1.01;
+  p[6].translation[1] = NAN;
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, "pose 6", m,
+                  vm_smooth_motion(body, p, t, N, mask, N, cfg, &m));
+  p[6].translation[1] = sin(0.9);
+  t[4] = t[3];
+  EXPECT_OUT_NULL(VM_ERR_INVALID_ARGUMENT, NULL, m,
+                  vm_smooth_motion(body, p, t, N, mask, N, cfg, &m));
+  t[4] = 0.4;
+
+  /* Cancellation. */
+  EXPECT(VM_OK, NULL, vm_config_set_progress(cfg, cancel_at_once, &calls));
+  EXPECT_OUT_NULL(VM_ERR_CANCELLED, NULL, m, vm_smooth_motion(body, p, t, N, mask, N, cfg, &m));
+  EXPECT(VM_OK, NULL, vm_config_set_progress(cfg, NULL, NULL));
+
+  /* Success: fixed poses come back exactly, keys are the fixed poses, the energy drops. */
+  EXPECT(VM_OK, NULL, vm_smooth_motion(body, p, t, N, mask, N, cfg, &m));
+  if (m != NULL) {
+    vm_pose out[N];
+    size_t keys_out[N], nkeys = 0;
+    vm_report r;
+    int exact = 1;
+    EXPECT(VM_OK, NULL, vm_motion_poses(m, out, N));
+    EXPECT(VM_OK, NULL, vm_motion_key_count(m, &nkeys));
+    EXPECT(VM_OK, NULL, vm_motion_key_indices(m, keys_out, N));
+    for (i = 0; i < N; ++i) {
+      if (mask[i] && (memcmp(out[i].translation, p[i].translation, sizeof p[i].translation) != 0 ||
+                      vm_test_quat_absdot(out[i].rotation, p[i].rotation) < 1.0 - 1e-15)) {
+        exact = 0;
+      }
+    }
+    memset(&r, 0, sizeof r);
+    r.struct_size = sizeof r;
+    EXPECT(VM_OK, NULL, vm_motion_report(m, &r));
+    ++cases;
+    if (!exact || nkeys != 4 || keys_out[1] != 8 || r.curve_scheme != -1 ||
+        r.method != VM_METHOD_VMD || !(r.energy_final < r.energy_initial)) {
+      ++failed_cases;
+      printf("FAIL smoothing: exact %d, keys %zu, scheme %d, method %d, energy %g -> %g\n", exact,
+             nkeys, (int)r.curve_scheme, (int)r.method, r.energy_initial, r.energy_final);
+    }
+  }
+  vm_motion_free(m);
+}
+
 static void test_motion(const vm_body *body, vm_config *cfg) {
   vm_motion *m = solve_or_null(body, cfg), *cyc = NULL;
   size_t n = 0, nk = 0, i;
@@ -658,6 +892,8 @@ int main(void) {
   vm_config_set_method(cfg, VM_METHOD_CMD);
   test_solve(body, cfg);
   test_motion(body, cfg);
+  test_schemes(body, cfg);
+  test_smooth(body, cfg);
 
   vm_config_free(cfg);
   vm_body_free(body);
