@@ -161,6 +161,7 @@ def test_bad_numeric_options(box_body: vm.Body, keys: tuple, option: dict) -> No
         ("method", vm.METHODS),
         ("step_rule", vm.STEP_RULES),
         ("curve_scheme", vm.CURVE_SCHEMES),
+        ("bspline_knots", vm.KNOT_KINDS),
     ],
 )
 def test_unknown_option_strings(box_body: vm.Body, keys: tuple, option: str, table: dict) -> None:
@@ -175,9 +176,51 @@ def test_unknown_option_strings(box_body: vm.Body, keys: tuple, option: str, tab
         vm.solve(box_body, *keys, **{option: 2})
 
 
-@pytest.mark.parametrize("energy", ["e3", "smoothing"])
-def test_unbuilt_energies_are_unsupported(box_body: vm.Body, keys: tuple, energy: str) -> None:
-    _expect(vm.UnsupportedError, lambda: vm.solve(box_body, *keys, energy=energy))
+@pytest.mark.parametrize(
+    "option, word",
+    [
+        ({"energy": "smoothing", "smoothing_weight": 0.0}, "smoothing"),
+        ({"energy": "smoothing", "smoothing_weight": -1.0}, "smoothing"),
+        ({"energy": "smoothing", "smoothing_weight": np.inf}, "smoothing"),
+        ({"curve_scheme": "bspline", "bspline_degree": 0}, "degree"),
+        ({"curve_scheme": "bspline", "bspline_degree": 5}, "degree"),
+        ({"curve_scheme": "tension", "spline_tension": -1.0}, "tension"),
+        ({"curve_scheme": "tension", "spline_tension": np.nan}, "tension"),
+        ({"curve_scheme": "nu_spline", "nu": -2.0}, "nu[0]"),
+        ({"curve_scheme": "nu_spline", "nu": [0.0, 1.0, np.nan, 0.0, 0.0]}, "nu[2]"),
+        ({"curve_scheme": "nu_spline", "nu": [1.0, 2.0]}, "nu has 2 values"),
+        ({"curve_scheme": "subdivision", "subdivision_rounds": 0}, "rounds"),
+        ({"curve_scheme": "subdivision", "subdivision_rounds": 21}, "rounds"),
+    ],
+    ids=lambda o: ",".join(f"{k}={v}" for k, v in o.items()) if isinstance(o, dict) else o,
+)
+def test_bad_scheme_and_energy_parameters(
+    box_body: vm.Body, keys: tuple, option: dict, word: str
+) -> None:
+    _expect(vm.InvalidArgumentError, lambda: vm.solve(box_body, *keys, **option), word)
+
+
+def test_bspline_degree_needs_enough_keys(box_body: vm.Body, keys: tuple) -> None:
+    q, t = keys
+    _expect(
+        vm.InvalidArgumentError,
+        lambda: vm.solve(
+            box_body, q[:3], t[:3], method="cmd", curve_scheme="bspline", bspline_degree=3
+        ),
+        "at least 4 keys",
+    )
+    with pytest.raises(TypeError):
+        vm.solve(box_body, *keys, curve_scheme="bspline", bspline_degree=2.5)
+    _expect(
+        vm.InvalidArgumentError,
+        lambda: vm.solve(box_body, *keys, curve_scheme="bspline", bspline_degree=2**40),
+        "int32_t",
+    )
+
+
+def test_e3_needs_three_keys(box_body: vm.Body, keys: tuple) -> None:
+    q, t = keys
+    _expect(vm.InvalidArgumentError, lambda: vm.solve(box_body, q[:2], t[:2], energy="e3"), "too few")
 
 
 @pytest.mark.parametrize("method", ["enclosing_ball", "full_shape"])

@@ -8,6 +8,7 @@ motions of a rigid body through given key poses::
 
     body = vm.Body.from_mesh(vertices, triangles)      # or vm.Body.from_points(points)
     motion = vm.solve(body, quaternions, translations, method="vmd")
+    smooth = vm.smooth_motion(body, noisy_q, noisy_t, fixed=mask)   # Remark 4.7
     motion.quaternions, motion.translations, motion.times   # the output poses
     q, t = motion.sample(0.5)                               # the C² interpolant
     print(motion.report.summary())
@@ -47,10 +48,12 @@ from ._solve import (
     DEFAULT_MAX_ITERATIONS,
     DEFAULT_TOLERANCE,
     ENERGIES,
+    KNOT_KINDS,
     METHODS,
     STEP_RULES,
     Progress,
     ProgressCallback,
+    smooth_motion,
     solve,
 )
 
@@ -92,6 +95,7 @@ __all__ = [
     "NearMedialAxisError",
     "InvalidArgumentError",
     "InvalidMeshError",
+    "KNOT_KINDS",
     "KeyCollisionError",
     "LimitError",
     "METHODS",
@@ -109,6 +113,7 @@ __all__ = [
     "abi_version",
     "library_path",
     "quaternion_to_matrix",
+    "smooth_motion",
     "solve",
     "status_name",
     "transform_points",

@@ -35,6 +35,7 @@ from ctypes import (
     c_double,
     c_int32,
     c_size_t,
+    c_uint8,
     c_uint32,
     c_void_p,
 )
@@ -63,6 +64,16 @@ VM_METHOD_ENCLOSING_BALL = 3
 VM_METHOD_FULL_SHAPE = 4
 
 VM_SCHEME_CUBIC = 0
+VM_SCHEME_BSPLINE = 1
+VM_SCHEME_TENSION = 2
+VM_SCHEME_NU_SPLINE = 3
+VM_SCHEME_SUBDIVISION = 4
+
+VM_KNOTS_UNIFORM = 0
+VM_KNOTS_CHORD_LENGTH = 1
+
+VM_DEFAULT_BSPLINE_DEGREE = 3
+VM_DEFAULT_SUBDIVISION_ROUNDS = 5
 
 VM_STEP_FOOTPOINT_CONE = 0
 VM_STEP_ARMIJO = 1
@@ -150,6 +161,8 @@ class vm_report(Structure):
         ("backtracks", c_uint32),
         ("keys_interpolated", c_int32),
         ("residual_floor", c_double),
+        ("medial_axis_refinements", c_uint32),
+        ("reserved", c_uint32),
     ]
 
     #: The last field every ABI-1 library writes; later fields may be missing from older
@@ -165,7 +178,7 @@ vm_progress_fn = CFUNCTYPE(c_int32, c_void_p, POINTER(vm_progress))
 assert ctypes.sizeof(vm_pose) == 56
 assert ctypes.sizeof(vm_mass_properties) == 152
 assert ctypes.sizeof(vm_progress) == 32
-assert ctypes.sizeof(vm_report) == 96
+assert ctypes.sizeof(vm_report) == 104
 
 
 def field_end(struct: Type[Structure], name: str) -> int:
@@ -371,6 +384,14 @@ def _declare_all(lib: ctypes.CDLL) -> None:
     )
     _declare(lib, "vm_config_set_step_rule", vm_status, [config_p, c_int32], errcheck=status)
     _declare(
+        lib, "vm_config_set_bspline", vm_status, [config_p, c_int32, c_int32], errcheck=status
+    )
+    _declare(lib, "vm_config_set_spline_tension", vm_status, [config_p, c_double], errcheck=status)
+    _declare(lib, "vm_config_set_nu", vm_status, [config_p, d_p, c_size_t], errcheck=status)
+    _declare(
+        lib, "vm_config_set_subdivision_rounds", vm_status, [config_p, c_uint32], errcheck=status
+    )
+    _declare(
         lib,
         "vm_config_set_progress",
         vm_status,
@@ -384,6 +405,22 @@ def _declare_all(lib: ctypes.CDLL) -> None:
         "vm_solve",
         vm_status,
         [body_p, scene_p, POINTER(vm_pose), d_p, c_size_t, config_p, POINTER(motion_p)],
+        errcheck=status,
+    )
+    _declare(
+        lib,
+        "vm_smooth_motion",
+        vm_status,
+        [
+            body_p,
+            POINTER(vm_pose),
+            d_p,
+            c_size_t,
+            POINTER(c_uint8),
+            c_size_t,
+            config_p,
+            POINTER(motion_p),
+        ],
         errcheck=status,
     )
     _declare(lib, "vm_motion_pose_count", vm_status, [motion_p, size_p], errcheck=status)
@@ -469,6 +506,12 @@ def as_uint32_p(array: Any) -> "ctypes._Pointer[c_uint32]":
 def as_pose_p(array: Any) -> "ctypes._Pointer[vm_pose]":
     """A ``vm_pose *`` into a C-contiguous ``(n, 7)`` float64 array (rotation, translation)."""
     pointer: "ctypes._Pointer[vm_pose]" = array.ctypes.data_as(POINTER(vm_pose))
+    return pointer
+
+
+def as_uint8_p(array: Any) -> "ctypes._Pointer[c_uint8]":
+    """A ``uint8_t *`` into a C-contiguous uint8 numpy array (which must outlive the call)."""
+    pointer: "ctypes._Pointer[c_uint8]" = array.ctypes.data_as(POINTER(c_uint8))
     return pointer
 
 

@@ -29,7 +29,14 @@ ENERGY_NAMES: Dict[int, str] = {
     _lib.VM_ENERGY_E3: "e3",
     _lib.VM_ENERGY_SMOOTHING: "smoothing",
 }
-SCHEME_NAMES: Dict[int, str] = {_lib.VM_SCHEME_CUBIC: "cubic"}
+SCHEME_NAMES: Dict[int, str] = {
+    -1: "none",
+    _lib.VM_SCHEME_CUBIC: "cubic",
+    _lib.VM_SCHEME_BSPLINE: "bspline",
+    _lib.VM_SCHEME_TENSION: "tension",
+    _lib.VM_SCHEME_NU_SPLINE: "nu_spline",
+    _lib.VM_SCHEME_SUBDIVISION: "subdivision",
+}
 
 
 def _name(table: Dict[int, str], value: int) -> str:
@@ -42,8 +49,11 @@ class Report:
 
     Attributes:
         method: the method that ran, ``"cmd"`` or ``"vmd"`` (never ``"auto"``).
-        energy: the energy minimised and measured: ``"e1"``, ``"e2"`` or ``"tension"``.
-        curve_scheme: the CMD curve scheme of the start, ``"cubic"``.
+        energy: the energy minimised and measured: ``"e1"``, ``"e2"``, ``"tension"``,
+            ``"e3"`` or ``"smoothing"``.
+        curve_scheme: the CMD curve scheme of the start (``"cubic"``, ``"bspline"``,
+            ``"tension"``, ``"nu_spline"``, ``"subdivision"``); ``"none"`` for
+            :func:`varmotion.smooth_motion`, whose start is the input motion.
         iterations: optimiser iterations performed (0 for CMD).
         converged: whether the optimiser met its tolerance (always ``True`` for CMD).
         energy_initial: energy of the CMD start.
@@ -54,14 +64,18 @@ class Report:
         min_clearance: smallest distance to the obstacles over the motion (``inf`` without).
         certified: whether the motion is certified collision-free between all output poses
             (vacuously ``True`` without obstacles).
-        medial_axis_fallbacks: key intervals whose CMD start was replaced by the geodesic of
-            the principal-frame rotations (near-ambiguous closest rotations).
+        medial_axis_fallbacks: control intervals whose CMD samples were replaced by the
+            geodesic of the principal-frame rotations (near-ambiguous closest rotations that
+            refinement did not clear).
         seconds: wall-clock seconds spent in the solve.
         backtracks: step halvings done by the Armijo guard.
-        keys_interpolated: whether every key pose is interpolated exactly.
+        keys_interpolated: whether every key pose is reproduced exactly (``False`` for CMD
+            with B-splines and for the smoothing energy, whose keys are soft).
         residual_floor: estimated rounding floor of the relative residual (0 when not
             estimated); the optimiser also reports convergence when the residual reaches it.
             ``None`` with a library too old to report it.
+        medial_axis_refinements: rotation keys CMD inserted where its affine curve came near
+            the medial axis (``None`` with a library too old to report it).
     """
 
     method: str
@@ -80,6 +94,7 @@ class Report:
     backtracks: int
     keys_interpolated: bool
     residual_floor: Optional[float] = None
+    medial_axis_refinements: Optional[int] = None
 
     @classmethod
     def _from_c(cls, r: _lib.vm_report) -> "Report":
@@ -101,6 +116,11 @@ class Report:
             keys_interpolated=bool(r.keys_interpolated),
             residual_floor=(
                 float(r.residual_floor) if _lib.field_written(r, "residual_floor") else None
+            ),
+            medial_axis_refinements=(
+                int(r.medial_axis_refinements)
+                if _lib.field_written(r, "medial_axis_refinements")
+                else None
             ),
         )
 
@@ -136,7 +156,9 @@ class Motion(OwnedHandle):
     _cyclic: bool
 
     def __init__(self) -> None:
-        raise TypeError("motions are created by varmotion.solve(...)")
+        raise TypeError(
+            "motions are created by varmotion.solve(...) or varmotion.smooth_motion(...)"
+        )
 
     @classmethod
     def _wrap(cls, handle: Any, cyclic: bool) -> "Motion":
