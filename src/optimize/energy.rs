@@ -7,7 +7,7 @@
 //! (banded, cyclically banded for cyclic motions) matrix over the nodes and `G` the per-node
 //! metric. `Q = D ⊗ G` in the thesis' notation.
 
-use crate::error::{Error, ErrorKind, Result};
+use crate::error::{Error, ErrorKind, Result, try_vec};
 
 /// Which functional to discretise.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,6 +67,78 @@ pub struct EnergyOperator {
     terms: Vec<Term>,
 }
 
+/// Assembles the sparse rows of `Σ_terms w c cᵀ` in O(n): every entry of row `i` lies within
+/// `reach` steps along the polygon, so each row is a band of `2·reach + 1` slots (for cyclic
+/// polygons too short for distinct slots, a map merges the duplicates instead).
+#[allow(clippy::type_complexity)]
+fn assemble(
+    n: usize,
+    cyclic: bool,
+    reach: usize,
+    terms: &[Term],
+) -> Result<(Vec<usize>, Vec<usize>, Vec<f64>)> {
+    let width = 2 * reach + 1;
+    let mut row_ptr = vec![0usize; n + 1];
+    if cyclic && n <= 2 * reach {
+        let mut map = std::collections::BTreeMap::<(usize, usize), f64>::new();
+        for t in terms {
+            for a in 0..t.len {
+                for b in 0..t.len {
+                    *map.entry((t.idx[a], t.idx[b])).or_insert(0.0) += t.w * t.c[a] * t.c[b];
+                }
+            }
+        }
+        let mut cols = Vec::with_capacity(map.len());
+        let mut vals = Vec::with_capacity(map.len());
+        for (&(a, b), &v) in &map {
+            cols.push(b);
+            vals.push(v);
+            row_ptr[a + 1] = cols.len();
+        }
+        for i in 0..n {
+            row_ptr[i + 1] = row_ptr[i + 1].max(row_ptr[i]);
+        }
+        return Ok((row_ptr, cols, vals));
+    }
+    let offset = |a: usize, b: usize| -> usize {
+        // Slot of column b in row a: its signed distance along the polygon, shifted by reach.
+        if cyclic {
+            let d = (b + n - a) % n;
+            if d <= reach { reach + d } else { reach + d - n }
+        } else {
+            reach + b - a
+        }
+    };
+    let mut band = try_vec(n * width, 0.0, "energy matrix")?;
+    let mut used = try_vec(n * width, false, "energy matrix")?;
+    for t in terms {
+        for a in 0..t.len {
+            let (i, ca) = (t.idx[a], t.w * t.c[a]);
+            for b in 0..t.len {
+                let k = i * width + offset(i, t.idx[b]);
+                band[k] += ca * t.c[b];
+                used[k] = true;
+            }
+        }
+    }
+    let nnz = used.iter().filter(|&&u| u).count();
+    let mut cols = try_vec(nnz, 0usize, "energy matrix")?;
+    let mut vals = try_vec(nnz, 0.0, "energy matrix")?;
+    let mut k = 0;
+    for i in 0..n {
+        for slot in 0..width {
+            if used[i * width + slot] {
+                let j = (i + n + slot - reach) % n;
+                cols[k] = j;
+                vals[k] = band[i * width + slot];
+                k += 1;
+            }
+        }
+        row_ptr[i + 1] = k;
+    }
+    Ok((row_ptr, cols, vals))
+}
+
 /// One term `w ‖Σ_k c_k x_{idx_k}‖²` of a discrete energy.
 #[derive(Debug, Clone, Copy)]
 struct Term {
@@ -99,7 +171,6 @@ impl EnergyOperator {
             // Step from node j to node j+1 (cyclic: j+1 mod n, using the period's end).
             times[j + 1] - times[j]
         };
-        let mut trip: Vec<(usize, usize, f64)> = Vec::with_capacity(9 * n);
         let mut terms: Vec<Term> = Vec::new();
         terms
             .try_reserve_exact(2 * n)
@@ -116,11 +187,6 @@ impl EnergyOperator {
                 t.c[k] = c;
             }
             terms.push(t);
-            for &(a, ca) in stencil {
-                for &(b, cb) in stencil {
-                    trip.push((a, b, w * ca * cb));
-                }
-            }
         };
         let edges = if cyclic { n } else { n - 1 };
         let (w1, with2, with3) = match kind {
@@ -178,27 +244,6 @@ impl EnergyOperator {
                 add_term((u[3] - u[0]) / 3.0, &stencil);
             }
         }
-        trip.sort_unstable_by_key(|&(a, b, _)| (a, b));
-        let mut row_ptr = vec![0usize; n + 1];
-        let mut cols = Vec::with_capacity(trip.len());
-        let mut vals = Vec::with_capacity(trip.len());
-        let mut k = 0;
-        while k < trip.len() {
-            let (a, b, mut v) = trip[k];
-            k += 1;
-            while k < trip.len() && trip[k].0 == a && trip[k].1 == b {
-                v += trip[k].2;
-                k += 1;
-            }
-            cols.push(b);
-            vals.push(v);
-            row_ptr[a + 1] = cols.len();
-        }
-        for i in 0..n {
-            if row_ptr[i + 1] < row_ptr[i] {
-                row_ptr[i + 1] = row_ptr[i];
-            }
-        }
         let reach = if with3 {
             3
         } else if with2 {
@@ -206,6 +251,7 @@ impl EnergyOperator {
         } else {
             1
         };
+        let (row_ptr, cols, vals) = assemble(n, cyclic, reach, &terms)?;
         Ok(EnergyOperator {
             n,
             cyclic,
@@ -261,6 +307,7 @@ impl EnergyOperator {
     }
 
     /// Number of nodes.
+    #[inline]
     pub fn nodes(&self) -> usize {
         self.n
     }
@@ -436,5 +483,50 @@ impl EnergyOperator {
             }
         }
         (total, mag)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn assembled_matrix_matches_its_terms_for_every_size() {
+        // XᵀDX from the assembled rows equals the sum of squared stencils, for polygons long
+        // enough for band slots and for the short cyclic ones merged through the map.
+        for kind in [
+            EnergyKind::E1,
+            EnergyKind::E2,
+            EnergyKind::Tension(0.7),
+            EnergyKind::E3,
+        ] {
+            for cyclic in [false, true] {
+                for n in 4..12usize {
+                    let count = if cyclic { n + 1 } else { n };
+                    let times: Vec<f64> = (0..count)
+                        .map(|i| i as f64 + 0.3 * ((i * 7) % 5) as f64 / 5.0)
+                        .collect();
+                    let op = EnergyOperator::new(&times, cyclic, kind).unwrap();
+                    let x: Vec<f64> = (0..n * 2).map(|i| (i as f64 * 1.7).sin()).collect();
+                    let g = [1.0, 0.5];
+                    let (a, b) = (op.energy(&x, &g), op.bilinear(&x, &x, &g));
+                    assert!(
+                        (a - b).abs() <= 1e-12 * a.abs().max(1.0),
+                        "{kind:?} cyclic {cyclic} n {n}: {a} vs {b}"
+                    );
+                    // Symmetric rows (up to the order of summation).
+                    for i in 0..n {
+                        for (j, d) in op.row(i) {
+                            let back = op.row(j).find(|&(k, _)| k == i).map(|(_, v)| v);
+                            let back = back.expect("symmetric pattern");
+                            assert!(
+                                (back - d).abs() <= 1e-14 * d.abs(),
+                                "{kind:?} {cyclic} {n}: ({i},{j}) {d} vs {back}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
     }
 }
