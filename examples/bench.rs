@@ -3,14 +3,17 @@
 //!
 //! Measures: projection onto the rigid poses per pose; CMD and VMD (E2) through 38 keys with
 //! ~1200 output poses; time per optimiser iteration for growing pose counts; iterations of the
-//! footpoint-cone step rule (Alg. 3) versus plain Armijo.
+//! footpoint-cone step rule (Alg. 3) versus plain Armijo; CMD time per output pose for every
+//! curve scheme (the scheme evaluation with projection and medial-axis check alone, and the
+//! whole `solve`); smoothing of a 10,000-pose noisy motion.
 
 use std::time::Instant;
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use varmotion::curves::{KnotKind, Scheme};
 use varmotion::kinematics::{Body, fit_rotation_bounded};
-use varmotion::motion::{Method, SolveOptions, solve};
-use varmotion::optimize::StepRule;
+use varmotion::motion::{MedialAxisPolicy, Method, SolveOptions, cmd, discretize, smooth, solve};
+use varmotion::optimize::{EnergyKind, StepRule};
 
 fn l_body() -> Body {
     let mut pts = Vec::new();
@@ -202,6 +205,127 @@ fn main() {
     }
     let base_per_pose = scaling[0].2 / scaling[0].0 as f64;
 
+    // CMD per output pose for every scheme: 38 keys, 10,000 poses.
+    let schemes: Vec<(&str, Scheme)> = vec![
+        ("cubic", Scheme::Cubic),
+        (
+            "bspline1_uniform",
+            Scheme::BSpline {
+                degree: 1,
+                knots: KnotKind::Uniform,
+            },
+        ),
+        (
+            "bspline2_uniform",
+            Scheme::BSpline {
+                degree: 2,
+                knots: KnotKind::Uniform,
+            },
+        ),
+        (
+            "bspline3_uniform",
+            Scheme::BSpline {
+                degree: 3,
+                knots: KnotKind::Uniform,
+            },
+        ),
+        (
+            "bspline3_chord",
+            Scheme::BSpline {
+                degree: 3,
+                knots: KnotKind::ChordLength,
+            },
+        ),
+        (
+            "bspline4_uniform",
+            Scheme::BSpline {
+                degree: 4,
+                knots: KnotKind::Uniform,
+            },
+        ),
+        ("tension_sigma2", Scheme::Tension { tension: 2.0 }),
+        ("nu_spline_nu10", Scheme::Nu { nu: vec![10.0] }),
+        ("subdivision_r5", Scheme::Subdivision { rounds: 5 }),
+    ];
+    let cmd_poses = 10_000usize;
+    let keys38 = discretize::validate_keys(&body, &q, &t).expect("keys");
+    let key_times = discretize::key_times(&body, &keys38, None, false).expect("times");
+    let chords = discretize::key_chords(&body, &keys38, false);
+    let lay = discretize::layout(&key_times, &chords, false, Some(cmd_poses)).expect("layout");
+    let mut scheme_rows = Vec::new();
+    for (name, scheme) in &schemes {
+        let mut eval = Vec::new();
+        let mut refinements = 0;
+        for _ in 0..reps {
+            let start = Instant::now();
+            let out = cmd::cmd(
+                &keys38,
+                &key_times,
+                &chords,
+                &lay,
+                scheme,
+                false,
+                MedialAxisPolicy::Refine,
+                &w,
+            )
+            .expect("cmd");
+            eval.push(start.elapsed().as_secs_f64() * 1e9 / cmd_poses as f64);
+            refinements = out.refinements + out.fallbacks;
+        }
+        let o = SolveOptions {
+            method: Method::Cmd,
+            scheme: scheme.clone(),
+            sample_count: Some(cmd_poses),
+            ..Default::default()
+        };
+        let mut whole = Vec::new();
+        for _ in 0..reps {
+            let start = Instant::now();
+            let m = solve(&body, &q, &t, None, &o, &mut |_| true).expect("solve");
+            whole.push(start.elapsed().as_secs_f64() * 1e9 / m.pose_count() as f64);
+        }
+        scheme_rows.push((*name, median(eval), median(whole), refinements));
+    }
+
+    // Smoothing a 10,000-pose noisy motion (fixed every 100th pose), E2.
+    let (sq, st, stimes) = noisy_motion(10_000, 42);
+    let fixed: Vec<bool> = (0..sq.len())
+        .map(|i| i % 100 == 0 || i == sq.len() - 1)
+        .collect();
+    let mut smooth_rows = Vec::new();
+    for iterations in [5usize, 200] {
+        let mut o = SolveOptions::default();
+        o.optim.max_iterations = iterations;
+        let mut secs = Vec::new();
+        let mut last = None;
+        for _ in 0..reps.min(5) {
+            let start = Instant::now();
+            let m =
+                smooth(&body, &sq, &st, Some(&stimes), &fixed, &o, &mut |_| true).expect("smooth");
+            secs.push(start.elapsed().as_secs_f64());
+            last = Some(m);
+        }
+        let m = last.expect("ran");
+        let r = m.report();
+        smooth_rows.push((
+            iterations,
+            median(secs),
+            r.iterations,
+            r.converged,
+            r.energy_initial,
+            r.energy_final,
+        ));
+    }
+    let mut so = SolveOptions {
+        energy: EnergyKind::Smoothing(1e3),
+        ..Default::default()
+    };
+    so.optim.max_iterations = 200;
+    let none = vec![false; sq.len()];
+    let start = Instant::now();
+    let sm = smooth(&body, &sq, &st, Some(&stimes), &none, &so, &mut |_| true).expect("smooth");
+    let smoothing_energy_s = start.elapsed().as_secs_f64();
+
     println!("{{");
     println!("  \"machine_threads_used\": 1,");
     println!(
@@ -240,6 +364,62 @@ fn main() {
             secs / *n as f64 / base_per_pose
         );
     }
+    println!("  ],");
+    println!("  \"cmd_per_pose_38keys_10000poses\": [");
+    for (i, (name, eval, whole, flagged)) in scheme_rows.iter().enumerate() {
+        let sep = if i + 1 < scheme_rows.len() { "," } else { "" };
+        println!(
+            "    {{ \"scheme\": \"{name}\", \"scheme_and_projection_ns\": {eval:.1}, \"solve_ns\": {whole:.1}, \"medial_axis_refined_or_fallback\": {flagged} }}{sep}"
+        );
+    }
+    println!("  ],");
+    println!("  \"smooth_10000_noisy_poses_e2_fixed_every_100th\": [");
+    for (limit, secs, it, conv, e0, e1) in &smooth_rows {
+        println!(
+            "    {{ \"max_iterations\": {limit}, \"ms\": {:.2}, \"iterations\": {it}, \"converged\": {conv}, \"energy_before\": {e0:.4e}, \"energy_after\": {e1:.4e}, \"drop\": {:.0} }},",
+            secs * 1e3,
+            e0 / e1
+        );
+    }
+    let sr = sm.report();
+    println!(
+        "    {{ \"energy\": \"smoothing mu=1e3, no fixed pose\", \"ms\": {:.2}, \"iterations\": {}, \"converged\": {} }}",
+        smoothing_energy_s * 1e3,
+        sr.iterations,
+        sr.converged
+    );
     println!("  ]");
     println!("}}");
+}
+
+/// `n` poses of a smooth motion with seeded noise (rotation 0.02 rad, translation 0.01).
+fn noisy_motion(n: usize, seed: u64) -> (Vec<[f64; 4]>, Vec<[f64; 3]>, Vec<f64>) {
+    let mut s = seed;
+    let mut rnd = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((s >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let mut q = Vec::with_capacity(n);
+    let mut t = Vec::with_capacity(n);
+    let mut times = Vec::with_capacity(n);
+    for i in 0..n {
+        let u = i as f64 / (n - 1) as f64 * 20.0;
+        let base = UnitQuaternion::from_scaled_axis(Vector3::new(
+            0.6 * u,
+            0.3 * (2.0 * u).sin(),
+            0.8 * u.cos(),
+        ));
+        let noise = UnitQuaternion::from_scaled_axis(Vector3::new(rnd(), rnd(), rnd()) * 0.02);
+        let r = noise * base;
+        q.push([r.w, r.i, r.j, r.k]);
+        t.push([
+            2.0 * u + 0.01 * rnd(),
+            (1.5 * u).sin() + 0.01 * rnd(),
+            0.3 * u + 0.01 * rnd(),
+        ]);
+        times.push(u);
+    }
+    (q, t, times)
 }
