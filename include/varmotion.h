@@ -40,31 +40,6 @@
 #include <stdint.h>
 
 /**
- * Lowest supported B-spline degree.
- */
-#define MIN_BSPLINE_DEGREE 1
-
-/**
- * Highest supported B-spline degree.
- */
-#define MAX_BSPLINE_DEGREE 4
-
-/**
- * Largest number of variational subdivision rounds.
- */
-#define MAX_SUBDIVISION_ROUNDS 20
-
-/**
- * Default number of variational subdivision rounds (the thesis' Remark 4.8 uses 5).
- */
-#define DEFAULT_SUBDIVISION_ROUNDS 5
-
-/**
- * Largest number of polygon points a subdivision curve builds.
- */
-#define MAX_SUBDIVISION_POINTS (1 << 24)
-
-/**
  * ABI version: bumped when a signature or an existing struct field changes.
  */
 #define VM_ABI_VERSION 1
@@ -252,12 +227,6 @@
  * Default number of output poses per key interval (open motions add 1).
  */
 #define VM_DEFAULT_SAMPLES_PER_INTERVAL 50
-
-/**
- * Rounds of medial-axis refinement (each inserts a rotation key in the middle of every
- * flagged control interval) before the geodesic fallback.
- */
-#define MAX_REFINEMENT_ROUNDS 4
 
 /**
  * A rigid body: its mass distribution and the metric it induces. Immutable once created;
@@ -973,7 +942,7 @@ vm_status vm_motion_report(const struct vm_motion *motion,
                            struct vm_report *report);
 
 /**
- * Releases a motion. NULL is a no-op.
+ * Releases a motion (from `vm_solve` or `vm_smooth_motion`). NULL is a no-op.
  */
 void vm_motion_free(struct vm_motion *motion);
 

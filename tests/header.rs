@@ -67,6 +67,14 @@ fn header_constants_match_the_core() {
         VM_DEFAULT_SAMPLES_PER_INTERVAL as usize,
         varmotion::motion::DEFAULT_STEPS_PER_INTERVAL
     );
+    use varmotion::curves;
+    assert_eq!(VM_MIN_BSPLINE_DEGREE as usize, curves::MIN_BSPLINE_DEGREE);
+    assert_eq!(VM_MAX_BSPLINE_DEGREE as usize, curves::MAX_BSPLINE_DEGREE);
+    assert_eq!(VM_MAX_SUBDIVISION_ROUNDS, curves::MAX_SUBDIVISION_ROUNDS);
+    assert_eq!(
+        VM_DEFAULT_SUBDIVISION_ROUNDS,
+        curves::DEFAULT_SUBDIVISION_ROUNDS
+    );
 }
 
 #[test]
@@ -75,4 +83,20 @@ fn medial_axis_margin_matches_the_core() {
         varmotion::ffi::VM_MEDIAL_AXIS_MARGIN,
         varmotion::kinematics::pose::MEDIAL_AXIS_MARGIN
     );
+}
+
+#[test]
+fn header_defines_only_prefixed_names() {
+    // Public constants of the Rust core must not leak into the C namespace (cbindgen exports
+    // every public constant of the crate unless cbindgen.toml excludes it).
+    let header = generate();
+    for line in header.lines() {
+        if let Some(rest) = line.strip_prefix("#define ") {
+            let name = rest.split_whitespace().next().unwrap_or("");
+            assert!(
+                name.starts_with("VM_") || name == "VARMOTION_H",
+                "the header defines {name}: exclude it in cbindgen.toml or prefix it with VM_"
+            );
+        }
+    }
 }

@@ -595,12 +595,12 @@ pub unsafe extern "C" fn vm_motion_report(
     })
 }
 
-/// Releases a motion. NULL is a no-op.
+/// Releases a motion (from `vm_solve` or `vm_smooth_motion`). NULL is a no-op.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_motion_free(motion: *mut vm_motion) {
     guard_void(|| {
         if !motion.is_null() {
-            // SAFETY: created by vm_solve and not freed before.
+            // SAFETY: created by vm_solve or vm_smooth_motion and not freed before.
             drop(unsafe { Box::from_raw(motion) });
         }
     })
