@@ -241,3 +241,29 @@ fn a_medial_axis_dip_between_samples_is_found() {
         max.to_degrees()
     );
 }
+
+#[test]
+fn e3_needs_three_keys_for_cmd_and_vmd() {
+    let body = l_body();
+    let (q, t) = five_keys();
+    for method in [Method::Cmd, Method::Vmd] {
+        let o = SolveOptions {
+            method,
+            energy: EnergyKind::E3,
+            ..Default::default()
+        };
+        let e = solve(&body, &q[..2], &t[..2], None, &o, &mut |_| true).unwrap_err();
+        assert_eq!(
+            e.kind,
+            ErrorKind::InvalidArgument,
+            "{method:?}: {}",
+            e.message
+        );
+        assert!(e.message.contains("too few"), "{}", e.message);
+        let m = solve(&body, &q[..3], &t[..3], None, &o, &mut |_| true).unwrap();
+        assert!(m.report().keys_interpolated);
+        // Cyclic motions need only one key fixed.
+        let oc = SolveOptions { cyclic: true, ..o };
+        solve(&body, &q[..2], &t[..2], None, &oc, &mut |_| true).unwrap();
+    }
+}

@@ -929,3 +929,53 @@ fn e3_barycenter_is_the_discrete_e3_minimiser() {
         assert!(err <= 1e-9, "cyclic {cyclic}: barycenter off by {err:e}");
     }
 }
+
+#[test]
+fn small_and_degenerate_inputs_never_fail_internally() {
+    // Every scheme, open and cyclic, with 2 and 3 keys, every energy, CMD and VMD: a motion
+    // or an invalid-argument error, never an internal one.
+    let body = l_body();
+    let (q, t) = rotating_keys();
+    let energies = [
+        EnergyKind::E1,
+        EnergyKind::E2,
+        EnergyKind::Tension(1.0),
+        EnergyKind::E3,
+        EnergyKind::Smoothing(10.0),
+    ];
+    for nk in [2usize, 3] {
+        for cyclic in [false, true] {
+            for scheme in every_scheme(nk) {
+                for energy in energies {
+                    for method in [Method::Cmd, Method::Vmd] {
+                        for samples in [None, Some(if cyclic { 2 * nk } else { 2 * nk - 1 })] {
+                            let o = SolveOptions {
+                                method,
+                                energy,
+                                cyclic,
+                                scheme: scheme.clone(),
+                                sample_count: samples,
+                                ..Default::default()
+                            };
+                            match solve(&body, &q[..nk], &t[..nk], None, &o, &mut |_| true) {
+                                Ok(m) => {
+                                    for qi in m.quaternions() {
+                                        let n: f64 = qi.iter().map(|c| c * c).sum::<f64>().sqrt();
+                                        assert!((n - 1.0).abs() <= 1e-12);
+                                    }
+                                }
+                                Err(e) => assert_eq!(
+                                    e.kind,
+                                    varmotion::ErrorKind::InvalidArgument,
+                                    "{scheme:?} {energy:?} {method:?} cyclic {cyclic} keys {nk} \
+                                     samples {samples:?}: {}",
+                                    e.message
+                                ),
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

@@ -170,8 +170,9 @@ pub fn solve(
     let keys = discretize::validate_keys(body, quaternions, translations)?;
     let nk = keys.len();
     opts.scheme.validate(nk, opts.cyclic)?;
+    // Also CMD: its energy is evaluated (and bounded below by the affine minimiser).
     let needed = opts.energy.required_fixed(opts.cyclic);
-    if opts.method == Method::Vmd && nk < needed {
+    if nk < needed {
         return Err(Error::invalid(format!(
             "{nk} keys are too few for this energy: an open motion minimising it needs at \
              least {needed} keys (with fewer, motions of zero energy pass through them all)"
