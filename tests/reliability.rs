@@ -321,14 +321,14 @@ fn bad_input_table() {
             "config: tension weight -1",
             vm_config_set_energy(fx.cfg, VM_ENERGY_TENSION, -1.0),
             VM_ERR_INVALID_ARGUMENT,
-            "tension_weight",
+            "tension weight",
         );
         check(
             &mut rows,
             "config: tension weight NaN",
             vm_config_set_energy(fx.cfg, VM_ENERGY_TENSION, f64::NAN),
             VM_ERR_INVALID_ARGUMENT,
-            "tension_weight",
+            "tension weight",
         );
         check(
             &mut rows,
@@ -941,4 +941,57 @@ fn keys_179_9_degrees_apart_long_and_tiny_motions_stay_finite() {
     )
     .unwrap_err();
     assert!(e.message.contains("same pose"), "{}", e.message);
+}
+
+#[test]
+fn time_units_do_not_change_the_motion() {
+    // Scaling all times by c while converting the weights with time units (tension w in
+    // 1/time², smoothing μ in 1/time³, scheme σ and ν in 1/time) gives the same poses.
+    use varmotion::curves::Scheme;
+    use varmotion::motion::{SolveOptions, solve};
+    use varmotion::optimize::EnergyKind;
+    let body = l_body();
+    let (q, t) = five_keys();
+    let times = [0.0, 1.0, 2.5, 3.0, 4.2];
+    for c in [1e-3, 1e3] {
+        let scaled: Vec<f64> = times.iter().map(|x| x * c).collect();
+        for (energy, scheme, energy_c, scheme_c) in [
+            (
+                EnergyKind::Tension(2.0),
+                Scheme::Tension { tension: 1.5 },
+                EnergyKind::Tension(2.0 / (c * c)),
+                Scheme::Tension { tension: 1.5 / c },
+            ),
+            (
+                EnergyKind::Smoothing(50.0),
+                Scheme::Nu { nu: vec![0.7] },
+                EnergyKind::Smoothing(50.0 / (c * c * c)),
+                Scheme::Nu { nu: vec![0.7 / c] },
+            ),
+            (EnergyKind::E3, Scheme::Cubic, EnergyKind::E3, Scheme::Cubic),
+        ] {
+            let a = SolveOptions {
+                energy,
+                scheme: scheme.clone(),
+                ..Default::default()
+            };
+            let b = SolveOptions {
+                energy: energy_c,
+                scheme: scheme_c,
+                ..Default::default()
+            };
+            let ma = solve(&body, &q, &t, Some(&times), &a, &mut |_| true).unwrap();
+            let mb = solve(&body, &q, &t, Some(&scaled), &b, &mut |_| true).unwrap();
+            let dev = ma
+                .quaternions()
+                .iter()
+                .zip(mb.quaternions())
+                .map(|(x, y)| angle_between(x, y))
+                .fold(0.0, f64::max);
+            assert!(
+                dev < 1e-6,
+                "{energy:?} at time scale {c}: poses differ by {dev:e} rad"
+            );
+        }
+    }
 }
