@@ -68,21 +68,24 @@ pub fn smooth(
         )));
     }
     let node_times = discretize::key_times(body, &poses, times, opts.cyclic)?;
+    // Unit time inside, as in `solve` (energies reported in the caller's units).
+    let (_, span, unit_times) = discretize::unit_times(&node_times)?;
+    let (energy, energy_scale) = super::energy_in_unit_time(opts.energy, span);
     let w = body.weights();
     let g12 = metric12(&w);
     let mut x = try_vec(n * 12, 0.0, "motion nodes")?;
     for (i, p) in poses.iter().enumerate() {
         x[i * 12..(i + 1) * 12].copy_from_slice(&p.pose.to_vec12());
     }
-    let mut op = EnergyOperator::new(&node_times, opts.cyclic, opts.energy)?;
-    let targets = if let EnergyKind::Smoothing(mu) = opts.energy {
+    let mut op = EnergyOperator::new(&unit_times, opts.cyclic, energy)?;
+    let targets = if let EnergyKind::Smoothing(mu) = energy {
         let all: Vec<usize> = (0..n).collect();
         op.add_data(&all, mu)?;
         Some(x.clone())
     } else {
         None
     };
-    let energy_initial = op.objective(&x, &g12, targets.as_deref());
+    let energy_initial = op.objective(&x, &g12, targets.as_deref()) * energy_scale;
     let mut report = SolveReport {
         method: Some(Method::Vmd),
         energy_initial,
@@ -92,8 +95,14 @@ pub fn smooth(
     {
         let mut p = x.clone();
         unconstrained_minimizer_with_targets(&op, targets.as_deref(), fixed, &mut p, 12)?;
-        report.energy_affine = op.objective(&p, &g12, targets.as_deref());
+        report.energy_affine = op.objective(&p, &g12, targets.as_deref()) * energy_scale;
     }
+    let mut scaled = |info: &IterationInfo| {
+        progress(&IterationInfo {
+            energy: info.energy * energy_scale,
+            ..*info
+        })
+    };
     let (e_final, opt) = optimize_split(
         &op,
         fixed,
@@ -101,15 +110,15 @@ pub fn smooth(
         &mut x,
         &w,
         &opts.optim,
-        progress,
+        &mut scaled,
     )?;
     report.iterations = opt.iterations;
     report.converged = opt.converged;
     report.residual = opt.residual;
     report.residual_floor = opt.residual_floor;
     report.backtracks = opt.backtracks;
-    report.energies = opt.energies;
-    report.energy_final = e_final;
+    report.energies = opt.energies.iter().map(|e| e * energy_scale).collect();
+    report.energy_final = e_final * energy_scale;
 
     let key_nodes: Vec<usize> = (0..n).filter(|&i| fixed[i]).collect();
     let exact: Vec<Option<usize>> = (0..n).map(|i| fixed[i].then_some(i)).collect();
