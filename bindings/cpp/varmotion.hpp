@@ -155,6 +155,26 @@ class Config {
     detail::check(vm_config_set_curve_scheme(handle_.get(), scheme));
     return *this;
   }
+  /// VM_SCHEME_BSPLINE parameters: degree 1–4, knots VM_KNOTS_UNIFORM or VM_KNOTS_CHORD_LENGTH.
+  Config& bspline(std::int32_t degree, std::int32_t knots) {
+    detail::check(vm_config_set_bspline(handle_.get(), degree, knots));
+    return *this;
+  }
+  /// VM_SCHEME_TENSION's σ ≥ 0 (1/time).
+  Config& spline_tension(double tension) {
+    detail::check(vm_config_set_spline_tension(handle_.get(), tension));
+    return *this;
+  }
+  /// VM_SCHEME_NU_SPLINE's ν values: none, one for all keys, or one per key.
+  Config& nu(const std::vector<double>& nu) {
+    detail::check(vm_config_set_nu(handle_.get(), nu.empty() ? nullptr : nu.data(), nu.size()));
+    return *this;
+  }
+  /// VM_SCHEME_SUBDIVISION's number of rounds.
+  Config& subdivision_rounds(std::uint32_t rounds) {
+    detail::check(vm_config_set_subdivision_rounds(handle_.get(), rounds));
+    return *this;
+  }
   Config& sample_count(std::size_t count) {
     detail::check(vm_config_set_sample_count(handle_.get(), count));
     return *this;
@@ -231,6 +251,8 @@ class Motion {
  private:
   friend Motion solve(const Body&, const std::vector<vm_pose>&, const Config&, const Scene*,
                       const std::vector<double>*);
+  friend Motion smooth_motion(const Body&, const std::vector<vm_pose>&, const std::vector<bool>&,
+                              const Config&, const std::vector<double>*);
   explicit Motion(vm_motion* raw) : handle_(raw) {}
   std::unique_ptr<vm_motion, detail::MotionDeleter> handle_;
 };
@@ -247,6 +269,21 @@ inline Motion solve(const Body& body, const std::vector<vm_pose>& keys, const Co
   vm_motion* raw = nullptr;
   detail::check(vm_solve(body.get(), scene ? scene->get() : nullptr, keys.data(),
                          times ? times->data() : nullptr, keys.size(), config.get(), &raw));
+  return Motion(raw);
+}
+
+/// Smooths a dense motion (vm_smooth_motion): poses with `fixed[i]` stay exactly in place.
+/// `times`: nullptr for chord-length times, else poses.size() (+1 for cyclic) times.
+inline Motion smooth_motion(const Body& body, const std::vector<vm_pose>& poses,
+                            const std::vector<bool>& fixed, const Config& config,
+                            const std::vector<double>* times = nullptr) {
+  if (times && times->size() != poses.size() + (config.is_cyclic() ? 1 : 0)) {
+    throw Error(VM_ERR_INVALID_ARGUMENT, "wrong number of times for the poses");
+  }
+  std::vector<std::uint8_t> mask(fixed.begin(), fixed.end());
+  vm_motion* raw = nullptr;
+  detail::check(vm_smooth_motion(body.get(), poses.data(), times ? times->data() : nullptr,
+                                 poses.size(), mask.data(), mask.size(), config.get(), &raw));
   return Motion(raw);
 }
 

@@ -98,6 +98,20 @@ int main() {
   varmotion::Motion loop = varmotion::solve(body, keys, config, nullptr, &cyc);
   CHECK(loop.time_range().second == 3.0);
 
+  // Other schemes and motion smoothing through the wrapper.
+  varmotion::Config bs;
+  bs.curve_scheme(VM_SCHEME_BSPLINE).bspline(2, VM_KNOTS_UNIFORM).method(VM_METHOD_CMD);
+  varmotion::Motion approx = varmotion::solve(body, keys, bs);
+  CHECK(approx.report().keys_interpolated == 0);
+  std::vector<vm_pose> dense = moved.poses();
+  std::vector<bool> fixed(dense.size(), false);
+  fixed.front() = fixed.back() = fixed[50] = true;
+  varmotion::Config sm;
+  varmotion::Motion smooth = varmotion::smooth_motion(body, dense, fixed, sm);
+  CHECK(smooth.size() == dense.size());
+  std::vector<vm_pose> sp = smooth.poses();
+  for (int j = 0; j < 3; ++j) CHECK(sp[50].translation[j] == dense[50].translation[j]);
+
   varmotion::Scene scene;
   CHECK(scene.add_obstacle(v, f) == 0);
   CHECK(scene.obstacle_count() == 1);
