@@ -10,6 +10,8 @@
 //! - [`optimize`]: discrete energies as banded quadratic forms, constraint manifolds and the
 //!   projected-gradient optimiser (ch. 4, Alg. 3–4).
 //! - [`motion`]: CMD (Alg. 2), VMD (Alg. 5) and the resulting [`motion::Motion`].
+//! - [`obstacles`]: the obstacle scene and the distance engine (ch. 6): exact signed
+//!   body–scene and point–scene distances, key validation and motion clearance checks.
 //! - [`ffi`]: the C ABI (`include/varmotion.h`); the only module with `unsafe`.
 
 #![deny(unsafe_op_in_unsafe_fn)]
@@ -25,6 +27,7 @@ pub mod error;
 pub mod ffi;
 pub mod kinematics;
 pub mod motion;
+pub mod obstacles;
 pub mod optimize;
 
 pub use error::{Error, ErrorKind, Result};

@@ -6,9 +6,12 @@
 //! `J = ∫ (x − s)(x − s)ᵀ dm`) it is diagonal (eq. 2.8–2.9):
 //! `‖C‖² = ‖c0‖² + Σ_j w_j ‖c_j‖²` with `w_j = λ_j / m`.
 
+use std::sync::Arc;
+
 use nalgebra::{Matrix3, SymmetricEigen, UnitQuaternion, Vector3};
 
 use crate::error::{Error, Result};
+use crate::obstacles::{BodyShape, MeshShape, PointShape};
 
 /// Second moments below `DEGENERATE_MOMENT_FLOOR · λ_max` are raised to that value so that no
 /// direction of rotation is invisible to the metric (thin rods, flat plates).
@@ -33,16 +36,31 @@ pub struct MassProperties {
     pub bounding_radius: f64,
 }
 
-/// A rigid body: its mass distribution reduced to what the metric needs.
-#[derive(Debug, Clone, PartialEq)]
+/// A rigid body: its mass distribution reduced to what the metric needs, and its geometry
+/// (triangle mesh or sample points with a bounding-volume hierarchy, built once at creation
+/// and shared by clones) for distance queries against obstacles.
+#[derive(Debug, Clone)]
 pub struct Body {
     props: MassProperties,
+    shape: Arc<BodyShape>,
+}
+
+impl PartialEq for Body {
+    fn eq(&self, other: &Self) -> bool {
+        self.props == other.props
+            && (Arc::ptr_eq(&self.shape, &other.shape) || self.shape == other.shape)
+    }
 }
 
 impl Body {
     /// The body's mass properties.
     pub fn mass_properties(&self) -> &MassProperties {
         &self.props
+    }
+
+    /// The body's geometry in its own (user) frame.
+    pub fn shape(&self) -> &BodyShape {
+        &self.shape
     }
 
     /// Metric weights `w_j` of the rotation columns in the principal frame (per unit mass).
@@ -123,7 +141,8 @@ impl Body {
             .iter()
             .map(|v| (Vector3::from(*v) - barycenter).norm())
             .fold(0.0, f64::max);
-        Self::from_moments(vol, barycenter, j, radius, "body mesh")
+        let shape = BodyShape::Mesh(MeshShape::from_validated(vertices, triangles)?);
+        Self::from_moments(vol, barycenter, j, radius, "body mesh", shape)
     }
 
     /// Builds a body from weighted sample points (`weights = None`: unit weights).
@@ -172,7 +191,14 @@ impl Body {
                 radius = radius.max(d.norm());
             }
         }
-        Self::from_moments(mass, com, j, radius, "points")
+        let solid: Vec<[f64; 3]> = points
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| weight(i) > 0.0)
+            .map(|(_, p)| *p)
+            .collect();
+        let shape = BodyShape::Points(PointShape::new(&solid)?);
+        Self::from_moments(mass, com, j, radius, "points", shape)
     }
 
     fn from_moments(
@@ -181,6 +207,7 @@ impl Body {
         j: Matrix3<f64>,
         bounding_radius: f64,
         what: &str,
+        shape: BodyShape,
     ) -> Result<Body> {
         let j = 0.5 * (j + j.transpose());
         let eig = SymmetricEigen::new(j);
@@ -231,6 +258,9 @@ impl Body {
             principal_frame: e,
             bounding_radius,
         };
-        Ok(Body { props })
+        Ok(Body {
+            props,
+            shape: Arc::new(shape),
+        })
     }
 }

@@ -486,6 +486,11 @@ impl Motion {
     pub fn report(&self) -> &SolveReport {
         &self.report
     }
+    /// Sets the wall-clock time reported for the solve (callers that do more work around
+    /// [`solve`], such as checking the motion against obstacles, report their total).
+    pub fn set_seconds(&mut self, seconds: f64) {
+        self.report.seconds = seconds;
+    }
 
     /// Evaluates the C² interpolant through the output poses (CMD with the natural or
     /// periodic cubic spline through them) at time `t`. Open motions reject `t` outside

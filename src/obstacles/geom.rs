@@ -1,0 +1,368 @@
+//! Exact geometric primitives of the distance engine: closest points on triangles and
+//! segments, triangle–triangle distance, and segment–triangle crossings.
+//!
+//! Everything is plain `f64` arithmetic on [`V3`]; results are exact up to rounding (no
+//! iteration, no tolerance).
+
+use nalgebra::Vector3;
+
+/// The vector type of the engine.
+pub type V3 = Vector3<f64>;
+
+/// Where on a triangle a closest point lies. Edge `k` runs from corner `k` to corner `k + 1`
+/// (mod 3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Feature {
+    /// Corner `k`.
+    Vertex(u8),
+    /// The open edge from corner `k` to corner `k + 1`.
+    Edge(u8),
+    /// The open face.
+    Face,
+}
+
+/// Closest point to `p` on the segment `[a, b]` and its parameter in `[0, 1]`.
+#[inline]
+pub fn closest_point_segment(p: &V3, a: &V3, b: &V3) -> (V3, f64) {
+    let ab = b - a;
+    let l2 = ab.norm_squared();
+    if !(l2 > 0.0) {
+        return (*a, 0.0);
+    }
+    let t = ((p - a).dot(&ab) / l2).clamp(0.0, 1.0);
+    (a + ab * t, t)
+}
+
+/// Closest point to `p` on the triangle `abc` (Ericson, *Real-Time Collision Detection*,
+/// 5.1.5) and the feature it lies on. Degenerate (zero-area) triangles are handled as the
+/// union of their edges.
+#[inline]
+pub fn closest_point_triangle(p: &V3, a: &V3, b: &V3, c: &V3) -> (V3, Feature) {
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = ab.dot(&ap);
+    let d2 = ac.dot(&ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return (*a, Feature::Vertex(0));
+    }
+    let bp = p - b;
+    let d3 = ab.dot(&bp);
+    let d4 = ac.dot(&bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return (*b, Feature::Vertex(1));
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return (a + ab * v, Feature::Edge(0));
+    }
+    let cp = p - c;
+    let d5 = ab.dot(&cp);
+    let d6 = ac.dot(&cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return (*c, Feature::Vertex(2));
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return (a + ac * w, Feature::Edge(2));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (b + (c - b) * w, Feature::Edge(1));
+    }
+    let sum = va + vb + vc;
+    if !(sum > 0.0) || !sum.is_finite() {
+        return closest_on_edges(p, [a, b, c]);
+    }
+    let v = vb / sum;
+    let w = vc / sum;
+    (a + ab * v + ac * w, Feature::Face)
+}
+
+/// Closest point on the boundary of a (degenerate) triangle.
+fn closest_on_edges(p: &V3, v: [&V3; 3]) -> (V3, Feature) {
+    let mut best = (*v[0], Feature::Vertex(0));
+    let mut best_d = f64::INFINITY;
+    for k in 0..3 {
+        let (x, t) = closest_point_segment(p, v[k], v[(k + 1) % 3]);
+        let d = (p - x).norm_squared();
+        if d < best_d {
+            best_d = d;
+            let f = if t <= 0.0 {
+                Feature::Vertex(k as u8)
+            } else if t >= 1.0 {
+                Feature::Vertex(((k + 1) % 3) as u8)
+            } else {
+                Feature::Edge(k as u8)
+            };
+            best = (x, f);
+        }
+    }
+    best
+}
+
+/// Closest points of the segments `[p1, q1]` and `[p2, q2]` (Ericson 5.1.9) and their squared
+/// distance.
+#[inline]
+pub fn closest_segment_segment(p1: &V3, q1: &V3, p2: &V3, q2: &V3) -> (V3, V3, f64) {
+    let d1 = q1 - p1;
+    let d2 = q2 - p2;
+    let r = p1 - p2;
+    let a = d1.norm_squared();
+    let e = d2.norm_squared();
+    let f = d2.dot(&r);
+    let (s, t);
+    if !(a > 0.0) && !(e > 0.0) {
+        return (*p1, *p2, r.norm_squared());
+    }
+    if !(a > 0.0) {
+        s = 0.0;
+        t = (f / e).clamp(0.0, 1.0);
+    } else {
+        let c = d1.dot(&r);
+        if !(e > 0.0) {
+            t = 0.0;
+            s = (-c / a).clamp(0.0, 1.0);
+        } else {
+            let b = d1.dot(&d2);
+            let denom = a * e - b * b;
+            let mut s0 = if denom > 0.0 {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let mut t0 = (b * s0 + f) / e;
+            if t0 < 0.0 {
+                t0 = 0.0;
+                s0 = (-c / a).clamp(0.0, 1.0);
+            } else if t0 > 1.0 {
+                t0 = 1.0;
+                s0 = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            s = s0;
+            t = t0;
+        }
+    }
+    let c1 = p1 + d1 * s;
+    let c2 = p2 + d2 * t;
+    (c1, c2, (c1 - c2).norm_squared())
+}
+
+/// Where the segment from `p` to `q` crosses the triangle `abc`: the parameter `t ∈ [0, 1]`
+/// of the crossing and whether the segment enters the solid there (moves against the normal
+/// `(b − a) × (c − a)`, outward for outward-oriented meshes).
+///
+/// The line test uses edge functions `(q − p)·((u − p) × (v − p))`, which change sign exactly
+/// when an edge is traversed the other way, so a line through an edge shared by two triangles
+/// is found by at least one of them (by both when it hits the edge exactly). A segment lying
+/// in the triangle's plane does not cross it.
+#[inline]
+pub fn segment_crossing(p: &V3, q: &V3, a: &V3, b: &V3, c: &V3) -> Option<(f64, bool)> {
+    let n = (b - a).cross(&(c - a));
+    let sp = (p - a).dot(&n);
+    let sq = (q - a).dot(&n);
+    if (sp > 0.0 && sq > 0.0) || (sp < 0.0 && sq < 0.0) || (sp == 0.0 && sq == 0.0) {
+        return None;
+    }
+    if !(sp.is_finite() && sq.is_finite()) {
+        return None;
+    }
+    let d = q - p;
+    let (pa, pb, pc) = (a - p, b - p, c - p);
+    let e0 = d.dot(&pa.cross(&pb));
+    let e1 = d.dot(&pb.cross(&pc));
+    let e2 = d.dot(&pc.cross(&pa));
+    let all_pos = e0 >= 0.0 && e1 >= 0.0 && e2 >= 0.0;
+    let all_neg = e0 <= 0.0 && e1 <= 0.0 && e2 <= 0.0;
+    if !(all_pos || all_neg) || (e0 == 0.0 && e1 == 0.0 && e2 == 0.0) {
+        return None;
+    }
+    let t = (sp / (sp - sq)).clamp(0.0, 1.0);
+    Some((t, sq < sp))
+}
+
+/// Result of [`triangle_distance`]: the distance and the closest points.
+#[derive(Debug, Clone, Copy)]
+pub struct TriTri {
+    /// Euclidean distance (0 when the triangles intersect or touch).
+    pub distance: f64,
+    /// Closest point on the first triangle.
+    pub p: V3,
+    /// Closest point on the second triangle.
+    pub q: V3,
+}
+
+/// Signed distances of the three corners of `t` from the plane through `o` with normal `n`,
+/// and a lower bound on the distance of `t` from that plane's triangle: the smallest
+/// |distance| when all three lie strictly on one side, else 0.
+#[inline]
+fn plane_bound(t: &[V3; 3], o: &V3, n: &V3) -> (f64, bool) {
+    let s0 = (t[0] - o).dot(n);
+    let s1 = (t[1] - o).dot(n);
+    let s2 = (t[2] - o).dot(n);
+    if s0 > 0.0 && s1 > 0.0 && s2 > 0.0 {
+        (s0.min(s1).min(s2), false)
+    } else if s0 < 0.0 && s1 < 0.0 && s2 < 0.0 {
+        (-(s0.max(s1).max(s2)), false)
+    } else {
+        (0.0, true)
+    }
+}
+
+/// Distance between the triangles `p` and `q` with unit normals `np`, `nq` (zero for
+/// degenerate triangles), if it is below `upper`; `None` otherwise.
+///
+/// Intersecting triangles have distance 0 (found by segment–triangle crossings of the six
+/// edges); otherwise the distance is the smallest of the 9 edge–edge and 6 vertex–triangle
+/// distances, which is exact for disjoint triangles. A cheap plane bound rejects most pairs
+/// before that.
+pub fn triangle_distance(p: &[V3; 3], np: &V3, q: &[V3; 3], nq: &V3, upper: f64) -> Option<TriTri> {
+    let (lb_p, straddle_p) = plane_bound(p, &q[0], nq);
+    let (lb_q, straddle_q) = plane_bound(q, &p[0], np);
+    // A zero normal (degenerate triangle) gives all-zero distances: "straddling", bound 0.
+    if lb_p.max(lb_q) >= upper {
+        return None;
+    }
+    // In-plane edge slabs: a triangle lies on the inner side of the plane through each of its
+    // edges with outward normal `m = e × n` (|m| = |e|); the other triangle wholly beyond it
+    // by `s / |m|` is at least that far away.
+    let upper2 = upper * upper;
+    for (t, n, o) in [(p, np, q), (q, nq, p)] {
+        for k in 0..3 {
+            let m = (t[(k + 1) % 3] - t[k]).cross(n);
+            let s = (o[0] - t[k])
+                .dot(&m)
+                .min((o[1] - t[k]).dot(&m))
+                .min((o[2] - t[k]).dot(&m));
+            if s > 0.0 && s * s >= upper2 * m.norm_squared() {
+                return None;
+            }
+        }
+    }
+    if straddle_p && straddle_q {
+        for k in 0..3 {
+            let (a, b) = (&p[k], &p[(k + 1) % 3]);
+            if let Some((t, _)) = segment_crossing(a, b, &q[0], &q[1], &q[2]) {
+                let x = a + (b - a) * t;
+                return Some(TriTri {
+                    distance: 0.0,
+                    p: x,
+                    q: x,
+                });
+            }
+            let (a, b) = (&q[k], &q[(k + 1) % 3]);
+            if let Some((t, _)) = segment_crossing(a, b, &p[0], &p[1], &p[2]) {
+                let x = a + (b - a) * t;
+                return Some(TriTri {
+                    distance: 0.0,
+                    p: x,
+                    q: x,
+                });
+            }
+        }
+    }
+    let mut best2 = upper * upper;
+    let mut best: Option<(V3, V3)> = None;
+    if !(upper.is_finite()) {
+        best2 = f64::INFINITY;
+    }
+    for i in 0..3 {
+        let (p1, q1) = (&p[i], &p[(i + 1) % 3]);
+        for j in 0..3 {
+            let (p2, q2) = (&q[j], &q[(j + 1) % 3]);
+            let (c1, c2, d2) = closest_segment_segment(p1, q1, p2, q2);
+            if d2 < best2 {
+                best2 = d2;
+                best = Some((c1, c2));
+            }
+        }
+    }
+    for i in 0..3 {
+        let (x, _) = closest_point_triangle(&p[i], &q[0], &q[1], &q[2]);
+        let d2 = (p[i] - x).norm_squared();
+        if d2 < best2 {
+            best2 = d2;
+            best = Some((p[i], x));
+        }
+        let (x, _) = closest_point_triangle(&q[i], &p[0], &p[1], &p[2]);
+        let d2 = (q[i] - x).norm_squared();
+        if d2 < best2 {
+            best2 = d2;
+            best = Some((x, q[i]));
+        }
+    }
+    best.map(|(a, b)| TriTri {
+        distance: best2.sqrt(),
+        p: a,
+        q: b,
+    })
+}
+
+/// Unit normal of the triangle (zero when degenerate).
+pub fn unit_normal(a: &V3, b: &V3, c: &V3) -> V3 {
+    let n = (b - a).cross(&(c - a));
+    let l = n.norm();
+    if l > 0.0 && l.is_finite() {
+        n / l
+    } else {
+        V3::zeros()
+    }
+}
+
+/// Distance from `p` to the axis-aligned box with center `c` and half-extents `h`.
+#[inline]
+pub fn point_box_distance(p: &V3, c: &[f64; 3], h: &[f64; 3]) -> f64 {
+    let mut s = 0.0;
+    for i in 0..3 {
+        let g = ((p[i] - c[i]).abs() - h[i]).max(0.0);
+        s += g * g;
+    }
+    s.sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(x: f64, y: f64, z: f64) -> V3 {
+        V3::new(x, y, z)
+    }
+
+    #[test]
+    fn crossing_directions() {
+        let (a, b, c) = (v(0.0, 0.0, 0.0), v(1.0, 0.0, 0.0), v(0.0, 1.0, 0.0));
+        let (t, entering) =
+            segment_crossing(&v(0.2, 0.2, 1.0), &v(0.2, 0.2, -1.0), &a, &b, &c).unwrap();
+        assert!((t - 0.5).abs() < 1e-15 && entering);
+        let (_, entering) =
+            segment_crossing(&v(0.2, 0.2, -1.0), &v(0.2, 0.2, 3.0), &a, &b, &c).unwrap();
+        assert!(!entering);
+        assert!(segment_crossing(&v(2.0, 2.0, 1.0), &v(2.0, 2.0, -1.0), &a, &b, &c).is_none());
+        assert!(segment_crossing(&v(0.2, 0.2, 1.0), &v(0.2, 0.2, 0.5), &a, &b, &c).is_none());
+    }
+
+    #[test]
+    fn triangle_pairs() {
+        let p = [v(0.0, 0.0, 0.0), v(1.0, 0.0, 0.0), v(0.0, 1.0, 0.0)];
+        let np = unit_normal(&p[0], &p[1], &p[2]);
+        // Vertex over the face.
+        let q = [v(0.2, 0.2, 0.5), v(0.3, 0.2, 2.0), v(0.2, 0.3, 2.0)];
+        let nq = unit_normal(&q[0], &q[1], &q[2]);
+        let r = triangle_distance(&p, &np, &q, &nq, f64::INFINITY).unwrap();
+        assert!((r.distance - 0.5).abs() < 1e-15);
+        // Crossing: distance 0.
+        let q = [v(0.2, 0.2, -0.5), v(0.3, 0.2, 2.0), v(0.2, 0.3, 2.0)];
+        let nq = unit_normal(&q[0], &q[1], &q[2]);
+        let r = triangle_distance(&p, &np, &q, &nq, f64::INFINITY).unwrap();
+        assert_eq!(r.distance, 0.0);
+        // Edge–edge.
+        let q = [v(2.0, -1.0, 1.0), v(-1.0, 2.0, 1.0), v(0.5, 0.5, 3.0)];
+        let nq = unit_normal(&q[0], &q[1], &q[2]);
+        let r = triangle_distance(&p, &np, &q, &nq, f64::INFINITY).unwrap();
+        assert!((r.distance - 1.0).abs() < 1e-15, "{}", r.distance);
+        assert!(triangle_distance(&p, &np, &q, &nq, 0.9).is_none());
+    }
+}
