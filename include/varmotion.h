@@ -15,9 +15,10 @@
  *   than the count is VM_ERR_BUFFER_TOO_SMALL and nothing is written.
  * - Enums are passed as int32_t constants (VM_ENERGY_*, VM_METHOD_*, VM_SCHEME_*, VM_STEP_*);
  *   an unknown value is VM_ERR_INVALID_ARGUMENT.
- * - Growing structs (vm_mass_properties, vm_report, vm_progress) begin with struct_size: set
- *   it to sizeof(struct) before a call; the library writes only the fields that fit and sets
- *   struct_size to the number of bytes written. Appending fields never changes VM_ABI_VERSION.
+ * - Growing structs (vm_mass_properties, vm_report, vm_progress, vm_distance_result,
+ *   vm_point_distance) begin with struct_size: set it to sizeof(struct) before a call; the
+ *   library writes only the fields that fit and sets struct_size to the number of bytes
+ *   written. Appending fields never changes VM_ABI_VERSION.
  * - Poses (vm_pose) map body coordinates to world coordinates; rotations are unit quaternions
  *   (w, x, y, z). Energies are per unit mass.
  *
@@ -81,6 +82,12 @@
 #define VM_MEDIAL_AXIS_MARGIN 0.05
 
 /**
+ * `vm_solve` in a scene checks the motion at every output pose and at this many minus one
+ * evenly spaced points of `vm_motion_sample` between consecutive output poses.
+ */
+#define VM_CLEARANCE_SUBSTEPS 10
+
+/**
  * `E1 = ∫‖ẋ‖²`: geodesic motions between consecutive keys.
  */
 #define VM_ENERGY_E1 1
@@ -106,8 +113,9 @@
 #define VM_ENERGY_SMOOTHING 5
 
 /**
- * Auto: VMD when there are no obstacles; with obstacles the strongest obstacle method built
- * (none yet: `VM_ERR_UNSUPPORTED`).
+ * Auto: VMD when there are no obstacles or the unconstrained VMD motion keeps the clearance
+ * at the checked poses; otherwise the strongest obstacle method built (none yet:
+ * `vm_solve` returns `VM_ERR_UNSUPPORTED`).
  */
 #define VM_METHOD_AUTO 0
 
@@ -162,6 +170,12 @@
 #define VM_DEFAULT_SAMPLES_PER_INTERVAL 50
 
 /**
+ * `obstacle` value of a distance result that names no obstacle (empty scene, or a query that
+ * stopped at its `max_distance`).
+ */
+#define VM_NO_OBSTACLE UINT32_MAX
+
+/**
  * A rigid body: its mass distribution and the metric it induces. Immutable once created;
  * a `const vm_body *` may be shared by concurrent calls.
  */
@@ -182,7 +196,7 @@ typedef struct vm_motion vm_motion;
 /**
  * A set of fixed obstacles (closed triangle meshes in world coordinates).
  * `vm_scene_add_obstacle` needs exclusive access; a `const vm_scene *` may be shared by
- * concurrent solves.
+ * concurrent solves and distance queries.
  */
 typedef struct vm_scene vm_scene;
 
@@ -345,13 +359,17 @@ typedef struct vm_report {
    */
   double residual;
   /**
-   * Smallest distance to the obstacles over the whole continuous motion; `INFINITY` when
-   * there are none.
+   * Smallest signed distance between the body and the obstacles found at the checked poses:
+   * every output pose and the `VM_CLEARANCE_SUBSTEPS − 1` evenly spaced interior points of
+   * `vm_motion_sample` between consecutive output poses (exact at the smallest of them; see
+   * `vm_scene_distance`). `INFINITY` without obstacles. Nothing is measured between the
+   * checked poses.
    */
   double min_clearance;
   /**
-   * 1 when the motion is certified collision-free between all output poses (vacuously
-   * 1 without obstacles).
+   * 1 when the motion is certified collision-free between all output poses: vacuously 1
+   * without obstacles; 0 with obstacles (no between-pose certificate is built yet: only
+   * the checked poses of `min_clearance` are known to keep the clearance).
    */
   int32_t certified;
   /**
@@ -379,6 +397,89 @@ typedef struct vm_report {
    */
   double residual_floor;
 } vm_report;
+
+/**
+ * Result of `vm_scene_distance_ex` (a growing struct: set `struct_size =
+ * sizeof(vm_distance_result)` before the call; the library writes the fields that fit and
+ * sets `struct_size` to the bytes written). All points and vectors are in world coordinates.
+ */
+typedef struct vm_distance_result {
+  /**
+   * Size of this struct in bytes, set by the caller; on return the bytes written.
+   */
+  uint32_t struct_size;
+  /**
+   * Id of the obstacle realising the distance, or `VM_NO_OBSTACLE`.
+   */
+  uint32_t obstacle;
+  /**
+   * The signed distance (see `vm_scene_distance`); a lower bound `≥ max_distance` when
+   * `exact = 0`; `INFINITY` for an empty scene.
+   */
+  double signed_distance;
+  /**
+   * A point of the body: the closest point when apart; when overlapping, the deepest
+   * witness point of the body inside the obstacle, or the body surface point closest to the
+   * obstacle's deepest witness.
+   */
+  double point_on_body[3];
+  /**
+   * The paired point of the obstacle: `|point_on_body − point_on_obstacle| =
+   * |signed_distance|`.
+   */
+  double point_on_obstacle[3];
+  /**
+   * Unit contact normal: the direction in which translating the body increases the signed
+   * distance fastest (out of the obstacle). Apart: `(point_on_body − point_on_obstacle) /
+   * distance`; overlapping: `(point_on_obstacle − point_on_body) / depth`; touching: the
+   * obstacle triangle's normal. Zero when `obstacle = VM_NO_OBSTACLE`.
+   */
+  double normal[3];
+  /**
+   * 1 when `signed_distance` is exact, 0 when the query stopped early at `max_distance`.
+   */
+  int32_t exact;
+  /**
+   * Padding, always 0.
+   */
+  uint32_t reserved;
+} vm_distance_result;
+
+/**
+ * Result of `vm_scene_point_distance` (a growing struct, like `vm_distance_result`).
+ */
+typedef struct vm_point_distance {
+  /**
+   * Size of this struct in bytes, set by the caller; on return the bytes written.
+   */
+  uint32_t struct_size;
+  /**
+   * Id of the obstacle realising the distance, or `VM_NO_OBSTACLE`.
+   */
+  uint32_t obstacle;
+  /**
+   * Signed distance to the nearest obstacle surface, negative inside an obstacle; a lower
+   * bound `≥ max_distance` when `exact = 0`; `INFINITY` for an empty scene.
+   */
+  double signed_distance;
+  /**
+   * The closest point on that obstacle's surface.
+   */
+  double closest_point[3];
+  /**
+   * Unit gradient of the signed distance (pointing away from the obstacle surface, outward
+   * from its solid); on the surface itself, the surface's pseudo-normal.
+   */
+  double gradient[3];
+  /**
+   * 1 when `signed_distance` is exact, 0 when the query stopped early at `max_distance`.
+   */
+  int32_t exact;
+  /**
+   * Padding, always 0.
+   */
+  uint32_t reserved;
+} vm_point_distance;
 
 /**
  * Success.
@@ -607,7 +708,10 @@ vm_status vm_config_set_sample_count(struct vm_config *config,
                                      size_t sample_count);
 
 /**
- * Sets the clearance margin δ ≥ 0 (world units) kept from obstacles.
+ * Sets the clearance margin δ ≥ 0 (world units) kept from obstacles (default 0). `vm_solve`
+ * in a scene rejects key poses closer than δ to an obstacle (`VM_ERR_KEY_COLLISION`) and
+ * motions that come closer than δ at the checked poses (`VM_ERR_UNSUPPORTED` until the
+ * obstacle methods are built).
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (negative or non-finite).
  */
@@ -650,8 +754,16 @@ vm_status vm_config_set_progress(struct vm_config *config,
  * Designs a motion through `key_count` key poses.
  *
  * - `body`: the moving body (shared, read only).
- * - `scene`: obstacles, or NULL. A scene with obstacles is not supported yet
- *   (`VM_ERR_UNSUPPORTED`); an empty scene is the same as NULL.
+ * - `scene`: obstacles, or NULL (an empty scene is the same as NULL). Obstacle-avoiding
+ *   methods are not built yet. With obstacles, every key pose must keep the configured
+ *   clearance (`vm_config_set_clearance`, default 0: no overlap) from every obstacle, else
+ *   `VM_ERR_KEY_COLLISION` naming the key, the obstacle and the signed distance; then the
+ *   unconstrained motion (CMD or VMD; auto = VMD) is computed and measured at every output
+ *   pose and at `VM_CLEARANCE_SUBSTEPS − 1` points of `vm_motion_sample` between consecutive
+ *   output poses. If it keeps the clearance at all of them it is returned with
+ *   `min_clearance` = the smallest distance measured and `certified = 0`; otherwise
+ *   `VM_ERR_UNSUPPORTED` (avoiding the obstacles needs the obstacle methods) with the
+ *   smallest distance found and where.
  * - `keys`: `key_count ≥ 2` poses (body → world). Quaternions must have norm 1 within 1e-6.
  * - `key_times`: NULL for chord-length times in the body metric starting at 0 (then
  *   consecutive keys must differ), or strictly increasing times: `key_count` of them for open
@@ -669,8 +781,9 @@ vm_status vm_config_set_progress(struct vm_config *config,
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (fewer than 2 keys, non-finite
  * value, quaternion norm off, times not increasing, equal consecutive keys with NULL times,
- * sample count too small), `VM_ERR_UNSUPPORTED` (obstacles), `VM_ERR_CANCELLED`,
- * `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+ * sample count too small), `VM_ERR_KEY_COLLISION` (a key within the clearance of an obstacle
+ * or overlapping it), `VM_ERR_UNSUPPORTED` (the unconstrained motion comes closer to an
+ * obstacle than the clearance), `VM_ERR_CANCELLED`, `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
  */
 vm_status vm_solve(const struct vm_body *body,
                    const struct vm_scene *scene,
@@ -773,15 +886,17 @@ void vm_motion_free(struct vm_motion *motion);
 vm_status vm_scene_new(struct vm_scene **out_scene);
 
 /**
- * Adds an obstacle: a closed, consistently oriented triangle mesh in world coordinates
- * (same array layout and validation as `vm_body_from_mesh`). The arrays are copied.
- * `out_id` (may be NULL) receives the obstacle's id: 0, 1, 2, ... in the order added.
+ * Adds an obstacle: a closed, consistently oriented triangle mesh with non-zero volume in
+ * world coordinates (same array layout and validation as `vm_body_from_mesh`; outward or
+ * inward orientation: the obstacle is the bounded solid the surface encloses either way).
+ * The arrays are copied; the mesh is prepared for distance queries (a bounding-volume
+ * hierarchy) once, here. `out_id` (may be NULL) receives the obstacle's id: 0, 1, 2, ... in
+ * the order added.
  *
- * Obstacle avoidance is not built yet: `vm_solve` with a scene holding obstacles returns
- * `VM_ERR_UNSUPPORTED`.
- *
- * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_MESH` (message names the obstacle id),
- * `VM_ERR_INVALID_ARGUMENT`, `VM_ERR_LIMIT`.
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_MESH` (message names the obstacle id:
+ * zero counts, non-finite vertex, index out of range, repeated index, open or inconsistently
+ * oriented surface, zero volume), `VM_ERR_INVALID_ARGUMENT` (count overflow),
+ * `VM_ERR_LIMIT`.
  */
 vm_status vm_scene_add_obstacle(struct vm_scene *scene,
                                 const double *vertices,
@@ -797,6 +912,69 @@ vm_status vm_scene_add_obstacle(struct vm_scene *scene,
  */
 vm_status vm_scene_obstacle_count(const struct vm_scene *scene,
                                   size_t *out_count);
+
+/**
+ * Signed distance between `body` at `pose` and the scene, written to
+ * `*out_signed_distance`:
+ *
+ * - `> 0`: the body and the obstacles are apart; the exact Euclidean distance between the
+ *   solids (up to rounding).
+ * - `0`: touching.
+ * - `< 0`: the body overlaps an obstacle (surfaces crossing, the body inside an obstacle, or
+ *   an obstacle inside the body). The magnitude is the largest depth (distance to the other
+ *   surface) among the witness points lying inside the other solid: the vertices of either
+ *   mesh, the midpoints of edge pieces passing through the other solid, the centroids of the
+ *   triangles meeting the other surface, and the volume centroids. It is a lower bound on
+ *   the penetration depth (the shortest translation separating the solids), exact for
+ *   vertex–face contact; never positive for overlapping solids (0 only for degenerate
+ *   overlaps whose witnesses all lie on the other surface).
+ *
+ * The scene value is the smallest over the obstacles; `INFINITY` for an empty scene. A body
+ * made from points is measured by its points (of positive weight): the smallest signed
+ * distance of a point to the obstacle surfaces, negative inside. Poses whose bounding sphere
+ * is far from an obstacle's box skip that obstacle's mesh.
+ *
+ * - `pose`: body → world; its quaternion must have norm 1 within 1e-6.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (non-finite pose, quaternion
+ * norm off).
+ */
+vm_status vm_scene_distance(const struct vm_scene *scene,
+                            const struct vm_body *body,
+                            const struct vm_pose *pose,
+                            double *out_signed_distance);
+
+/**
+ * `vm_scene_distance` with the closest points, the contact normal and the obstacle id
+ * (`out->struct_size` must be set first). `max_distance` lets the query stop early: when
+ * the distance is at least `max_distance` the result may be that lower bound with
+ * `exact = 0` (use `INFINITY` for an exact answer, 0 to ask only "does it overlap?", the
+ * clearance to ask "is it closer than the clearance?").
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (non-finite pose, quaternion
+ * norm off, `max_distance` NaN, `struct_size` < 4).
+ */
+vm_status vm_scene_distance_ex(const struct vm_scene *scene,
+                               const struct vm_body *body,
+                               const struct vm_pose *pose,
+                               double max_distance,
+                               struct vm_distance_result *out);
+
+/**
+ * Signed distance from the world point `point` (3 doubles) to the scene: the smallest over
+ * the obstacles of the signed distance to the obstacle's surface (negative inside it), with
+ * the closest surface point and the unit gradient (`out->struct_size` must be set first).
+ * This is the query of the enclosing-ball method: the ball of radius r about `point` is
+ * clear of the obstacles by `signed_distance − r`. `max_distance` as in
+ * `vm_scene_distance_ex`.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (non-finite point,
+ * `max_distance` NaN, `struct_size` < 4).
+ */
+vm_status vm_scene_point_distance(const struct vm_scene *scene,
+                                  const double *point,
+                                  double max_distance,
+                                  struct vm_point_distance *out);
 
 /**
  * Releases a scene. NULL is a no-op.

@@ -76,3 +76,11 @@ fn medial_axis_margin_matches_the_core() {
         varmotion::kinematics::pose::MEDIAL_AXIS_MARGIN
     );
 }
+
+#[test]
+fn clearance_substeps_match_the_core() {
+    assert_eq!(
+        varmotion::ffi::VM_CLEARANCE_SUBSTEPS as usize,
+        varmotion::obstacles::CLEARANCE_SUBSTEPS
+    );
+}

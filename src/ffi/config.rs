@@ -18,8 +18,9 @@ pub const VM_ENERGY_E3: i32 = 4;
 /// Smoothing splines (soft keys): not built yet (`VM_ERR_UNSUPPORTED`).
 pub const VM_ENERGY_SMOOTHING: i32 = 5;
 
-/// Auto: VMD when there are no obstacles; with obstacles the strongest obstacle method built
-/// (none yet: `VM_ERR_UNSUPPORTED`).
+/// Auto: VMD when there are no obstacles or the unconstrained VMD motion keeps the clearance
+/// at the checked poses; otherwise the strongest obstacle method built (none yet:
+/// `vm_solve` returns `VM_ERR_UNSUPPORTED`).
 pub const VM_METHOD_AUTO: i32 = 0;
 /// CMD (Alg. 2): the cubic spline of the keys' affine maps projected onto rigid poses.
 pub const VM_METHOD_CMD: i32 = 1;
@@ -276,7 +277,10 @@ pub unsafe extern "C" fn vm_config_set_sample_count(
     })
 }
 
-/// Sets the clearance margin δ ≥ 0 (world units) kept from obstacles.
+/// Sets the clearance margin δ ≥ 0 (world units) kept from obstacles (default 0). `vm_solve`
+/// in a scene rejects key poses closer than δ to an obstacle (`VM_ERR_KEY_COLLISION`) and
+/// motions that come closer than δ at the checked poses (`VM_ERR_UNSUPPORTED` until the
+/// obstacle methods are built).
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (negative or non-finite).
 #[unsafe(no_mangle)]

@@ -344,3 +344,6 @@ pub const VM_QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
 /// Normalised uniqueness margin of the closest rotation below which an affine map counts as
 /// near the medial axis (`vm_body_project`, CMD's fallback).
 pub const VM_MEDIAL_AXIS_MARGIN: f64 = 0.05;
+/// `vm_solve` in a scene checks the motion at every output pose and at this many minus one
+/// evenly spaced points of `vm_motion_sample` between consecutive output poses.
+pub const VM_CLEARANCE_SUBSTEPS: u32 = 10;

@@ -10,6 +10,7 @@ use super::{
 };
 use crate::error::{Error, ErrorKind};
 use crate::motion::{Method, Motion, solve};
+use crate::obstacles::solve_in_scene;
 use crate::optimize::EnergyKind;
 
 /// A rigid pose mapping body coordinates to world coordinates:
@@ -62,11 +63,15 @@ pub struct vm_report {
     pub energy_affine: f64,
     /// Final relative tangential residual `‖T v‖_Q / ‖X‖_Q` (0 for CMD).
     pub residual: f64,
-    /// Smallest distance to the obstacles over the whole continuous motion; `INFINITY` when
-    /// there are none.
+    /// Smallest signed distance between the body and the obstacles found at the checked poses:
+    /// every output pose and the `VM_CLEARANCE_SUBSTEPS − 1` evenly spaced interior points of
+    /// `vm_motion_sample` between consecutive output poses (exact at the smallest of them; see
+    /// `vm_scene_distance`). `INFINITY` without obstacles. Nothing is measured between the
+    /// checked poses.
     pub min_clearance: f64,
-    /// 1 when the motion is certified collision-free between all output poses (vacuously
-    /// 1 without obstacles).
+    /// 1 when the motion is certified collision-free between all output poses: vacuously 1
+    /// without obstacles; 0 with obstacles (no between-pose certificate is built yet: only
+    /// the checked poses of `min_clearance` are known to keep the clearance).
     pub certified: i32,
     /// Key intervals in which a CMD sample came near the medial axis of the rigid poses (the
     /// closest rotation nearly ambiguous, e.g. adjacent keys almost opposite) and the start was
@@ -114,8 +119,16 @@ fn energy_id(kind: EnergyKind) -> i32 {
 /// Designs a motion through `key_count` key poses.
 ///
 /// - `body`: the moving body (shared, read only).
-/// - `scene`: obstacles, or NULL. A scene with obstacles is not supported yet
-///   (`VM_ERR_UNSUPPORTED`); an empty scene is the same as NULL.
+/// - `scene`: obstacles, or NULL (an empty scene is the same as NULL). Obstacle-avoiding
+///   methods are not built yet. With obstacles, every key pose must keep the configured
+///   clearance (`vm_config_set_clearance`, default 0: no overlap) from every obstacle, else
+///   `VM_ERR_KEY_COLLISION` naming the key, the obstacle and the signed distance; then the
+///   unconstrained motion (CMD or VMD; auto = VMD) is computed and measured at every output
+///   pose and at `VM_CLEARANCE_SUBSTEPS − 1` points of `vm_motion_sample` between consecutive
+///   output poses. If it keeps the clearance at all of them it is returned with
+///   `min_clearance` = the smallest distance measured and `certified = 0`; otherwise
+///   `VM_ERR_UNSUPPORTED` (avoiding the obstacles needs the obstacle methods) with the
+///   smallest distance found and where.
 /// - `keys`: `key_count ≥ 2` poses (body → world). Quaternions must have norm 1 within 1e-6.
 /// - `key_times`: NULL for chord-length times in the body metric starting at 0 (then
 ///   consecutive keys must differ), or strictly increasing times: `key_count` of them for open
@@ -133,8 +146,9 @@ fn energy_id(kind: EnergyKind) -> i32 {
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (fewer than 2 keys, non-finite
 /// value, quaternion norm off, times not increasing, equal consecutive keys with NULL times,
-/// sample count too small), `VM_ERR_UNSUPPORTED` (obstacles), `VM_ERR_CANCELLED`,
-/// `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+/// sample count too small), `VM_ERR_KEY_COLLISION` (a key within the clearance of an obstacle
+/// or overlapping it), `VM_ERR_UNSUPPORTED` (the unconstrained motion comes closer to an
+/// obstacle than the clearance), `VM_ERR_CANCELLED`, `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_solve(
     body: *const vm_body,
@@ -174,20 +188,12 @@ pub unsafe extern "C" fn vm_solve(
             // SAFETY: the caller guarantees nt doubles (documented above).
             Some(unsafe { slice_arg(key_times, nt, "key_times")? })
         };
-        if !scene.is_null() {
+        let scene = if scene.is_null() {
+            None
+        } else {
             // SAFETY: live handle (contract).
-            let s = unsafe { handle(scene, "scene")? };
-            if !s.obstacles.is_empty() {
-                return Err(Error::new(
-                    ErrorKind::Unsupported,
-                    format!(
-                        "the scene has {} obstacle(s), and obstacle avoidance is not built yet; \
-                         pass scene = NULL to design the motion without obstacles",
-                        s.obstacles.len()
-                    ),
-                ));
-            }
-        }
+            Some(unsafe { handle(scene, "scene")? })
+        };
         let q: Vec<[f64; 4]> = k.iter().map(|p| p.rotation).collect();
         let t: Vec<[f64; 3]> = k.iter().map(|p| p.translation).collect();
         let max_iterations = cfg.options.optim.max_iterations.min(u32::MAX as usize) as u32;
@@ -209,7 +215,26 @@ pub unsafe extern "C" fn vm_solve(
                 }
             }
         };
-        let motion = solve(&b.inner, &q, &t, times, &cfg.options, &mut progress)?;
+        let (motion, certified, min_clearance) = match scene {
+            Some(s) if !s.scene.is_empty() => {
+                let (motion, r) = solve_in_scene(
+                    &b.inner,
+                    &s.scene,
+                    &q,
+                    &t,
+                    times,
+                    &cfg.options,
+                    cfg.clearance,
+                    &mut progress,
+                )?;
+                (motion, r.certified, r.clearance.min_distance)
+            }
+            _ => (
+                solve(&b.inner, &q, &t, times, &cfg.options, &mut progress)?,
+                true,
+                f64::INFINITY,
+            ),
+        };
         let method = match motion.report().method {
             Some(Method::Cmd) => VM_METHOD_CMD,
             _ => VM_METHOD_VMD,
@@ -218,8 +243,8 @@ pub unsafe extern "C" fn vm_solve(
             method,
             energy: energy_id(cfg.options.energy),
             scheme: VM_SCHEME_CUBIC,
-            certified: true,
-            min_clearance: f64::INFINITY,
+            certified,
+            min_clearance,
             inner: motion,
         });
         // SAFETY: checked non-NULL above.

@@ -25,7 +25,7 @@ endforeach()
 target_link_libraries(version_shared PRIVATE varmotion::varmotion)
 target_link_libraries(version_static PRIVATE varmotion::static)
 
-foreach(_name IN ITEMS lifecycle errors)
+foreach(_name IN ITEMS lifecycle errors scene)
   add_executable(${_name} ${_name}.c)
   target_link_libraries(${_name} PRIVATE varmotion::varmotion)
   varmotion_strict_target(${_name})

@@ -6,6 +6,7 @@
  * non-zero when any case fails.
  */
 #include <float.h>
+#include <stddef.h>
 #include <limits.h>
 #include <math.h>
 #include <stdint.h>
@@ -62,6 +63,17 @@ static double dummy_storage;
       ++failed_cases;                                                  \
       printf("FAIL out-handle %s not reset to NULL (line %d)\n", #out, __LINE__); \
     }                                                                  \
+  } while (0)
+
+/* A case that a value is within tol of the expected one. */
+#define CHECK_NEAR_CASE(a, b, tol)                                                        \
+  do {                                                                                    \
+    double a_ = (a), b_ = (b);                                                            \
+    ++cases;                                                                              \
+    if (!(fabs(a_ - b_) <= (tol))) {                                                      \
+      ++failed_cases;                                                                     \
+      printf("FAIL %s = %.17g, expected %.17g (line %d)\n", #a, a_, b_, __LINE__);        \
+    }                                                                                     \
   } while (0)
 
 static double box_v[3 * VM_BOX_VERTICES];
@@ -418,7 +430,7 @@ static void test_solve(const vm_body *body, vm_config *cfg) {
   EXPECT(VM_OK, NULL, vm_config_set_cyclic(cfg, 0));
   EXPECT(VM_OK, NULL, vm_config_set_sample_count(cfg, 21));
 
-  /* Scenes: an obstacle is not supported yet, an empty scene is. */
+  /* Scenes: an empty scene is no scene; obstacles far from the motion are fine. */
   EXPECT(VM_ERR_NULL, "out_scene", vm_scene_new(NULL));
   EXPECT(VM_OK, NULL, vm_scene_new(&scene));
   EXPECT(VM_OK, NULL, vm_solve(body, scene, keys, times, 5, cfg, &m));
@@ -435,13 +447,23 @@ static void test_solve(const vm_body *body, vm_config *cfg) {
     EXPECT(VM_ERR_NULL, "scene", vm_scene_add_obstacle(NULL, ob, 8, box_t, 12, &id));
     EXPECT(VM_ERR_NULL, "vertices", vm_scene_add_obstacle(scene, NULL, 8, box_t, 12, &id));
     EXPECT(VM_ERR_NULL, "triangles", vm_scene_add_obstacle(scene, ob, 8, NULL, 12, &id));
-    EXPECT(VM_ERR_INVALID_MESH, NULL, vm_scene_add_obstacle(scene, ob, 8, box_t, 11, &id));
+    EXPECT(VM_ERR_INVALID_MESH, "obstacle 0", vm_scene_add_obstacle(scene, ob, 8, box_t, 11, &id));
     EXPECT(VM_ERR_INVALID_MESH, NULL, vm_scene_add_obstacle(scene, ob, 0, box_t, 12, &id));
     EXPECT(VM_ERR_INVALID_ARGUMENT, NULL,
            vm_scene_add_obstacle(scene, ob, SIZE_MAX / 3 + 1, box_t, 12, &id));
     ob[5] = NAN;
     EXPECT(VM_ERR_INVALID_MESH, "obstacle 0", vm_scene_add_obstacle(scene, ob, 8, box_t, 12, &id));
     ob[5] = box_v[5];
+    {
+      /* A flat closed surface (two coincident boxes' worth of zero volume). */
+      double flat[3 * VM_BOX_VERTICES];
+      memcpy(flat, ob, sizeof flat);
+      for (i = 0; i < VM_BOX_VERTICES; ++i) {
+        flat[3 * i + 2] = 0.0;
+      }
+      EXPECT(VM_ERR_INVALID_MESH, "volume",
+             vm_scene_add_obstacle(scene, flat, 8, box_t, 12, &id));
+    }
     EXPECT(VM_ERR_NULL, "scene", vm_scene_obstacle_count(NULL, &count));
     EXPECT(VM_ERR_NULL, "out_count", vm_scene_obstacle_count(scene, NULL));
     EXPECT(VM_OK, NULL, vm_scene_obstacle_count(scene, &count));
@@ -460,8 +482,56 @@ static void test_solve(const vm_body *body, vm_config *cfg) {
       printf("FAIL obstacle count %zu and id %u, expected 2 and 1\n", count, (unsigned)id);
     }
   }
-  EXPECT_OUT_NULL(VM_ERR_UNSUPPORTED, NULL, m, vm_solve(body, scene, keys, times, 5, cfg, &m));
+  /* The obstacles are ~40 away: the unconstrained motion keeps them at bay. */
+  EXPECT(VM_OK, NULL, vm_solve(body, scene, keys, times, 5, cfg, &m));
+  {
+    vm_report r;
+    memset(&r, 0, sizeof r);
+    r.struct_size = sizeof r;
+    EXPECT(VM_OK, NULL, vm_motion_report(m, &r));
+    ++cases;
+    if (!(r.min_clearance > 30.0 && r.min_clearance < 50.0) || r.certified != 0) {
+      ++failed_cases;
+      printf("FAIL min_clearance %g (expected 30..50), certified %d (expected 0)\n",
+             r.min_clearance, (int)r.certified);
+    }
+  }
+  vm_motion_free(m);
+  m = NULL;
+  {
+    /* Key 2, moved 30 away from the others, inside obstacle 2 (a box enclosing it). */
+    double big[3 * VM_BOX_VERTICES];
+    uint32_t id = 0;
+    const double c2[3] = {5.0, 30.0, 2.0};
+    memcpy(k, keys, sizeof k);
+    memcpy(k[2].translation, c2, sizeof c2);
+    vm_test_box(2.5, 2.5, 2.5, c2, big, box_t);
+    EXPECT(VM_OK, NULL, vm_scene_add_obstacle(scene, big, 8, box_t, 12, &id));
+    EXPECT_OUT_NULL(VM_ERR_KEY_COLLISION, "key 2 penetrates obstacle 2", m,
+                    vm_solve(body, scene, k, times, 5, cfg, &m));
+  }
   vm_scene_free(scene);
+  scene = NULL;
+  EXPECT(VM_OK, NULL, vm_scene_new(&scene));
+  {
+    /* An obstacle 0.8 from keys 0 and 1, in the way between them. */
+    double small[3 * VM_BOX_VERTICES];
+    const double c[3] = {1.5, 0.5, 0.0};
+    double d = 0.0;
+    vm_test_box(0.2, 0.2, 0.2, c, small, box_t);
+    EXPECT(VM_OK, NULL, vm_scene_add_obstacle(scene, small, 8, box_t, 12, NULL));
+    EXPECT(VM_OK, NULL, vm_scene_distance(scene, body, &keys[0], &d));
+    CHECK_NEAR_CASE(d, 0.8, 1e-12);
+    EXPECT_OUT_NULL(VM_ERR_UNSUPPORTED, "not built yet", m,
+                    vm_solve(body, scene, keys, times, 5, cfg, &m));
+    /* A clearance larger than key 0's distance: key 0 violates it. */
+    EXPECT(VM_OK, NULL, vm_config_set_clearance(cfg, 0.9));
+    EXPECT_OUT_NULL(VM_ERR_KEY_COLLISION, "key 0 is 8", m,
+                    vm_solve(body, scene, keys, times, 5, cfg, &m));
+    EXPECT(VM_OK, NULL, vm_config_set_clearance(cfg, 0.0));
+  }
+  vm_scene_free(scene);
+  scene = NULL;
 
   /* A progress callback that cancels: at once, and after three iterates. */
   EXPECT(VM_OK, NULL, vm_config_set_method(cfg, VM_METHOD_VMD));
@@ -626,6 +696,103 @@ static void test_motion(const vm_body *body, vm_config *cfg) {
   free(t);
 }
 
+/* Distance queries: NULL pointers, bad poses, NaN bounds, struct sizes. */
+static void test_scene_queries(const vm_body *body) {
+  vm_scene *scene = NULL;
+  vm_pose pose = {{1.0, 0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}};
+  vm_pose bad;
+  vm_distance_result r;
+  vm_point_distance pr;
+  const double p[3] = {0.0, 0.0, 5.0};
+  double q[3] = {0.0, 0.0, 5.0};
+  double d = 0.0;
+  double ob[3 * VM_BOX_VERTICES];
+  const double c[3] = {4.0, 0.0, 0.0};
+  int i;
+  vm_test_box(1.0, 1.0, 1.0, c, ob, box_t);
+  EXPECT(VM_OK, NULL, vm_scene_new(&scene));
+  /* An empty scene is infinitely far. */
+  EXPECT(VM_OK, NULL, vm_scene_distance(scene, body, &pose, &d));
+  ++cases;
+  if (!(isinf(d) && d > 0.0)) {
+    ++failed_cases;
+    printf("FAIL empty scene distance %g, expected +INFINITY\n", d);
+  }
+  EXPECT(VM_OK, NULL, vm_scene_add_obstacle(scene, ob, 8, box_t, 12, NULL));
+
+  EXPECT(VM_ERR_NULL, "scene", vm_scene_distance(NULL, body, &pose, &d));
+  EXPECT(VM_ERR_NULL, "body", vm_scene_distance(scene, NULL, &pose, &d));
+  EXPECT(VM_ERR_NULL, "pose", vm_scene_distance(scene, body, NULL, &d));
+  EXPECT(VM_ERR_NULL, "out_signed_distance", vm_scene_distance(scene, body, &pose, NULL));
+  bad = pose;
+  for (i = 0; i < 4; ++i) {
+    bad.rotation[i] *= 1.1;
+  }
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "norm", vm_scene_distance(scene, body, &bad, &d));
+  bad = pose;
+  bad.translation[1] = NAN;
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "non-finite", vm_scene_distance(scene, body, &bad, &d));
+  bad = pose;
+  bad.rotation[0] = INFINITY;
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "non-finite", vm_scene_distance(scene, body, &bad, &d));
+  EXPECT(VM_OK, NULL, vm_scene_distance(scene, body, &pose, &d));
+  CHECK_NEAR_CASE(d, 2.5, 1e-12); /* box half-width 0.5 at 0, obstacle [3, 5] */
+
+  memset(&r, 0, sizeof r);
+  r.struct_size = sizeof r;
+  EXPECT(VM_ERR_NULL, "scene", vm_scene_distance_ex(NULL, body, &pose, INFINITY, &r));
+  EXPECT(VM_ERR_NULL, "body", vm_scene_distance_ex(scene, NULL, &pose, INFINITY, &r));
+  EXPECT(VM_ERR_NULL, "pose", vm_scene_distance_ex(scene, body, NULL, INFINITY, &r));
+  EXPECT(VM_ERR_NULL, "out", vm_scene_distance_ex(scene, body, &pose, INFINITY, NULL));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "max_distance",
+         vm_scene_distance_ex(scene, body, &pose, NAN, &r));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "non-finite",
+         vm_scene_distance_ex(scene, body, &bad, INFINITY, &r));
+  r.struct_size = 0;
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "struct_size",
+         vm_scene_distance_ex(scene, body, &pose, INFINITY, &r));
+  /* A caller with an older, shorter struct gets the fields that fit. */
+  r.struct_size = (uint32_t)(offsetof(vm_distance_result, signed_distance) + sizeof(double));
+  r.point_on_body[0] = 123.0;
+  EXPECT(VM_OK, NULL, vm_scene_distance_ex(scene, body, &pose, INFINITY, &r));
+  ++cases;
+  if (r.struct_size != offsetof(vm_distance_result, signed_distance) + sizeof(double) ||
+      r.point_on_body[0] != 123.0 || fabs(r.signed_distance - 2.5) > 1e-12 || r.obstacle != 0) {
+    ++failed_cases;
+    printf("FAIL short vm_distance_result: size %u, distance %g, obstacle %u\n",
+           (unsigned)r.struct_size, r.signed_distance, (unsigned)r.obstacle);
+  }
+  /* Stopping early at max_distance. */
+  r.struct_size = sizeof r;
+  EXPECT(VM_OK, NULL, vm_scene_distance_ex(scene, body, &pose, 1.0, &r));
+  ++cases;
+  if (r.exact != 0 || r.obstacle != VM_NO_OBSTACLE || !(r.signed_distance >= 1.0) ||
+      r.struct_size != sizeof r) {
+    ++failed_cases;
+    printf("FAIL bounded query: exact %d, obstacle %u, distance %g\n", (int)r.exact,
+           (unsigned)r.obstacle, r.signed_distance);
+  }
+
+  memset(&pr, 0, sizeof pr);
+  pr.struct_size = sizeof pr;
+  EXPECT(VM_ERR_NULL, "scene", vm_scene_point_distance(NULL, p, INFINITY, &pr));
+  EXPECT(VM_ERR_NULL, "point", vm_scene_point_distance(scene, NULL, INFINITY, &pr));
+  EXPECT(VM_ERR_NULL, "out", vm_scene_point_distance(scene, p, INFINITY, NULL));
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "max_distance",
+         vm_scene_point_distance(scene, p, NAN, &pr));
+  q[1] = NAN;
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "point[1]", vm_scene_point_distance(scene, q, INFINITY, &pr));
+  q[1] = -INFINITY;
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "point[1]", vm_scene_point_distance(scene, q, INFINITY, &pr));
+  pr.struct_size = 2;
+  EXPECT(VM_ERR_INVALID_ARGUMENT, "struct_size",
+         vm_scene_point_distance(scene, p, INFINITY, &pr));
+  pr.struct_size = sizeof pr;
+  EXPECT(VM_OK, NULL, vm_scene_point_distance(scene, p, INFINITY, &pr));
+  CHECK_NEAR_CASE(pr.signed_distance, sqrt(9.0 + 16.0), 1e-12);
+  vm_scene_free(scene);
+}
+
 int main(void) {
   vm_body *body = NULL;
   vm_config *cfg = NULL;
@@ -657,6 +824,7 @@ int main(void) {
   vm_config_set_sample_count(cfg, 21);
   vm_config_set_method(cfg, VM_METHOD_CMD);
   test_solve(body, cfg);
+  test_scene_queries(body);
   test_motion(body, cfg);
 
   vm_config_free(cfg);

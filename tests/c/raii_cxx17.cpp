@@ -157,7 +157,8 @@ int main() {
     std::thread([owned = std::move(m)]() mutable { owned.reset(); }).join();
   }
 
-  // A scene owned by RAII, with an obstacle: solving with it is not supported yet.
+  // A scene owned by RAII with a far obstacle: the unconstrained motion keeps clear of it,
+  // and concurrent distance queries on the shared const scene and body agree.
   {
     Scene scene;
     CHECK_OK(vm_scene_new(OutPtr<Scene>(scene)));
@@ -168,9 +169,52 @@ int main() {
     CHECK_OK(vm_scene_add_obstacle(scene.get(), v, VM_BOX_VERTICES, t, VM_BOX_TRIANGLES,
                                    nullptr));
     Motion m;
-    CHECK(vm_solve(body.get(), scene.get(), keys, times, VM_TEST_KEYS, config.get(),
-                   OutPtr<Motion>(m)) == VM_ERR_UNSUPPORTED);
-    CHECK(!m);
+    CHECK_OK(vm_solve(body.get(), scene.get(), keys, times, VM_TEST_KEYS, config.get(),
+                      OutPtr<Motion>(m)));
+    CHECK(m != nullptr);
+    vm_report report{};
+    report.struct_size = sizeof report;
+    CHECK_OK(vm_motion_report(m.get(), &report));
+    CHECK(report.min_clearance > 10.0 && std::isfinite(report.min_clearance));
+    CHECK(report.certified == 0);
+
+    std::vector<double> reference_d(VM_TEST_KEYS);
+    for (int k = 0; k < VM_TEST_KEYS; ++k) {
+      CHECK_OK(vm_scene_distance(scene.get(), body.get(), &keys[k], &reference_d[k]));
+    }
+    std::atomic<int> differ{0};
+    std::vector<std::thread> queries;
+    for (int i = 0; i < kThreads; ++i) {
+      queries.emplace_back([&] {
+        for (int rep = 0; rep < 20; ++rep) {
+          for (int k = 0; k < VM_TEST_KEYS; ++k) {
+            double d = 0.0;
+            if (vm_scene_distance(scene.get(), body.get(), &keys[k], &d) != VM_OK ||
+                d != reference_d[k]) {
+              ++differ;
+            }
+          }
+        }
+      });
+    }
+    for (auto &q : queries) {
+      q.join();
+    }
+    CHECK(differ == 0);
+    std::printf("ok   %d threads querying one const scene: %d differing distances\n", kThreads,
+                differ.load());
+
+    // An obstacle across the path between keys 0 and 1 (0.9 from both): not supported until
+    // the obstacle methods are built.
+    const double across[3] = {1.5, 0.5, 0.0};
+    vm_test_box(0.1, 0.1, 0.1, across, v, t);
+    CHECK_OK(vm_scene_add_obstacle(scene.get(), v, VM_BOX_VERTICES, t, VM_BOX_TRIANGLES,
+                                   nullptr));
+    Motion blocked;
+    const vm_status s = vm_solve(body.get(), scene.get(), keys, times, VM_TEST_KEYS,
+                                 config.get(), OutPtr<Motion>(blocked));
+    CHECK(s == VM_ERR_UNSUPPORTED);
+    CHECK(!blocked);
   }
   std::printf("ok   RAII handles: %zu poses in the reference motion\n", expected.size());
   return vm_test_finish("raii_cxx17");
