@@ -41,7 +41,7 @@ from ._errors import (
 )
 from ._geometry import quaternion_to_matrix, transform_points
 from ._motion import Motion, Report
-from ._scene import Scene
+from ._scene import BodyDistance, PointDistance, Scene
 from ._solve import (
     CURVE_SCHEMES,
     DEFAULT_MAX_ITERATIONS,
@@ -81,6 +81,7 @@ def status_name(status: int) -> str:
 __all__ = [
     "ABI_VERSION",
     "Body",
+    "BodyDistance",
     "BufferTooSmallError",
     "CURVE_SCHEMES",
     "CancelledError",
@@ -98,6 +99,7 @@ __all__ = [
     "MassProperties",
     "Motion",
     "NullPointerError",
+    "PointDistance",
     "Progress",
     "ProgressCallback",
     "Report",

@@ -67,6 +67,9 @@ VM_SCHEME_CUBIC = 0
 VM_STEP_FOOTPOINT_CONE = 0
 VM_STEP_ARMIJO = 1
 
+#: ``obstacle`` of a distance result that names no obstacle (``UINT32_MAX``).
+VM_NO_OBSTACLE = 0xFFFFFFFF
+
 
 # --------------------------------------------------------------------------------------------
 # Types
@@ -157,6 +160,35 @@ class vm_report(Structure):
     BASELINE_LAST_FIELD = "keys_interpolated"
 
 
+class vm_distance_result(Structure):
+    """``vm_distance_result``: a body–scene distance (a growing struct)."""
+
+    _fields_ = [
+        ("struct_size", c_uint32),
+        ("obstacle", c_uint32),
+        ("signed_distance", c_double),
+        ("point_on_body", c_double * 3),
+        ("point_on_obstacle", c_double * 3),
+        ("normal", c_double * 3),
+        ("exact", c_int32),
+        ("reserved", c_uint32),
+    ]
+
+
+class vm_point_distance(Structure):
+    """``vm_point_distance``: a point–scene distance (a growing struct)."""
+
+    _fields_ = [
+        ("struct_size", c_uint32),
+        ("obstacle", c_uint32),
+        ("signed_distance", c_double),
+        ("closest_point", c_double * 3),
+        ("gradient", c_double * 3),
+        ("exact", c_int32),
+        ("reserved", c_uint32),
+    ]
+
+
 #: ``int32_t (*vm_progress_fn)(void *user_data, const vm_progress *progress)``
 vm_progress_fn = CFUNCTYPE(c_int32, c_void_p, POINTER(vm_progress))
 
@@ -166,6 +198,8 @@ assert ctypes.sizeof(vm_pose) == 56
 assert ctypes.sizeof(vm_mass_properties) == 152
 assert ctypes.sizeof(vm_progress) == 32
 assert ctypes.sizeof(vm_report) == 96
+assert ctypes.sizeof(vm_distance_result) == 96
+assert ctypes.sizeof(vm_point_distance) == 72
 
 
 def field_end(struct: Type[Structure], name: str) -> int:
@@ -410,6 +444,27 @@ def _declare_all(lib: ctypes.CDLL) -> None:
         errcheck=status,
     )
     _declare(lib, "vm_scene_obstacle_count", vm_status, [scene_p, size_p], errcheck=status)
+    _declare(
+        lib,
+        "vm_scene_distance",
+        vm_status,
+        [scene_p, body_p, POINTER(vm_pose), d_p],
+        errcheck=status,
+    )
+    _declare(
+        lib,
+        "vm_scene_distance_ex",
+        vm_status,
+        [scene_p, body_p, POINTER(vm_pose), c_double, POINTER(vm_distance_result)],
+        errcheck=status,
+    )
+    _declare(
+        lib,
+        "vm_scene_point_distance",
+        vm_status,
+        [scene_p, d_p, c_double, POINTER(vm_point_distance)],
+        errcheck=status,
+    )
     _declare(lib, "vm_scene_free", None, [scene_p])
 
 

@@ -51,9 +51,12 @@ class Report:
         energy_affine: energy of the unconstrained affine minimiser through the keys, a lower
             bound for every rigid motion with the same discretisation.
         residual: final relative tangential residual ``‖T v‖_Q / ‖X‖_Q`` (0 for CMD).
-        min_clearance: smallest distance to the obstacles over the motion (``inf`` without).
-        certified: whether the motion is certified collision-free between all output poses
-            (vacuously ``True`` without obstacles).
+        min_clearance: smallest signed distance to the obstacles at the checked poses (every
+            output pose and 9 points of :meth:`Motion.sample` between consecutive ones;
+            ``inf`` without obstacles). Nothing is measured between the checked poses.
+        certified: whether the motion is certified collision-free between all output poses:
+            vacuously ``True`` without obstacles, ``False`` with obstacles (no between-pose
+            certificate is built yet).
         medial_axis_fallbacks: key intervals whose CMD start was replaced by the geodesic of
             the principal-frame rotations (near-ambiguous closest rotations).
         seconds: wall-clock seconds spent in the solve.

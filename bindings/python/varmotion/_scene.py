@@ -1,28 +1,106 @@
-"""Obstacle scenes: :class:`Scene`."""
+"""Obstacle scenes: :class:`Scene`, and the results of its distance queries."""
 
 from __future__ import annotations
 
 import ctypes
+import math
+from dataclasses import dataclass
+from typing import Any, Optional
 
+import numpy as np
 import numpy.typing as npt
 
 from . import _lib
-from ._arrays import float_array, triangle_array
+from ._arrays import float_array, readonly, triangle_array
+from ._errors import VM_ERR_INVALID_ARGUMENT
 from ._handle import OwnedHandle
+from ._lib import make_error
 
-__all__ = ["Scene"]
+__all__ = ["BodyDistance", "PointDistance", "Scene"]
+
+
+def _vector(value: npt.ArrayLike, length: int, name: str) -> np.ndarray:
+    array = float_array(value, (), name)
+    if array.shape != (length,):
+        raise make_error(
+            VM_ERR_INVALID_ARGUMENT,
+            f"{name}: expected {length} values, got an array of shape {array.shape}",
+        )
+    return array
+
+
+def _vec(field: Any) -> np.ndarray:
+    return readonly(np.array(field[:], dtype=np.float64))
+
+
+def _obstacle(raw: int) -> Optional[int]:
+    return None if raw == _lib.VM_NO_OBSTACLE else int(raw)
+
+
+@dataclass(frozen=True, eq=False)
+class BodyDistance:
+    """Signed distance between a posed body and a scene (``vm_distance_result``).
+
+    Attributes:
+        signed_distance: positive apart (the exact distance between the solids), 0 touching,
+            negative overlapping: minus the largest depth of a witness point (a vertex, an
+            edge piece's midpoint, a contact triangle's centroid or a volume centroid of one
+            solid) inside the other — a lower bound on the penetration depth (see
+            :meth:`Scene.distance`). ``inf`` for an empty scene; a lower bound
+            ``≥ max_distance`` when ``exact`` is ``False``.
+        obstacle: id of the obstacle realising it (``None``: empty scene or inexact).
+        point_on_body: ``(3,)`` world point of the body: the closest point apart, the deepest
+            witness (or the body surface point nearest the obstacle's deepest witness)
+            overlapping.
+        point_on_obstacle: ``(3,)`` the paired obstacle point,
+            ``|point_on_body − point_on_obstacle| = |signed_distance|``.
+        normal: ``(3,)`` unit contact normal: the direction in which translating the body
+            increases the signed distance fastest (out of the obstacle).
+        exact: ``False`` when the query stopped early at ``max_distance``.
+    """
+
+    signed_distance: float
+    obstacle: Optional[int]
+    point_on_body: np.ndarray
+    point_on_obstacle: np.ndarray
+    normal: np.ndarray
+    exact: bool
+
+
+@dataclass(frozen=True, eq=False)
+class PointDistance:
+    """Signed distance from a point to a scene (``vm_point_distance``).
+
+    Attributes:
+        signed_distance: distance to the nearest obstacle surface, negative inside an
+            obstacle (``inf`` for an empty scene; a lower bound ``≥ max_distance`` when
+            ``exact`` is ``False``).
+        obstacle: id of the nearest obstacle (``None``: empty scene or inexact).
+        closest_point: ``(3,)`` the closest point on that obstacle's surface.
+        gradient: ``(3,)`` unit gradient of the signed distance (away from the surface,
+            outward from the obstacle).
+        exact: ``False`` when the query stopped early at ``max_distance``.
+    """
+
+    signed_distance: float
+    obstacle: Optional[int]
+    closest_point: np.ndarray
+    gradient: np.ndarray
+    exact: bool
 
 
 class Scene(OwnedHandle):
     """A set of fixed obstacles: closed triangle meshes in world coordinates (``vm_scene``).
 
-    ``len(scene)`` is the number of obstacles. Obstacle avoidance is not built into the library
-    yet: :func:`varmotion.solve` with a scene holding obstacles raises
-    :class:`~varmotion.UnsupportedError`; an empty scene is the same as ``scene=None``.
+    ``len(scene)`` is the number of obstacles. Each obstacle is the bounded solid its surface
+    encloses. :func:`varmotion.solve` with obstacles validates the keys against them (with
+    the clearance) and returns the unconstrained motion when it keeps the clearance at every
+    checked pose; obstacle-avoiding methods are not built yet (then
+    :class:`~varmotion.UnsupportedError`). An empty scene equals ``scene=None``.
 
-    :meth:`add_obstacle` must not run while another thread solves with this scene. The scene
-    owns a C object released by :meth:`close`, at the end of a ``with`` block, or when the
-    scene is garbage-collected.
+    :meth:`add_obstacle` must not run while another thread uses this scene; the distance
+    queries may run concurrently. The scene owns a C object released by :meth:`close`, at the
+    end of a ``with`` block, or when the scene is garbage-collected.
     """
 
     _kind = "Scene"
@@ -38,9 +116,10 @@ class Scene(OwnedHandle):
         Args:
             vertices: ``(n, 3)`` vertex coordinates in world coordinates.
             triangles: ``(m, 3)`` zero-based vertex indices of a closed, consistently oriented
-                triangle mesh (same rules as :meth:`varmotion.Body.from_mesh`).
+                triangle mesh with non-zero volume (same rules as
+                :meth:`varmotion.Body.from_mesh`).
 
-        The arrays are copied by the library.
+        The arrays are copied by the library, which prepares the mesh for distance queries.
 
         Raises:
             InvalidMeshError: the mesh is invalid (the message names the obstacle id).
@@ -60,6 +139,97 @@ class Scene(OwnedHandle):
             ctypes.byref(out_id),
         )
         return int(out_id.value)
+
+    def _pose(self, body: Any, quaternion: npt.ArrayLike, translation: npt.ArrayLike) -> Any:
+        from ._body import Body
+
+        if not isinstance(body, Body):
+            raise TypeError(f"body must be a varmotion.Body, got {type(body).__name__}")
+        q = _vector(quaternion, 4, "quaternion")
+        t = _vector(translation, 3, "translation")
+        return _lib.vm_pose((ctypes.c_double * 4)(*q), (ctypes.c_double * 3)(*t))
+
+    def distance(
+        self, body: Any, quaternion: npt.ArrayLike, translation: npt.ArrayLike
+    ) -> float:
+        """Signed distance between ``body`` at the pose ``(quaternion, translation)`` and the
+        scene (``vm_scene_distance``).
+
+        Positive: the exact distance between the solids. Zero: touching. Negative: they
+        overlap (surfaces crossing, or one inside the other); the magnitude is the largest
+        depth (distance to the other surface) among the witness points lying inside the other
+        solid — the vertices of either mesh, the midpoints of edge pieces passing through the
+        other solid, the centroids of triangles meeting the other surface, and the volume
+        centroids — a lower bound on the penetration depth. The smallest value over the
+        obstacles; ``inf`` for an empty scene. A body made of points is measured by its
+        points (negative inside).
+
+        Args:
+            body: a :class:`~varmotion.Body`.
+            quaternion: ``(4,)`` unit quaternion (w, x, y, z), body → world.
+            translation: ``(3,)`` translation.
+
+        Raises:
+            InvalidArgumentError: non-finite values, quaternion norm off by more than 1e-6.
+        """
+        pose = self._pose(body, quaternion, translation)
+        out = ctypes.c_double()
+        _lib.LIB.vm_scene_distance(
+            self._live(), body._live(), ctypes.byref(pose), ctypes.byref(out)
+        )
+        return float(out.value)
+
+    def distance_info(
+        self,
+        body: Any,
+        quaternion: npt.ArrayLike,
+        translation: npt.ArrayLike,
+        max_distance: float = math.inf,
+    ) -> BodyDistance:
+        """:meth:`distance` with the closest points, the contact normal and the obstacle id
+        (``vm_scene_distance_ex``). With a finite ``max_distance`` the query may stop early
+        when the distance is at least that (``exact`` is then ``False``).
+        """
+        pose = self._pose(body, quaternion, translation)
+        out = _lib.vm_distance_result()
+        out.struct_size = ctypes.sizeof(out)
+        _lib.LIB.vm_scene_distance_ex(
+            self._live(), body._live(), ctypes.byref(pose), float(max_distance), ctypes.byref(out)
+        )
+        _lib.check_written(out, "vm_distance_result")
+        return BodyDistance(
+            signed_distance=float(out.signed_distance),
+            obstacle=_obstacle(out.obstacle),
+            point_on_body=_vec(out.point_on_body),
+            point_on_obstacle=_vec(out.point_on_obstacle),
+            normal=_vec(out.normal),
+            exact=bool(out.exact),
+        )
+
+    def point_distance(
+        self, point: npt.ArrayLike, max_distance: float = math.inf
+    ) -> PointDistance:
+        """Signed distance from a world point to the scene with the closest surface point and
+        the gradient (``vm_scene_point_distance``): the query of the enclosing-ball method
+        (the ball of radius r about ``point`` clears the obstacles by ``signed_distance − r``).
+
+        Raises:
+            InvalidArgumentError: a non-finite coordinate, a NaN ``max_distance``.
+        """
+        p = _vector(point, 3, "point")
+        out = _lib.vm_point_distance()
+        out.struct_size = ctypes.sizeof(out)
+        _lib.LIB.vm_scene_point_distance(
+            self._live(), _lib.as_double_p(p), float(max_distance), ctypes.byref(out)
+        )
+        _lib.check_written(out, "vm_point_distance")
+        return PointDistance(
+            signed_distance=float(out.signed_distance),
+            obstacle=_obstacle(out.obstacle),
+            closest_point=_vec(out.closest_point),
+            gradient=_vec(out.gradient),
+            exact=bool(out.exact),
+        )
 
     def __len__(self) -> int:
         count = ctypes.c_size_t()

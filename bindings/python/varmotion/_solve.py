@@ -168,20 +168,26 @@ def solve(
         times: ``None`` for chord-length times in the body metric starting at 0 (consecutive
             keys must then differ), or strictly increasing key times: ``k`` of them for open
             motions, ``k + 1`` for cyclic ones (the last is when the motion is back at key 0).
-        scene: obstacles, or ``None``. Obstacle avoidance is not built yet: a scene with
-            obstacles raises :class:`UnsupportedError`; an empty scene equals ``None``.
+        scene: obstacles, or ``None`` (an empty scene equals ``None``). Obstacle-avoiding
+            methods are not built yet: with obstacles every key must keep ``clearance`` from
+            them (else :class:`KeyCollisionError`), and the unconstrained motion is returned
+            when it keeps ``clearance`` at every output pose and at 9 points of
+            :meth:`Motion.sample` between consecutive output poses (``report.min_clearance``
+            is the smallest distance measured there, ``report.certified`` is ``False``);
+            otherwise :class:`UnsupportedError`.
         energy: ``"e1"`` (∫‖ẋ‖², geodesics between keys), ``"e2"`` (∫‖ẍ‖², default),
             ``"tension"`` (E2 + w·E1), ``"e3"`` or ``"smoothing"`` (not built yet:
             :class:`UnsupportedError`).
         tension_weight: w ≥ 0 (1/time²) for ``energy="tension"``; ignored otherwise.
-        method: ``"auto"`` (VMD without obstacles), ``"cmd"`` (projected cubic spline of the
+        method: ``"auto"`` (VMD, with or without obstacles, until obstacle methods are
+            built), ``"cmd"`` (projected cubic spline of the
             keys' affine maps), ``"vmd"`` (CMD, then energy minimisation on rigid poses),
             ``"enclosing_ball"`` or ``"full_shape"`` (obstacle methods, not built yet).
         cyclic: design a closed (periodic) motion.
         samples: total number of output poses (keys included; cyclic: without the closing
             pose). ``None`` (or 0) is the library default, 50 per key interval (+1 for open
             motions). Every key interval needs at least one interior pose.
-        clearance: margin δ ≥ 0 kept from obstacles (world units).
+        clearance: margin δ ≥ 0 kept from obstacles (world units, default 0: no overlap).
         max_iterations: optimiser iteration limit, ``None`` for the default
             (:data:`DEFAULT_MAX_ITERATIONS`). 0 returns the CMD start unoptimised.
         tolerance: stop when the relative tangential residual is at most this; ``None`` for
@@ -206,7 +212,10 @@ def solve(
         InvalidArgumentError: fewer than 2 keys, shapes that do not match, wrong number of
             times, non-finite values, quaternion norm off, times not increasing, equal
             consecutive keys with ``times=None``, too few samples, negative weights.
-        UnsupportedError: obstacles, E3, smoothing, obstacle methods.
+        KeyCollisionError: a key overlaps an obstacle or comes closer than ``clearance``
+            (the message names the key, the obstacle and the signed distance).
+        UnsupportedError: the unconstrained motion comes closer to an obstacle than
+            ``clearance``; E3, smoothing, obstacle methods.
         CancelledError: the progress callback asked to cancel.
         LimitError: too many samples.
     """
