@@ -12,7 +12,8 @@ use parry3d_f64::query::PointQuery;
 use parry3d_f64::shape::{TriMesh, TriMeshFlags, Triangle};
 use varmotion::ErrorKind;
 use varmotion::kinematics::Body;
-use varmotion::obstacles::{BodyDistance, Scene};
+use varmotion::motion::{Method, Motion, SolveOptions, solve};
+use varmotion::obstacles::{BodyDistance, Scene, SceneReport, check_keys, solve_in_scene};
 
 fn pv(p: &Vector3<f64>) -> PVec {
     PVec::new(p.x, p.y, p.z)
@@ -49,21 +50,19 @@ fn brute_surface_distance(a: &[[Vector3<f64>; 3]], b: &[[Vector3<f64>; 3]]) -> f
     best
 }
 
-fn oriented(tris: &[[Vector3<f64>; 3]]) -> TriMesh {
-    let mut v = Vec::new();
-    let mut f = Vec::new();
-    for (i, t) in tris.iter().enumerate() {
-        v.extend(t.iter().map(pv));
-        let o = 3 * i as u32;
-        f.push([o, o + 1, o + 2]);
-    }
-    // Triangle soup: merge duplicate vertices so that pseudo-normals see the topology.
-    TriMesh::with_flags(
-        v,
-        f,
-        TriMeshFlags::ORIENTED | TriMeshFlags::MERGE_DUPLICATE_VERTICES,
-    )
-    .unwrap()
+/// Parry's oriented (pseudo-normal) mesh of `mesh` posed by `x ↦ R x + t`.
+fn oriented(mesh: &Mesh, r: &Matrix3<f64>, t: &Vector3<f64>) -> TriMesh {
+    let v = mesh
+        .0
+        .iter()
+        .map(|p| pv(&(r * Vector3::from(*p) + t)))
+        .collect();
+    TriMesh::with_flags(v, mesh.1.clone(), TriMeshFlags::ORIENTED).unwrap()
+}
+
+/// Unsigned distance from `p` to the mesh surface (parry signs it for oriented meshes).
+fn unsigned(tm: &TriMesh, p: PVec) -> f64 {
+    tm.distance_to_point(&PPose::identity(), p, false).abs()
 }
 
 fn scene_of(meshes: &[&Mesh]) -> Scene {
@@ -78,7 +77,26 @@ fn query(scene: &Scene, body: &Body, q: &[f64; 4], t: &Vector3<f64>) -> BodyDist
     scene.body_distance(body, &rot(q), t, f64::INFINITY)
 }
 
+/// Brute-force overlap test of two posed meshes: some triangle pair intersects (parry
+/// distance 0) or a vertex of one lies inside the other (parry's oriented containment).
+fn brute_overlap(body: &Mesh, r: &Matrix3<f64>, t: &Vector3<f64>, obstacle: &Mesh) -> (f64, bool) {
+    let a = posed_triangles(body, r, t);
+    let b = posed_triangles(obstacle, &Matrix3::identity(), &Vector3::zeros());
+    let surf = brute_surface_distance(&a, &b);
+    let id = PPose::identity();
+    let nested = oriented(obstacle, &Matrix3::identity(), &Vector3::zeros())
+        .contains_point(&id, pv(&a[0][0]))
+        || oriented(body, r, t).contains_point(&id, pv(&b[0][0]));
+    (surf, surf <= 0.0 || nested)
+}
+
 /// Checks one pose against the brute force; returns the engine's signed distance.
+///
+/// Apart (surfaces more than 1e-9 apart, not nested): the distance agrees to 1e-9 and the
+/// closest points and normal are consistent. Overlapping: the value is negative, the body's
+/// point lies `−d` inside the obstacle (or the obstacle's point `−d` inside the body) with
+/// its partner on the other surface, and translating the body by less than `−d` in any
+/// direction leaves the solids overlapping (`−d` is a lower bound on the penetration depth).
 fn check_pose(
     body_mesh: &Mesh,
     body: &Body,
@@ -86,29 +104,63 @@ fn check_pose(
     scene: &Scene,
     q: &[f64; 4],
     t: &Vector3<f64>,
+    rng: &mut Rng,
 ) -> f64 {
     let r = rot(q);
     let d = query(scene, body, q, t);
     assert!(d.exact);
-    let a = posed_triangles(body_mesh, &r, t);
-    let b = posed_triangles(obstacle, &Matrix3::identity(), &Vector3::zeros());
-    let surf = brute_surface_distance(&a, &b);
-    let body_tm = oriented(&a);
-    let obs_tm = oriented(&b);
+    let (surf, overlap) = brute_overlap(body_mesh, &r, t, obstacle);
+    let gap = (d.point_on_body - d.point_on_obstacle).norm();
+    assert!(
+        (gap - d.distance.abs()).abs() <= 1e-9,
+        "{gap} vs {}",
+        d.distance
+    );
+    assert!((d.normal.norm() - 1.0).abs() < 1e-12);
+    if !overlap {
+        if surf > 1e-9 {
+            assert!(
+                (d.distance - surf).abs() <= 1e-9,
+                "apart: engine {} vs brute force {surf}",
+                d.distance
+            );
+            let n = (d.point_on_body - d.point_on_obstacle) / d.distance;
+            assert!((n - d.normal).norm() < 1e-9);
+        }
+        return d.distance;
+    }
+    assert!(
+        d.distance < 0.0,
+        "overlap (surface distance {surf}) but the engine says {}",
+        d.distance
+    );
     let id = PPose::identity();
-    let nested =
-        obs_tm.contains_point(&id, pv(&a[0][0])) || body_tm.contains_point(&id, pv(&b[0][0]));
-    if surf > 1e-9 && !nested {
+    let body_tm = oriented(body_mesh, &r, t);
+    let obs_tm = oriented(obstacle, &Matrix3::identity(), &Vector3::zeros());
+    let depth = -d.distance;
+    // One of the two points is a witness inside the other solid, the other its closest
+    // surface point there.
+    let on_obstacle_surface = unsigned(&obs_tm, pv(&d.point_on_obstacle));
+    let on_body_surface = unsigned(&body_tm, pv(&d.point_on_body));
+    let body_witness = obs_tm.contains_point(&id, pv(&d.point_on_body))
+        && on_obstacle_surface < 1e-9
+        && (unsigned(&obs_tm, pv(&d.point_on_body)) - depth).abs() < 1e-9;
+    let obstacle_witness = body_tm.contains_point(&id, pv(&d.point_on_obstacle))
+        && on_body_surface < 1e-9
+        && (unsigned(&body_tm, pv(&d.point_on_obstacle)) - depth).abs() < 1e-9;
+    assert!(
+        body_witness || obstacle_witness,
+        "depth {depth}: neither point is a witness at that depth"
+    );
+    // Lower bound: a translation shorter than the depth cannot separate the solids.
+    for k in 0..3 {
+        let dir = if k == 0 { d.normal } else { rng.direction() };
+        let moved = t + dir * (0.98 * depth);
         assert!(
-            (d.distance - surf).abs() <= 1e-9,
-            "apart: engine {} vs brute force {surf}",
-            d.distance
+            brute_overlap(body_mesh, &r, &moved, obstacle).1,
+            "translating by {} < depth {depth} separated the solids",
+            0.98 * depth
         );
-        let gap = (d.point_on_body - d.point_on_obstacle).norm();
-        assert!((gap - d.distance).abs() <= 1e-9);
-        assert!((d.normal.norm() - 1.0).abs() < 1e-12);
-    } else if surf <= 0.0 || nested {
-        assert!(d.distance <= 0.0, "overlap but engine says {}", d.distance);
     }
     d.distance
 }
@@ -132,10 +184,10 @@ fn random_poses_agree_with_brute_force() {
         let body = Body::from_mesh(&bm.0, &bm.1).unwrap();
         let scene = scene_of(&[om]);
         let (mut neg, mut pos) = (0, 0);
-        for _ in 0..60 {
+        for _ in 0..50 {
             let q = rng.quaternion();
             let t = rng.direction() * rng.range(0.0, 2.5);
-            let d = check_pose(bm, &body, om, &scene, &q, &t);
+            let d = check_pose(bm, &body, om, &scene, &q, &t, &mut rng);
             if d < 0.0 {
                 neg += 1;
             } else {
@@ -156,4 +208,411 @@ fn invalid_obstacles_name_their_id() {
     assert_eq!(e.kind, ErrorKind::InvalidMesh);
     assert!(e.message.contains("obstacle 1"), "{}", e.message);
     assert_eq!(scene.len(), 1);
+}
+
+/// A box corner poking into a large slab: vertex–face contact, where the depth is exactly
+/// the penetration depth (the shortest separating translation is along the face normal).
+#[test]
+fn vertex_face_depth_is_exact() {
+    let bm = box_mesh(0.3, 0.2, 0.1, [0.0; 3]);
+    let body = Body::from_mesh(&bm.0, &bm.1).unwrap();
+    let slab = box_mesh(10.0, 10.0, 5.0, [0.0, 0.0, -5.0]); // top face z = 0
+    let scene = scene_of(&[&slab]);
+    let mut rng = Rng(11);
+    for _ in 0..40 {
+        let q = rng.quaternion();
+        let r = rot(&q);
+        // Lowest and second-lowest corner heights of the rotated box about its center.
+        let mut z: Vec<f64> = bm.0.iter().map(|v| (r * Vector3::from(*v)).z).collect();
+        z.sort_by(f64::total_cmp);
+        let depth = 0.5 * (z[1] - z[0]).min(0.05);
+        let t = Vector3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), -z[0] - depth);
+        let d = query(&scene, &body, &q, &t);
+        assert!(
+            (d.distance + depth).abs() < 1e-12,
+            "{} vs -{depth}",
+            d.distance
+        );
+        assert!((d.normal - Vector3::z()).norm() < 1e-12);
+        assert!(d.point_on_obstacle.z.abs() < 1e-12);
+        // Lifted by exactly that depth plus 1e-6 it is apart by 1e-6.
+        let up = t + Vector3::z() * (depth + 1e-6);
+        assert!((query(&scene, &body, &q, &up).distance - 1e-6).abs() < 1e-12);
+    }
+}
+
+/// A body wholly inside an obstacle and an obstacle wholly inside the body: no surfaces meet,
+/// and the value is negative (minus the deepest vertex or volume centroid).
+#[test]
+fn nested_solids_are_negative() {
+    let star = icosphere(0.3, [0.0; 3], 1, |d| 1.0 + 0.3 * (3.0 * d.x).sin());
+    let star_body = Body::from_mesh(&star.0, &star.1).unwrap();
+    let big = icosphere(2.0, [0.5, 0.0, 0.0], 2, |_| 1.0);
+    let around = scene_of(&[&big]);
+    let pebble = icosphere(0.05, [0.02, 0.01, 0.0], 1, |_| 1.0);
+    let inside = scene_of(&[&pebble]);
+    let mut rng = Rng(3);
+    for _ in 0..20 {
+        let q = rng.quaternion();
+        let t = rng.direction() * rng.range(0.0, 1.0);
+        let d = query(&around, &star_body, &q, &t);
+        // Independent: every body vertex lies inside the obstacle; the engine's depth is at
+        // least the deepest vertex's (a witness) and at most the obstacle's inradius.
+        let r = rot(&q);
+        let tm = oriented(&big, &Matrix3::identity(), &Vector3::zeros());
+        let id = PPose::identity();
+        let mut deepest_vertex = f64::NEG_INFINITY;
+        for v in &star.0 {
+            let w = pv(&(r * Vector3::from(*v) + t));
+            assert!(tm.contains_point(&id, w));
+            deepest_vertex = deepest_vertex.max(unsigned(&tm, w));
+        }
+        assert!(d.distance < 0.0);
+        assert!(
+            -d.distance >= deepest_vertex - 1e-12,
+            "{} vs {deepest_vertex}",
+            d.distance
+        );
+        assert!(-d.distance <= 2.0);
+        // The pebble inside the body (the body's pose keeps it inside: |t| small).
+        let t_small = rng.direction() * 0.02;
+        let d = query(&inside, &star_body, &q, &t_small);
+        assert!(d.distance < 0.0, "obstacle inside the body: {}", d.distance);
+    }
+}
+
+/// A hollow obstacle (outer sphere outward, inner sphere inward: a cavity) and a
+/// two-component obstacle, against the brute force.
+#[test]
+fn cavities_and_components() {
+    let outer = icosphere(2.0, [0.0; 3], 2, |_| 1.0);
+    let inner = reversed(&icosphere(1.6, [0.0; 3], 2, |_| 1.0));
+    let shell = merge(&[outer, inner]);
+    let pair = merge(&[
+        box_mesh(0.3, 0.3, 0.3, [1.0, 0.0, 0.0]),
+        box_mesh(0.2, 0.4, 0.3, [-1.0, 0.3, 0.0]),
+    ]);
+    let bm = box_mesh(0.3, 0.2, 0.15, [0.0; 3]);
+    let body = Body::from_mesh(&bm.0, &bm.1).unwrap();
+    let mut rng = Rng(5);
+    for (obstacle, centers) in [(&shell, [0.0, 0.0]), (&pair, [-1.0, 1.0])] {
+        let scene = scene_of(&[obstacle]);
+        let (mut neg, mut pos) = (0, 0);
+        for i in 0..40 {
+            let q = rng.quaternion();
+            let reach = if centers[0] == 0.0 { 2.2 } else { 0.9 };
+            let t =
+                Vector3::new(centers[i % 2], 0.0, 0.0) + rng.direction() * rng.range(0.0, reach);
+            if check_pose(&bm, &body, obstacle, &scene, &q, &t, &mut rng) < 0.0 {
+                neg += 1;
+            } else {
+                pos += 1;
+            }
+        }
+        assert!(neg > 3 && pos > 3, "{neg} overlapping, {pos} apart");
+    }
+    // In the middle of the cavity the body is apart from the shell: 1.6 minus its reach.
+    let scene = scene_of(&[&shell]);
+    let d = query(&scene, &body, &[1.0, 0.0, 0.0, 0.0], &Vector3::zeros());
+    let reach = (0.3f64 * 0.3 + 0.2 * 0.2 + 0.15 * 0.15).sqrt();
+    assert!(d.distance > 1.6 - reach - 0.05 && d.distance < 1.6 - reach + 1e-9);
+}
+
+/// An inward-oriented obstacle is the same solid as the outward one.
+#[test]
+fn orientation_does_not_change_the_solid() {
+    let ring = torus(1.0, 0.3, [0.0; 3], 24, 12);
+    let out = scene_of(&[&ring]);
+    let inw = scene_of(&[&reversed(&ring)]);
+    let bm = icosphere(0.4, [0.0; 3], 1, |d| 1.0 + 0.2 * d.y);
+    let body = Body::from_mesh(&bm.0, &bm.1).unwrap();
+    let body_inward = Body::from_mesh(&bm.0, &reversed(&bm).1).unwrap();
+    let mut rng = Rng(9);
+    for _ in 0..50 {
+        let q = rng.quaternion();
+        let t = rng.direction() * rng.range(0.0, 2.0);
+        let a = query(&out, &body, &q, &t).distance;
+        assert_eq!(a, query(&inw, &body, &q, &t).distance);
+        assert_eq!(a, query(&out, &body_inward, &q, &t).distance);
+    }
+}
+
+/// Culling and early stopping: the scene minimum equals the minimum of the per-obstacle
+/// queries; with a cut-off the result is exact below it and a bound at least the cut-off
+/// otherwise.
+#[test]
+fn culling_and_cutoffs_agree() {
+    let mut rng = Rng(21);
+    let mut obstacles = Vec::new();
+    for i in 0..12 {
+        let c = rng.direction() * rng.range(1.0, 6.0);
+        obstacles.push(if i % 2 == 0 {
+            icosphere(rng.range(0.2, 0.6), c.into(), 1, |_| 1.0)
+        } else {
+            box_mesh(0.3, 0.5, 0.2, c.into())
+        });
+    }
+    let all: Vec<&Mesh> = obstacles.iter().collect();
+    let scene = scene_of(&all);
+    let singles: Vec<Scene> = obstacles.iter().map(|o| scene_of(&[o])).collect();
+    let bm = torus(0.5, 0.15, [0.0; 3], 16, 8);
+    let body = Body::from_mesh(&bm.0, &bm.1).unwrap();
+    for _ in 0..60 {
+        let q = rng.quaternion();
+        let t = rng.direction() * rng.range(0.0, 7.0);
+        let d = query(&scene, &body, &q, &t);
+        let (mut best, mut id) = (f64::INFINITY, 0);
+        for (i, s) in singles.iter().enumerate() {
+            let di = query(s, &body, &q, &t).distance;
+            if di < best {
+                best = di;
+                id = i as u32;
+            }
+        }
+        assert_eq!(d.distance, best);
+        assert_eq!(d.obstacle, Some(id));
+        for cut in [0.0, 0.1, 0.5, 2.0] {
+            let c = scene.body_distance(&body, &rot(&q), &t, cut);
+            if c.exact {
+                assert_eq!(c.distance, best, "cut-off {cut}");
+            } else {
+                assert!(best >= cut && c.distance >= cut && c.distance <= best);
+                assert_eq!(c.obstacle, None);
+            }
+            if best < cut {
+                assert!(c.exact && c.distance == best);
+            }
+        }
+    }
+}
+
+/// A body made of points: the smallest signed distance of a point (negative inside).
+#[test]
+fn point_bodies_agree_with_brute_force() {
+    let ring = torus(1.0, 0.3, [0.0; 3], 24, 12);
+    let scene = scene_of(&[&ring]);
+    let tm = oriented(&ring, &Matrix3::identity(), &Vector3::zeros());
+    let id = PPose::identity();
+    let mut rng = Rng(13);
+    let points: Vec<[f64; 3]> = (0..40)
+        .map(|_| (rng.direction() * rng.range(0.05, 0.4)).into())
+        .collect();
+    let body = Body::from_points(&points, None).unwrap();
+    let (mut neg, mut pos) = (0, 0);
+    for _ in 0..60 {
+        let q = rng.quaternion();
+        let t = rng.direction() * rng.range(0.0, 1.8);
+        let r = rot(&q);
+        let brute = points
+            .iter()
+            .map(|p| {
+                let w = pv(&(r * Vector3::from(*p) + t));
+                let d = unsigned(&tm, w);
+                if tm.contains_point(&id, w) { -d } else { d }
+            })
+            .fold(f64::INFINITY, f64::min);
+        let d = query(&scene, &body, &q, &t).distance;
+        assert!((d - brute).abs() < 1e-9, "{d} vs {brute}");
+        if d < 0.0 {
+            neg += 1;
+        } else {
+            pos += 1;
+        }
+    }
+    assert!(neg > 5 && pos > 5);
+}
+
+/// Point distances with gradients against parry's point projection.
+#[test]
+fn point_distance_agrees_with_brute_force() {
+    let star = icosphere(0.8, [0.0; 3], 2, |d| 1.0 + 0.3 * (3.0 * d.x).sin() * d.y);
+    let boxy = box_mesh(0.4, 0.4, 0.4, [2.0, 0.0, 0.0]);
+    let scene = scene_of(&[&star, &boxy]);
+    let tms: Vec<TriMesh> = [&star, &boxy]
+        .iter()
+        .map(|m| oriented(m, &Matrix3::identity(), &Vector3::zeros()))
+        .collect();
+    let id = PPose::identity();
+    let mut rng = Rng(17);
+    for _ in 0..300 {
+        let p = Vector3::new(
+            rng.range(-1.5, 3.0),
+            rng.range(-1.5, 1.5),
+            rng.range(-1.5, 1.5),
+        );
+        let brute = tms
+            .iter()
+            .map(|tm| {
+                let d = unsigned(tm, pv(&p));
+                if tm.contains_point(&id, pv(&p)) {
+                    -d
+                } else {
+                    d
+                }
+            })
+            .fold(f64::INFINITY, f64::min);
+        let d = scene.point_distance(&p, f64::INFINITY);
+        assert!(d.exact);
+        assert!(
+            (d.distance - brute).abs() < 1e-9,
+            "{} vs {brute}",
+            d.distance
+        );
+        assert!(((p - d.closest).norm() - d.distance.abs()).abs() < 1e-9);
+        assert!((d.gradient.norm() - 1.0).abs() < 1e-12);
+        // The gradient predicts the change along itself (first order).
+        let h = 1e-6;
+        let moved = scene.point_distance(&(p + d.gradient * h), f64::INFINITY);
+        assert!((moved.distance - d.distance - h).abs() < 1e-8);
+        let bounded = scene.point_distance(&p, 0.3);
+        if brute < 0.3 {
+            assert!(bounded.exact && bounded.distance == d.distance);
+        } else {
+            assert!(bounded.distance >= 0.3 && bounded.distance <= brute + 1e-12);
+        }
+    }
+}
+
+fn solve_in(
+    body: &Body,
+    scene: &Scene,
+    q: &[[f64; 4]],
+    t: &[[f64; 3]],
+    method: Method,
+    clearance: f64,
+) -> varmotion::Result<(Motion, SceneReport)> {
+    let opts = SolveOptions {
+        method,
+        ..Default::default()
+    };
+    solve_in_scene(body, scene, q, t, None, &opts, clearance, &mut |_| true)
+}
+
+/// Key validation: keys overlapping an obstacle, within the clearance, inside an obstacle
+/// enclosing everything; the messages name the key, the obstacle and the distance.
+#[test]
+fn key_collisions_and_clearance() {
+    let bm = box_mesh(0.3, 0.3, 0.3, [0.0; 3]);
+    let body = Body::from_mesh(&bm.0, &bm.1).unwrap();
+    let q = vec![[1.0, 0.0, 0.0, 0.0]; 3];
+    let t = vec![[-4.0, 0.0, 0.0], [0.0, -3.0, 0.0], [4.0, 0.0, 0.0]];
+    // Key 1 overlaps obstacle 1 (obstacle 0 is far).
+    let far = box_mesh(1.0, 1.0, 1.0, [0.0, 0.0, 40.0]);
+    let on_key1 = box_mesh(0.5, 0.5, 0.5, [0.0, -2.5, 0.0]);
+    let scene = scene_of(&[&far, &on_key1]);
+    let e = solve_in(&body, &scene, &q, &t, Method::Vmd, 0.0).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::KeyCollision);
+    assert!(
+        e.message.contains("key 1 penetrates obstacle 1"),
+        "{}",
+        e.message
+    );
+    // The centroids of the body's top face lie 0.3 deep: the shortest separating translation.
+    assert!(e.message.contains("signed distance -0.3"), "{}", e.message);
+    // Within the clearance: a box 0.5 below key 1.
+    let below = box_mesh(0.5, 0.5, 0.5, [0.0, -4.3, 0.0]);
+    let scene = scene_of(&[&below]);
+    let keys = varmotion::motion::discretize::validate_keys(&body, &q, &t).unwrap();
+    assert!(check_keys(&scene, &body, &keys, 0.4).is_ok());
+    let e = check_keys(&scene, &body, &keys, 0.6).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::KeyCollision);
+    assert!(e.message.contains("key 1 is 0.49999") || e.message.contains("key 1 is 0.5"));
+    assert!(
+        e.message.contains("closer than the clearance 0.6"),
+        "{}",
+        e.message
+    );
+    // A key exactly touching (dyadic coordinates, no rounding): fine with clearance 0, not
+    // with a positive one.
+    let cube = box_mesh(0.25, 0.25, 0.25, [0.0; 3]);
+    let cube_body = Body::from_mesh(&cube.0, &cube.1).unwrap();
+    let touching = box_mesh(0.5, 0.5, 0.5, [0.0, -4.0, 0.0]); // top face y = -3.5
+    let scene = scene_of(&[&touching]);
+    let t_touch = vec![[-4.0, 0.0, 0.0], [0.0, -3.25, 0.0], [4.0, 0.0, 0.0]];
+    let keys = varmotion::motion::discretize::validate_keys(&cube_body, &q, &t_touch).unwrap();
+    let d = query(&scene, &cube_body, &q[1], &Vector3::from(t_touch[1]));
+    assert_eq!(d.distance, 0.0);
+    assert_eq!(d.normal, Vector3::y());
+    assert!(check_keys(&scene, &cube_body, &keys, 0.0).is_ok());
+    let e = check_keys(&scene, &cube_body, &keys, 1e-3).unwrap_err();
+    assert!(
+        e.message.contains("key 1 touches obstacle 0"),
+        "{}",
+        e.message
+    );
+    // An obstacle enclosing the whole scene: key 0 is inside it.
+    let world = box_mesh(100.0, 100.0, 100.0, [0.0; 3]);
+    let scene = scene_of(&[&world]);
+    let e = solve_in(&body, &scene, &q, &t, Method::Cmd, 0.0).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::KeyCollision);
+    assert!(
+        e.message.contains("key 0 penetrates obstacle 0"),
+        "{}",
+        e.message
+    );
+    // Clearance values outside the domain.
+    for bad in [-1.0, f64::NAN, f64::INFINITY] {
+        let e = solve_in(&body, &scene, &q, &t, Method::Cmd, bad).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::InvalidArgument);
+    }
+}
+
+/// The motion check measures the output poses and the sub-steps of the interpolant; its
+/// minimum agrees with an independent evaluation, and a motion through an obstacle is
+/// refused until the obstacle methods exist.
+#[test]
+fn motion_clearance_is_checked_between_poses() {
+    let bm = box_mesh(0.3, 0.2, 0.1, [0.0; 3]);
+    let body = Body::from_mesh(&bm.0, &bm.1).unwrap();
+    let (q, t) = five_keys();
+    // A pillar near the path between keys 1 and 2, clear of all keys.
+    let pillar = box_mesh(0.1, 0.1, 3.0, [3.0, 1.6, 0.0]);
+    let scene = scene_of(&[&pillar]);
+    for method in [Method::Cmd, Method::Vmd] {
+        match solve_in(&body, &scene, &q, &t, method, 0.0) {
+            Ok((motion, report)) => {
+                assert!(!report.certified);
+                let c = report.clearance;
+                assert_eq!(
+                    c.poses_checked,
+                    motion.pose_count() + 9 * (motion.pose_count() - 1)
+                );
+                // Independent minimum over the same poses.
+                let times = motion.times();
+                let mut best = f64::INFINITY;
+                let mut poses = Vec::new();
+                for i in 0..motion.pose_count() {
+                    poses.push((motion.quaternions()[i], motion.translations()[i]));
+                    if i + 1 < times.len() {
+                        for k in 1..10 {
+                            let s = times[i] + (times[i + 1] - times[i]) * k as f64 / 10.0;
+                            poses.push(motion.sample(s).unwrap());
+                        }
+                    }
+                }
+                for (qq, tt) in &poses {
+                    best = best.min(query(&scene, &body, qq, &Vector3::from(*tt)).distance);
+                }
+                assert_eq!(c.min_distance, best);
+                assert!(c.min_distance >= 0.0);
+            }
+            Err(e) => {
+                assert_eq!(e.kind, ErrorKind::Unsupported);
+                assert!(e.message.contains("not built yet"), "{}", e.message);
+            }
+        }
+    }
+    // A wall across the whole path: always refused, with the minimum distance found.
+    let wall = box_mesh(0.1, 20.0, 20.0, [3.0, 0.0, 0.0]);
+    let scene = scene_of(&[&wall]);
+    let e = solve_in(&body, &scene, &q, &t, Method::Vmd, 0.0).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::Unsupported);
+    assert!(e.message.contains("obstacle 0"), "{}", e.message);
+    assert!(e.message.contains("signed distance -"), "{}", e.message);
+    // Without obstacles nothing is measured and the motion equals the plain solve.
+    let (m, r) = solve_in(&body, &Scene::new(), &q, &t, Method::Vmd, 0.5).unwrap();
+    assert!(r.certified && r.clearance.min_distance == f64::INFINITY);
+    let plain = solve(&body, &q, &t, None, &SolveOptions::default(), &mut |_| true).unwrap();
+    assert_eq!(m.quaternions(), plain.quaternions());
+    assert_eq!(m.translations(), plain.translations());
 }

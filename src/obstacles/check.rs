@@ -47,19 +47,18 @@ pub fn check_keys(scene: &Scene, body: &Body, keys: &[Key], clearance: f64) -> R
             let id = d.obstacle.map_or(u32::MAX, |o| o);
             let message = if d.distance < 0.0 {
                 format!(
-                    "key {i} penetrates obstacle {id}: signed distance {:e} (a body or obstacle \
-                     point lies {:e} inside the other solid; clearance {clearance:e})",
+                    "key {i} penetrates obstacle {id}: signed distance {} (a point of the body or \
+                     the obstacle lies {} deep inside the other; clearance {clearance})",
                     d.distance, -d.distance
                 )
             } else if d.distance == 0.0 {
                 format!(
                     "key {i} touches obstacle {id} (distance 0), closer than the clearance \
-                     {clearance:e}"
+                     {clearance}"
                 )
             } else {
                 format!(
-                    "key {i} is {:e} from obstacle {id}, closer than the clearance \
-                     {clearance:e}",
+                    "key {i} is {} from obstacle {id}, closer than the clearance {clearance}",
                     d.distance
                 )
             };
@@ -177,8 +176,8 @@ pub fn solve_in_scene(
         return Err(Error::new(
             ErrorKind::Unsupported,
             format!(
-                "the unconstrained motion comes to signed distance {:e} from obstacle {id} at \
-                 t = {} (clearance {clearance:e}); avoiding obstacles needs the obstacle methods \
+                "the unconstrained motion comes to signed distance {} from obstacle {id} at \
+                 t = {} (clearance {clearance}); avoiding obstacles needs the obstacle methods \
                  (enclosing ball, full shape), which are not built yet",
                 c.min_distance, c.time
             ),

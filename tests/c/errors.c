@@ -526,7 +526,7 @@ static void test_solve(const vm_body *body, vm_config *cfg) {
                     vm_solve(body, scene, keys, times, 5, cfg, &m));
     /* A clearance larger than key 0's distance: key 0 violates it. */
     EXPECT(VM_OK, NULL, vm_config_set_clearance(cfg, 0.9));
-    EXPECT_OUT_NULL(VM_ERR_KEY_COLLISION, "key 0 is 8", m,
+    EXPECT_OUT_NULL(VM_ERR_KEY_COLLISION, "key 0 is 0.8", m,
                     vm_solve(body, scene, keys, times, 5, cfg, &m));
     EXPECT(VM_OK, NULL, vm_config_set_clearance(cfg, 0.0));
   }
