@@ -1,12 +1,13 @@
 //! Signed distance between a posed body and one obstacle mesh.
 //!
-//! **Apart.** The distance between the two surfaces by a simultaneous descent of both BVHs
-//! with branch and bound: a pair of nodes is bounded below by the largest of (the body node's
-//! sphere to the obstacle node's box), (the box enclosing the body node's rotated box to the
-//! obstacle node's box) and (sphere to sphere); pairs that cannot beat the best distance found
-//! so far are pruned, the nearer child pair is visited first, and leaf pairs are resolved by
-//! the exact [`triangle_distance`]. When the surfaces are disjoint the solids may still
-//! be nested; one containment test per connected component (pseudo-normal sign of its
+//! **Apart.** The distance between the two surfaces by a simultaneous, best-first descent of
+//! both BVHs with branch and bound. A node pair is bounded below by the largest of: the
+//! distance between each node's oriented box and the box enclosing the other node's box in
+//! its frame, each sphere to the other box, and the spheres. Once one side reaches a leaf, its
+//! triangles descend the other tree (bounded by box and triangle–sphere distances), and leaf
+//! pairs are resolved by the exact [`triangle_distance`]. Pairs that cannot beat the best
+//! distance found so far are pruned. When the surfaces are disjoint the solids may still be
+//! nested; one containment test per connected component (pseudo-normal sign of its
 //! representative vertex) decides it.
 //!
 //! **Overlapping.** When the surfaces meet or one solid holds a component of the other, the
@@ -42,21 +43,16 @@ use super::bvh::{LEAF_SIZE, Node};
 use super::geom::{V3, closest_point_triangle, segment_crossing, triangle_distance};
 use super::shape::{Closest, LeafTri, MeshShape, PointShape};
 
-/// A rigid map body → world, `x ↦ R x + t`, with `|R|` for box bounds.
+/// A rigid map body → world, `x ↦ R x + t`.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Xf {
     pub r: Matrix3<f64>,
     pub t: V3,
-    abs_r: Matrix3<f64>,
 }
 
 impl Xf {
     pub fn new(r: &Matrix3<f64>, t: &V3) -> Xf {
-        Xf {
-            r: *r,
-            t: *t,
-            abs_r: r.abs(),
-        }
+        Xf { r: *r, t: *t }
     }
     #[inline]
     pub fn apply(&self, p: &V3) -> V3 {
@@ -68,41 +64,47 @@ impl Xf {
     }
 }
 
-/// Lower bound on the distance between body node `a` (posed by `xf`) and obstacle node `b`.
+/// Lower bound on the distance between body node `a` (posed by `xf`) and obstacle node `b`:
+/// the largest of the distances between each box and the other box's enclosing box in its
+/// frame, of each sphere to the other box, and of the spheres.
 #[inline]
 fn pair_bound(a: &Node, b: &Node, xf: &Xf) -> f64 {
-    let ca = xf.apply(&a.center());
-    let e = xf.abs_r * V3::new(a.half[0], a.half[1], a.half[2]);
-    let mut s_sphere_box = 0.0;
-    let mut s_box_box = 0.0;
-    let mut s_centers = 0.0;
-    for i in 0..3 {
-        let d = (ca[i] - b.center[i]).abs();
-        s_centers += d * d;
-        let g = d - b.half[i];
+    let ca = xf.apply(&a.center);
+    let d = ca - b.center;
+    let wa = xf.r * a.axes; // a's axes in the world
+    let c = b.axes.tr_mul(&wa); // c[(i, j)] = b_i · a_j
+    let da = wa.tr_mul(&d); // center offset in a's frame
+    let db = b.axes.tr_mul(&d); // and in b's frame
+    let (mut s_a, mut s_b, mut s_sa, mut s_sb) = (0.0, 0.0, 0.0, 0.0);
+    for k in 0..3 {
+        // Along a's axis k: b's box spans Σ_i h_b,i |b_i · a_k|.
+        let eb =
+            b.half[0] * c[(0, k)].abs() + b.half[1] * c[(1, k)].abs() + b.half[2] * c[(2, k)].abs();
+        let g = da[k].abs() - a.half[k];
         if g > 0.0 {
-            s_sphere_box += g * g;
-            let g2 = g - e[i];
+            s_sb += g * g;
+            let g2 = g - eb;
             if g2 > 0.0 {
-                s_box_box += g2 * g2;
+                s_a += g2 * g2;
+            }
+        }
+        // Along b's axis k: a's box spans Σ_j h_a,j |b_k · a_j|.
+        let ea =
+            a.half[0] * c[(k, 0)].abs() + a.half[1] * c[(k, 1)].abs() + a.half[2] * c[(k, 2)].abs();
+        let g = db[k].abs() - b.half[k];
+        if g > 0.0 {
+            s_sa += g * g;
+            let g2 = g - ea;
+            if g2 > 0.0 {
+                s_b += g2 * g2;
             }
         }
     }
-    let lb1 = s_sphere_box.sqrt() - a.radius;
-    let lb2 = s_box_box.sqrt();
-    let lb3 = s_centers.sqrt() - a.radius - b.radius;
-    // The obstacle box seen from the body frame against the body node's box.
-    let dw = ca - b.center();
-    let db = xf.r.tr_mul(&dw);
-    let eb = xf.abs_r.tr_mul(&V3::new(b.half[0], b.half[1], b.half[2]));
-    let mut s4 = 0.0;
-    for i in 0..3 {
-        let g = db[i].abs() - a.half[i] - eb[i];
-        if g > 0.0 {
-            s4 += g * g;
-        }
-    }
-    lb1.max(lb2).max(lb3).max(s4.sqrt())
+    let boxes = s_a.max(s_b).sqrt();
+    let sphere_a = s_sa.sqrt() - a.radius;
+    let sphere_b = s_sb.sqrt() - b.radius;
+    let spheres = d.norm() - a.radius - b.radius;
+    boxes.max(sphere_a).max(sphere_b).max(spheres)
 }
 
 /// The closest pair of surface points found by the descent (world coordinates).
@@ -152,8 +154,6 @@ struct LeafSet {
     normals: [V3; LEAF_SIZE],
     ids: [u32; LEAF_SIZE],
     len: usize,
-    lo: V3,
-    hi: V3,
 }
 
 impl LeafSet {
@@ -163,15 +163,10 @@ impl LeafSet {
             normals: [V3::zeros(); LEAF_SIZE],
             ids: [0; LEAF_SIZE],
             len: leaves.len().min(LEAF_SIZE),
-            lo: V3::repeat(f64::INFINITY),
-            hi: V3::repeat(f64::NEG_INFINITY),
         };
         for (k, lt) in leaves.iter().take(LEAF_SIZE).enumerate() {
             for c in 0..3 {
-                let p = map(&lt.v[c]);
-                s.lo = s.lo.inf(&p);
-                s.hi = s.hi.sup(&p);
-                s.tris[k][c] = p;
+                s.tris[k][c] = map(&lt.v[c]);
             }
             s.normals[k] = rotate(&lt.n);
             s.ids[k] = lt.id;
@@ -180,23 +175,30 @@ impl LeafSet {
     }
 
     /// Lower bound on the distance from these triangles to anything below `node`: the larger
-    /// of the box–box distance and the smallest triangle–sphere distance.
+    /// of the distance from the node's box to the triangles' enclosing box in its frame and
+    /// the smallest triangle–sphere distance.
     #[inline]
     fn bound(&self, node: &Node) -> f64 {
+        let mut lo = V3::repeat(f64::INFINITY);
+        let mut hi = V3::repeat(f64::NEG_INFINITY);
+        for t in &self.tris[..self.len] {
+            for p in t {
+                let l = node.axes.tr_mul(&(p - node.center));
+                lo = lo.inf(&l);
+                hi = hi.sup(&l);
+            }
+        }
         let mut s = 0.0;
         for i in 0..3 {
-            let c = 0.5 * (self.lo[i] + self.hi[i]);
-            let h = 0.5 * (self.hi[i] - self.lo[i]);
-            let g = (c - node.center[i]).abs() - h - node.half[i];
+            let g = (lo[i] - node.half[i]).max(-hi[i] - node.half[i]);
             if g > 0.0 {
                 s += g * g;
             }
         }
-        let center = node.center();
         let mut sphere = f64::INFINITY;
         for t in &self.tris[..self.len] {
-            let (x, _) = closest_point_triangle(&center, &t[0], &t[1], &t[2]);
-            sphere = sphere.min((x - center).norm());
+            let (x, _) = closest_point_triangle(&node.center, &t[0], &t[1], &t[2]);
+            sphere = sphere.min((x - node.center).norm());
         }
         s.sqrt().max(sphere - node.radius)
     }
@@ -732,8 +734,8 @@ pub(crate) fn points_pair(body: &PointShape, obs: &MeshShape, xf: &Xf, upper: f6
     let mut stack: Vec<u32> = vec![0];
     while let Some(ni) = stack.pop() {
         let n = &body.nodes[ni as usize];
-        let c = xf.apply(&n.center());
-        if super::geom::point_box_distance(&c, &root.center, &root.half) > n.radius {
+        let c = xf.apply(&n.center);
+        if root.box_distance(&c) > n.radius {
             continue;
         }
         if !n.is_leaf() {
@@ -743,7 +745,7 @@ pub(crate) fn points_pair(body: &PointShape, obs: &MeshShape, xf: &Xf, upper: f6
         }
         for p in &body.leaves[n.index as usize..(n.index + n.count) as usize] {
             let w = xf.apply(p);
-            if super::geom::point_box_distance(&w, &root.center, &root.half) > 0.0 {
+            if root.box_distance(&w) > 0.0 {
                 continue;
             }
             let depth = best_pen.map_or(0.0, |b| b.depth);

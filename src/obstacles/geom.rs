@@ -312,17 +312,6 @@ pub fn unit_normal(a: &V3, b: &V3, c: &V3) -> V3 {
     }
 }
 
-/// Distance from `p` to the axis-aligned box with center `c` and half-extents `h`.
-#[inline]
-pub fn point_box_distance(p: &V3, c: &[f64; 3], h: &[f64; 3]) -> f64 {
-    let mut s = 0.0;
-    for i in 0..3 {
-        let g = ((p[i] - c[i]).abs() - h[i]).max(0.0);
-        s += g * g;
-    }
-    s.sqrt()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

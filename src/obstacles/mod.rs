@@ -2,7 +2,8 @@
 //!
 //! - [`Scene`] holds closed triangle meshes (validated; errors name the obstacle id), each
 //!   prepared once as a [`MeshShape`]: outward orientation, face/edge/vertex pseudo-normals,
-//!   edge topology, connected components and a bounding-volume hierarchy (boxes and spheres).
+//!   edge topology, connected components and a bounding-volume hierarchy (oriented boxes and
+//!   spheres).
 //! - [`Scene::body_distance`]: the exact signed distance between a posed body (its mesh, or
 //!   its sample points) and the scene, with the closest points, the contact normal and the
 //!   obstacle id — for key validation, motion checks and the barrier manifold.

@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 
 use super::bvh::{self, Node};
-use super::geom::{Feature, V3, closest_point_triangle, point_box_distance, unit_normal};
+use super::geom::{Feature, V3, closest_point_triangle, unit_normal};
 use crate::error::{Error, ErrorKind, Result};
 
 /// A triangle in BVH order with its corners and unit normal cached.
@@ -52,6 +52,9 @@ pub struct MeshShape {
     pub(crate) nodes: Vec<Node>,
     pub(crate) leaves: Vec<LeafTri>,
     pub(crate) volume: f64,
+    /// Axis-aligned bounding box of the vertices.
+    pub(crate) lo: V3,
+    pub(crate) hi: V3,
 }
 
 impl std::fmt::Debug for MeshShape {
@@ -262,7 +265,18 @@ impl MeshShape {
             nodes,
             leaves,
             volume: volume.abs(),
+            lo: V3::zeros(),
+            hi: V3::zeros(),
         };
+        let (mut lo, mut hi) = (V3::repeat(f64::INFINITY), V3::repeat(f64::NEG_INFINITY));
+        for t in &shape.triangles {
+            for &v in t {
+                lo = lo.inf(&shape.vertices[v as usize]);
+                hi = hi.sup(&shape.vertices[v as usize]);
+            }
+        }
+        shape.lo = lo;
+        shape.hi = hi;
         if let Some(c) = shape.closest(&centroid, f64::NEG_INFINITY, f64::INFINITY)
             && c.inside
             && c.distance > 0.0
@@ -286,10 +300,7 @@ impl MeshShape {
     }
     /// Axis-aligned bounding box `(min, max)` in the mesh's frame.
     pub fn aabb(&self) -> (V3, V3) {
-        let r = &self.nodes[0];
-        let c = r.center();
-        let h = V3::new(r.half[0], r.half[1], r.half[2]);
-        (c - h, c + h)
+        (self.lo, self.hi)
     }
 
     /// Pseudo-normal of a feature of triangle `tri` (its sign test decides inside/outside for
@@ -367,9 +378,7 @@ impl MeshShape {
 /// Lower bound on the distance from `p` to anything below `node`.
 #[inline]
 pub(crate) fn node_point_bound(node: &Node, p: &V3) -> f64 {
-    let b = point_box_distance(p, &node.center, &node.half);
-    let s = (p - node.center()).norm() - node.radius;
-    b.max(s)
+    node.point_bound(p)
 }
 
 /// The closest surface point to a query point.
