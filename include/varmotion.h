@@ -931,8 +931,10 @@ vm_status vm_scene_obstacle_count(const struct vm_scene *scene,
  *
  * The scene value is the smallest over the obstacles; `INFINITY` for an empty scene. A body
  * made from points is measured by its points (of positive weight): the smallest signed
- * distance of a point to the obstacle surfaces, negative inside. Poses whose bounding sphere
- * is far from an obstacle's box skip that obstacle's mesh.
+ * distance of a point to the obstacle surfaces, negative inside. An obstacle whose bounding
+ * box is farther from the body's bounding sphere (about the barycenter, radius
+ * `bounding_radius`) than the best distance found so far — or than `max_distance` in
+ * `vm_scene_distance_ex` — is skipped without touching its mesh.
  *
  * - `pose`: body → world; its quaternion must have norm 1 within 1e-6.
  *

@@ -602,6 +602,18 @@ fn motion_clearance_is_checked_between_poses() {
             }
         }
     }
+    // Cyclic: the closing interval (last pose back to the first) is checked too.
+    let far = box_mesh(0.5, 0.5, 0.5, [3.0, 30.0, 0.0]);
+    let scene_far = scene_of(&[&far]);
+    let opts = SolveOptions {
+        method: Method::Cmd,
+        cyclic: true,
+        ..Default::default()
+    };
+    let (m, r) =
+        solve_in_scene(&body, &scene_far, &q, &t, None, &opts, 0.0, &mut |_| true).unwrap();
+    assert_eq!(r.clearance.poses_checked, m.pose_count() * 10);
+    assert!(r.clearance.min_distance > 20.0);
     // A wall across the whole path: always refused, with the minimum distance found.
     let wall = box_mesh(0.1, 20.0, 20.0, [3.0, 0.0, 0.0]);
     let scene = scene_of(&[&wall]);
