@@ -565,7 +565,8 @@ fn motion_clearance_is_checked_between_poses() {
     let bm = box_mesh(0.3, 0.2, 0.1, [0.0; 3]);
     let body = Body::from_mesh(&bm.0, &bm.1).unwrap();
     let (q, t) = five_keys();
-    // A pillar near the path between keys 1 and 2, clear of all keys.
+    // A pillar near the path between keys 1 and 2, clear of all keys and of both motions
+    // (about 0.5 away from them).
     let pillar = box_mesh(0.1, 0.1, 3.0, [3.0, 1.6, 0.0]);
     let scene = scene_of(&[&pillar]);
     for method in [Method::Cmd, Method::Vmd] {
@@ -593,13 +594,24 @@ fn motion_clearance_is_checked_between_poses() {
                 for (qq, tt) in &poses {
                     best = best.min(query(&scene, &body, qq, &Vector3::from(*tt)).distance);
                 }
+                // The same at the output poses given in the principal frame.
+                for (i, p) in motion.principal_poses().iter().enumerate() {
+                    let a = scene
+                        .body_distance_principal(&body, p, f64::INFINITY)
+                        .distance;
+                    let b = query(
+                        &scene,
+                        &body,
+                        &motion.quaternions()[i],
+                        &Vector3::from(motion.translations()[i]),
+                    )
+                    .distance;
+                    assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+                }
                 assert_eq!(c.min_distance, best);
                 assert!(c.min_distance >= 0.0);
             }
-            Err(e) => {
-                assert_eq!(e.kind, ErrorKind::Unsupported);
-                assert!(e.message.contains("not built yet"), "{}", e.message);
-            }
+            Err(e) => panic!("{method:?}: the motion passes the pillar: {}", e.message),
         }
     }
     // Cyclic: the closing interval (last pose back to the first) is checked too.

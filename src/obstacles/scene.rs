@@ -202,6 +202,18 @@ impl Scene {
         result
     }
 
+    /// [`Scene::body_distance`] at a pose given in the body's principal frame (the frame of
+    /// the optimisation nodes, [`crate::motion::Motion::principal_poses`]).
+    pub fn body_distance_principal(
+        &self,
+        body: &Body,
+        pose: &crate::kinematics::Pose,
+        max_distance: f64,
+    ) -> BodyDistance {
+        let (r, t) = pose.to_user(body);
+        self.body_distance(body, &r, &t, max_distance)
+    }
+
     /// Signed distance from the world point `p` to the scene: the smallest over the obstacles
     /// of the signed distance to the obstacle's surface (negative inside it), with the closest
     /// surface point and the gradient. Inside overlapping obstacles this is the deepest single
