@@ -100,3 +100,11 @@ fn header_defines_only_prefixed_names() {
         }
     }
 }
+
+#[test]
+fn clearance_substeps_match_the_core() {
+    assert_eq!(
+        varmotion::ffi::VM_CLEARANCE_SUBSTEPS as usize,
+        varmotion::obstacles::CLEARANCE_SUBSTEPS
+    );
+}
