@@ -118,6 +118,13 @@ class Scene {
                                         triangles.data(), triangles.size() / 3, &id));
     return id;
   }
+  /// Signed distance between the body at `pose` and the obstacles (vm_scene_distance):
+  /// positive apart, 0 touching, negative overlapping (a lower bound on the depth).
+  double distance(const Body& body, const vm_pose& pose) const {
+    double d = 0;
+    detail::check(vm_scene_distance(handle_.get(), body.get(), &pose, &d));
+    return d;
+  }
   std::size_t obstacle_count() const {
     std::size_t n = 0;
     detail::check(vm_scene_obstacle_count(handle_.get(), &n));

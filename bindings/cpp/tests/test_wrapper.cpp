@@ -115,6 +115,11 @@ int main() {
   varmotion::Scene scene;
   CHECK(scene.add_obstacle(v, f) == 0);
   CHECK(scene.obstacle_count() == 1);
+  // The body (a 1 x 0.5 x 0.25 box) 3 units along x from the same box: gap 2.
+  vm_pose apart = {{1, 0, 0, 0}, {3, 0, 0}};
+  CHECK(std::fabs(scene.distance(body, apart) - 2.0) < 1e-12);
+  vm_pose overlap = {{1, 0, 0, 0}, {0.1, 0, 0}};
+  CHECK(scene.distance(body, overlap) < 0);
 
   std::printf("%s (%d failures)\n", failures ? "FAILED" : "all C++ wrapper checks passed", failures);
   return failures ? 1 : 0;
