@@ -218,6 +218,48 @@ pub(crate) unsafe fn slice_out<'a, T>(
     Ok(unsafe { std::slice::from_raw_parts_mut(ptr, len) })
 }
 
+/// Writes one value through an out-pointer, failing with `VM_ERR_NULL` on NULL.
+///
+/// # Safety
+/// A non-NULL `out` must be valid for writing one `T`.
+pub(crate) unsafe fn write_out<T>(out: *mut T, value: T, name: &str) -> Result<(), Error> {
+    if out.is_null() {
+        return Err(null_error(name));
+    }
+    // SAFETY: non-NULL; writability is the caller's contract (documented in the header).
+    unsafe { out.write(value) };
+    Ok(())
+}
+
+/// Copies `count` items produced by `item(i)` into the caller's buffer `(out, capacity)`:
+/// `VM_ERR_NULL` when `out` is NULL, `VM_ERR_BUFFER_TOO_SMALL` (nothing written) when
+/// `capacity < count`.
+///
+/// # Safety
+/// A non-NULL `out` must be valid for writing `capacity` elements.
+pub(crate) unsafe fn copy_to_buffer<T>(
+    out: *mut T,
+    capacity: usize,
+    count: usize,
+    what: &str,
+    item: impl Fn(usize) -> T,
+) -> Result<(), Error> {
+    // SAFETY: forwarded contract: `capacity` writable elements behind a non-NULL `out`.
+    let o = unsafe { slice_out(out, capacity, "out")? };
+    if capacity < count {
+        return Err(Error::new(
+            ErrorKind::BufferTooSmall,
+            format!(
+                "{what}: capacity {capacity} is smaller than the {count} items (query the count first)"
+            ),
+        ));
+    }
+    for (i, slot) in o.iter_mut().take(count).enumerate() {
+        *slot = item(i);
+    }
+    Ok(())
+}
+
 /// Borrows a handle, failing with `VM_ERR_NULL` on NULL.
 ///
 /// # Safety

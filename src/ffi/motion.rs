@@ -5,8 +5,8 @@ use std::mem::offset_of;
 use super::config::{VM_METHOD_CMD, VM_METHOD_VMD, vm_config, vm_progress};
 use super::scene::vm_scene;
 use super::{
-    clear_out, guard, guard_void, handle, null_error, slice_arg, slice_out, vm_body, vm_status,
-    write_sized,
+    clear_out, copy_to_buffer, guard, guard_void, handle, null_error, slice_arg, vm_body,
+    vm_status, write_out, write_sized,
 };
 use crate::error::{Error, ErrorKind};
 use crate::motion::{Method, Motion, smooth, solve};
@@ -408,25 +408,9 @@ pub unsafe extern "C" fn vm_motion_pose_count(
     guard(|| {
         // SAFETY: live handle or NULL.
         let m = unsafe { handle(motion, "motion")? };
-        if out_count.is_null() {
-            return Err(null_error("out_count"));
-        }
-        // SAFETY: non-NULL, writable by contract.
-        unsafe { out_count.write(m.inner.pose_count()) };
-        Ok(())
+        // SAFETY: out_count is NULL or writable (contract).
+        unsafe { write_out(out_count, m.inner.pose_count(), "out_count") }
     })
-}
-
-fn check_capacity(capacity: usize, count: usize, what: &str) -> Result<(), Error> {
-    if capacity < count {
-        return Err(Error::new(
-            ErrorKind::BufferTooSmall,
-            format!(
-                "{what}: capacity {capacity} is smaller than the {count} items (query the count first)"
-            ),
-        ));
-    }
-    Ok(())
 }
 
 /// Copies the output poses into `out` (room for `capacity` poses). Rotations are unit
@@ -443,17 +427,14 @@ pub unsafe extern "C" fn vm_motion_poses(
     guard(|| {
         // SAFETY: live handle or NULL.
         let m = unsafe { handle(motion, "motion")? };
-        let n = m.inner.pose_count();
+        let (q, t) = (m.inner.quaternions(), m.inner.translations());
         // SAFETY: the caller guarantees `capacity` writable poses.
-        let o = unsafe { slice_out(out, capacity, "out")? };
-        check_capacity(capacity, n, "poses")?;
-        for (i, slot) in o.iter_mut().take(n).enumerate() {
-            *slot = vm_pose {
-                rotation: m.inner.quaternions()[i],
-                translation: m.inner.translations()[i],
-            };
+        unsafe {
+            copy_to_buffer(out, capacity, q.len(), "poses", |i| vm_pose {
+                rotation: q[i],
+                translation: t[i],
+            })
         }
-        Ok(())
     })
 }
 
@@ -472,10 +453,7 @@ pub unsafe extern "C" fn vm_motion_times(
         let m = unsafe { handle(motion, "motion")? };
         let t = m.inner.times();
         // SAFETY: the caller guarantees `capacity` writable doubles.
-        let o = unsafe { slice_out(out, capacity, "out")? };
-        check_capacity(capacity, t.len(), "times")?;
-        o[..t.len()].copy_from_slice(t);
-        Ok(())
+        unsafe { copy_to_buffer(out, capacity, t.len(), "times", |i| t[i]) }
     })
 }
 
@@ -490,12 +468,8 @@ pub unsafe extern "C" fn vm_motion_key_count(
     guard(|| {
         // SAFETY: live handle or NULL.
         let m = unsafe { handle(motion, "motion")? };
-        if out_count.is_null() {
-            return Err(null_error("out_count"));
-        }
-        // SAFETY: non-NULL, writable by contract.
-        unsafe { out_count.write(m.inner.key_indices().len()) };
-        Ok(())
+        // SAFETY: out_count is NULL or writable (contract).
+        unsafe { write_out(out_count, m.inner.key_indices().len(), "out_count") }
     })
 }
 
@@ -514,10 +488,7 @@ pub unsafe extern "C" fn vm_motion_key_indices(
         let m = unsafe { handle(motion, "motion")? };
         let k = m.inner.key_indices();
         // SAFETY: the caller guarantees `capacity` writable entries.
-        let o = unsafe { slice_out(out, capacity, "out")? };
-        check_capacity(capacity, k.len(), "key indices")?;
-        o[..k.len()].copy_from_slice(k);
-        Ok(())
+        unsafe { copy_to_buffer(out, capacity, k.len(), "key indices", |i| k[i]) }
     })
 }
 

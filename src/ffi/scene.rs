@@ -7,7 +7,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use super::body::mesh_args;
 use super::{
     clear_out, guard, guard_void, handle, handle_mut, null_error, slice_arg, vm_body, vm_pose,
-    vm_status, write_sized,
+    vm_status, write_out, write_sized,
 };
 use crate::error::Error;
 use crate::obstacles::Scene;
@@ -162,12 +162,8 @@ pub unsafe extern "C" fn vm_scene_obstacle_count(
     guard(|| {
         // SAFETY: live handle or NULL.
         let s = unsafe { handle(scene, "scene")? };
-        if out_count.is_null() {
-            return Err(null_error("out_count"));
-        }
-        // SAFETY: non-NULL and writable by contract.
-        unsafe { out_count.write(s.scene.len()) };
-        Ok(())
+        // SAFETY: out_count is NULL or writable (contract).
+        unsafe { write_out(out_count, s.scene.len(), "out_count") }
     })
 }
 
