@@ -9,6 +9,8 @@
 //!   obstacle id — for key validation, motion checks and the barrier manifold.
 //! - [`Scene::point_distance`]: the signed distance of a point with its gradient — for the
 //!   enclosing-ball method (VMDPO I) and point paths (VCDPO).
+//! - [`field`]: the obstacles' signed distance field on a grid (with its interpolation error
+//!   bound) and geodesic distances in free space with back-traced obstacle-avoiding paths.
 //! - [`check`]: key validation and the clearance check of unconstrained motions.
 //!
 //! # What the signed distance means
@@ -43,6 +45,7 @@
 mod bvh;
 pub mod check;
 mod distance;
+pub mod field;
 pub mod geom;
 mod scene;
 mod shape;
@@ -50,5 +53,6 @@ mod shape;
 pub use check::{
     CLEARANCE_SUBSTEPS, MotionClearance, SceneReport, check_keys, motion_clearance, solve_in_scene,
 };
+pub use field::{DistanceField, GeodesicField};
 pub use scene::{BodyDistance, PointDistance, Scene};
 pub use shape::{BodyShape, MeshShape, PointShape};
