@@ -649,12 +649,33 @@ fn godunov(mut a: f64, mut b: f64, mut c: f64, h: f64) -> f64 {
     (s + disc.max(0.0).sqrt()) / 3.0
 }
 
-/// Zhao's fast sweeping; returns the number of rounds (8 sweeps each).
+/// Zhao's fast sweeping; returns the number of rounds (8 sweeps each). Works on a copy
+/// padded with one layer of unreachable ghost nodes so the inner loop has no bounds tests,
+/// and with locking (Bak, McLaughlin & Renzi 2010): a node is revisited only after one of its
+/// neighbours decreased, which leaves the result unchanged (the update depends only on them).
 fn sweep(t: &mut [f64], blocked: &[bool], fixed: &[bool], n: [usize; 3], h: f64) -> usize {
     let (nx, ny, nz) = (n[0], n[1], n[2]);
-    let idx = |i: usize, j: usize, k: usize| i + nx * (j + ny * k);
+    let (px, py) = (nx + 2, ny + 2);
+    let pidx = |i: usize, j: usize, k: usize| (i + 1) + px * ((j + 1) + py * (k + 1));
+    let sz = px * py;
+    let mut pt = vec![UNREACHED; px * py * (nz + 2)];
+    // Nodes the sweeps update.
+    let mut live = vec![false; px * py * (nz + 2)];
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let id = i + nx * (j + ny * k);
+                let q = pidx(i, j, k);
+                pt[q] = t[id];
+                live[q] = !blocked[id] && !fixed[id];
+            }
+        }
+    }
+    // Nodes to examine: initially every node next to a finite value.
+    let mut dirty = live.clone();
     let tol = 1e-12 * h;
     let max_rounds = 4 * (nx + ny + nz);
+    let mut rounds = max_rounds;
     for round in 1..=max_rounds {
         let mut changed = false;
         for dir in 0..8 {
@@ -663,45 +684,45 @@ fn sweep(t: &mut [f64], blocked: &[bool], fixed: &[bool], n: [usize; 3], h: f64)
                 let k = if rev[2] { nz - 1 - kk } else { kk };
                 for jj in 0..ny {
                     let j = if rev[1] { ny - 1 - jj } else { jj };
+                    let row = pidx(0, j, k);
                     for ii in 0..nx {
-                        let i = if rev[0] { nx - 1 - ii } else { ii };
-                        let id = idx(i, j, k);
-                        if blocked[id] || fixed[id] {
+                        let q = row + if rev[0] { nx - 1 - ii } else { ii };
+                        if !dirty[q] {
                             continue;
                         }
-                        let a = {
-                            let l = if i > 0 { t[id - 1] } else { UNREACHED };
-                            let r = if i + 1 < nx { t[id + 1] } else { UNREACHED };
-                            l.min(r)
-                        };
-                        let b = {
-                            let l = if j > 0 { t[id - nx] } else { UNREACHED };
-                            let r = if j + 1 < ny { t[id + nx] } else { UNREACHED };
-                            l.min(r)
-                        };
-                        let c = {
-                            let s = nx * ny;
-                            let l = if k > 0 { t[id - s] } else { UNREACHED };
-                            let r = if k + 1 < nz { t[id + s] } else { UNREACHED };
-                            l.min(r)
-                        };
-                        if !a.is_finite() && !b.is_finite() && !c.is_finite() {
+                        dirty[q] = false;
+                        let a = pt[q - 1].min(pt[q + 1]);
+                        let b = pt[q - px].min(pt[q + px]);
+                        let c = pt[q - sz].min(pt[q + sz]);
+                        if a == UNREACHED && b == UNREACHED && c == UNREACHED {
                             continue;
                         }
                         let v = godunov(a, b, c, h);
-                        if v < t[id] - tol {
-                            t[id] = v;
-                            changed = true;
-                        } else if v < t[id] {
-                            t[id] = v;
+                        let old = pt[q];
+                        if v < old {
+                            pt[q] = v;
+                            for nb in [q - 1, q + 1, q - px, q + px, q - sz, q + sz] {
+                                dirty[nb] = live[nb];
+                            }
+                            if v < old - tol {
+                                changed = true;
+                            }
                         }
                     }
                 }
             }
         }
         if !changed {
-            return round;
+            rounds = round;
+            break;
         }
     }
-    max_rounds
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                t[i + nx * (j + ny * k)] = pt[pidx(i, j, k)];
+            }
+        }
+    }
+    rounds
 }
