@@ -7,7 +7,7 @@ mod common;
 use common::{Rng, box_mesh};
 use nalgebra::Vector3;
 use varmotion::error::ErrorKind;
-use varmotion::obstacles::{DistanceField, GeodesicField, Scene};
+use varmotion::obstacles::{DistanceField, GeodesicField, Scene, initial_curve};
 
 type V3 = Vector3<f64>;
 
@@ -283,4 +283,49 @@ fn argument_errors_and_limits() {
     let d = field.dims();
     assert!(d.iter().all(|&n| n <= 33), "{d:?}");
     assert!(field.origin()[0] <= -0.6 - 2.0 * field.cell_size() + 1e-12);
+}
+
+#[test]
+fn initial_curve_through_keys_alg6_step2() {
+    // Two walls; four keys alternating sides: every segment must go around a wall.
+    let scene = scene_of(&[
+        ([0.05, 0.8, 0.8], [0.0, 0.0, 0.0]),
+        ([0.05, 0.8, 0.8], [1.5, 0.0, 0.0]),
+    ]);
+    let (clearance, radius) = (0.05, 0.05);
+    let keys = [
+        V3::new(-0.8, 0.0, 0.0),
+        V3::new(0.75, 0.1, 0.0),
+        V3::new(2.3, -0.1, 0.0),
+        V3::new(0.75, -0.2, 0.1),
+    ];
+    let field = DistanceField::build(&scene, clearance, radius, 64, &keys).unwrap();
+    let segs = initial_curve(&field, &keys, 40).unwrap();
+    assert_eq!(segs.len(), 3);
+    let need = clearance + radius - field.error_bound();
+    for (i, s) in segs.iter().enumerate() {
+        assert_eq!(s.len(), 40);
+        assert!(
+            (s[0] - keys[i]).norm() < 1e-12,
+            "segment {i} starts at key {i}"
+        );
+        assert!(
+            (s[39] - keys[i + 1]).norm() < 1e-12,
+            "segment {i} ends at key {}",
+            i + 1
+        );
+        let straight = (keys[i + 1] - keys[i]).norm();
+        assert!(length(s) > straight + 0.3, "segment {i} goes around a wall");
+        let m = min_exact_distance(&scene, s);
+        assert!(m >= need, "segment {i}: distance {m} < {need}");
+    }
+    assert_eq!(
+        initial_curve(&field, &keys[..1], 10).unwrap_err().kind,
+        ErrorKind::InvalidArgument
+    );
+    // A key inside a wall is named.
+    let bad = [keys[0], V3::new(0.0, 0.0, 0.0), keys[1]];
+    let e = initial_curve(&field, &bad, 10).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::Infeasible);
+    assert!(e.message.contains("key 1"), "{}", e.message);
 }

@@ -589,6 +589,45 @@ impl<'a> GeodesicField<'a> {
     }
 }
 
+/// The initial obstacle-avoiding curve of Alg. 6 step 2 through `keys` (≥ 2 points): the
+/// geodesic field is computed from every second key (`keys[1], keys[3], …`, 0-based) and the
+/// neighbouring keys are back-traced to it, so every segment `keys[i] → keys[i+1]` has one
+/// field. Returns one polyline per segment, from `keys[i]` to `keys[i+1]`, of
+/// `points_per_segment` points (≥ 2), with the guarantee of [`GeodesicField::path`].
+///
+/// Errors as [`GeodesicField::compute`] and [`GeodesicField::path`], the message naming the
+/// key index; fewer than 2 keys is [`ErrorKind::InvalidArgument`].
+pub fn initial_curve(
+    field: &DistanceField,
+    keys: &[V3],
+    points_per_segment: usize,
+) -> Result<Vec<Vec<V3>>> {
+    if keys.len() < 2 {
+        return Err(Error::invalid(format!(
+            "initial curve: {} keys given, need ≥ 2",
+            keys.len()
+        )));
+    }
+    let name = |e: Error, what: String| Error::new(e.kind, format!("{what}: {}", e.message));
+    let mut segments: Vec<Vec<V3>> = vec![Vec::new(); keys.len() - 1];
+    for src in (1..keys.len()).step_by(2) {
+        let geo = GeodesicField::compute(field, &keys[src])
+            .map_err(|e| name(e, format!("initial curve, key {src}")))?;
+        // Segment src−1 → src: trace from keys[src−1], reverse to run from it.
+        let mut back = geo
+            .path(&keys[src - 1], points_per_segment)
+            .map_err(|e| name(e, format!("initial curve, key {} to key {src}", src - 1)))?;
+        back.reverse();
+        segments[src - 1] = back;
+        if src + 1 < keys.len() {
+            segments[src] = geo
+                .path(&keys[src + 1], points_per_segment)
+                .map_err(|e| name(e, format!("initial curve, key {src} to key {}", src + 1)))?;
+        }
+    }
+    Ok(segments)
+}
+
 /// `points` points evenly spaced by arc length along the polyline (endpoints kept).
 fn resample(poly: &[V3], points: usize) -> Vec<V3> {
     let mut cum = vec![0.0];

@@ -53,6 +53,6 @@ mod shape;
 pub use check::{
     CLEARANCE_SUBSTEPS, MotionClearance, SceneReport, check_keys, motion_clearance, solve_in_scene,
 };
-pub use field::{DistanceField, GeodesicField};
+pub use field::{DistanceField, GeodesicField, initial_curve};
 pub use scene::{BodyDistance, PointDistance, Scene};
 pub use shape::{BodyShape, MeshShape, PointShape};
