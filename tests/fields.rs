@@ -193,6 +193,12 @@ fn path_takes_the_shorter_way_around_fig_6_4() {
     assert!(max_y > 0.4 + clearance + radius - field.error_bound());
     assert!(min_y > -0.1);
     assert!(m >= clearance + radius - field.error_bound());
+    // Lengths of the two ways (straight legs to the plate's edge corners, 0.2 across): over
+    // the +y edge ≈ 2·|(0.9, 0.5)| + 0.2 ≈ 2.26, under the −y edge ≈ 2·|(0.9, 1.7)| + 0.2 ≈
+    // 4.05 (margins add a little to both). The path is the short one.
+    let short = 2.0 * (0.81f64 + 0.25).sqrt() + 0.2;
+    let long = 2.0 * (0.81f64 + 1.7 * 1.7).sqrt() + 0.2;
+    assert!(length(&path) < short + 0.2 && length(&path) < long - 1.0);
 }
 
 #[test]
