@@ -335,3 +335,39 @@ fn initial_curve_through_keys_alg6_step2() {
     assert_eq!(e.kind, ErrorKind::Infeasible);
     assert!(e.message.contains("key 1"), "{}", e.message);
 }
+
+#[test]
+fn decide_uses_the_exact_engine_only_near_the_threshold() {
+    let scene = scene_of(&[
+        ([0.5, 0.3, 0.4], [0.0, 0.0, 0.0]),
+        ([0.2, 0.6, 0.2], [1.2, 0.3, -0.2]),
+    ]);
+    let field = DistanceField::build(&scene, 0.1, 0.1, 32, &[]).unwrap();
+    let thr = 0.2;
+    let (lo, hi) = (field.origin(), field.upper());
+    let mut rng = Rng(11);
+    let (mut fast, mut exact_calls) = (0, 0);
+    for _ in 0..5000 {
+        let p = V3::new(
+            rng.range(lo[0] - 0.2, hi[0] + 0.2),
+            rng.range(lo[1] - 0.2, hi[1] + 0.2),
+            rng.range(lo[2] - 0.2, hi[2] + 0.2),
+        );
+        let exact = scene.point_distance(&p, f64::INFINITY).distance;
+        let (d, was_exact) = field.decide(&scene, &p, thr);
+        assert_eq!(
+            d >= thr,
+            exact >= thr,
+            "decision differs at {p:?}: {d} vs {exact}"
+        );
+        if was_exact {
+            exact_calls += 1;
+            assert_eq!(d, exact);
+        } else {
+            fast += 1;
+        }
+    }
+    eprintln!("decide: {fast} by the field, {exact_calls} by the exact engine");
+    // 32 cells: the undecided band 2·bound ≈ 0.14 wide around the threshold.
+    assert!(fast > 3 * exact_calls);
+}

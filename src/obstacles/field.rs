@@ -240,6 +240,27 @@ impl DistanceField {
         self.origin + V3::new(i as f64, j as f64, k as f64) * self.h
     }
 
+    /// The distance at `p` compared with `threshold`, from the field where it decides and from
+    /// the exact engine where it cannot (near the threshold): returns `(distance, exact)`.
+    /// With `b = error_bound()` and `I` the interpolated value, `exact(p) ≥ I − b` always
+    /// holds (truncation only lowers node values), and `exact(p) ≤ I + b` inside the grid
+    /// wherever `I + b < threshold ≤ margin()` (a truncated corner would make `I` exceed
+    /// `cap − √3 h > threshold + b`). So when `I − b ≥ threshold`, or `p` is in the grid and
+    /// `I + b < threshold`, the field value is returned (`exact = false`): the comparison of
+    /// the exact distance with `threshold` is the same as `I`'s. Otherwise the exact signed
+    /// distance of [`Scene::point_distance`] is returned (`exact = true`).
+    pub fn decide(&self, scene: &Scene, p: &V3, threshold: f64) -> (f64, bool) {
+        let v = self.value(p);
+        let b = self.error_bound();
+        let (lo, hi) = (self.origin, self.upper());
+        let inside = (0..3).all(|k| p[k] >= lo[k] && p[k] <= hi[k]);
+        if v - b >= threshold || (inside && threshold <= self.margin && v + b < threshold) {
+            (v, false)
+        } else {
+            (scene.point_distance(p, f64::INFINITY).distance, true)
+        }
+    }
+
     #[inline]
     fn idx(&self, i: usize, j: usize, k: usize) -> usize {
         i + self.n[0] * (j + self.n[1] * k)
