@@ -13,7 +13,8 @@
 //! # The signed distance field and its error bound
 //!
 //! Every node holds the exact signed point–scene distance `f` of [`Scene::point_distance`]
-//! (computed per node, in parallel; the build of a 128³ grid on a few boxes is measured in
+//! (computed per node on all cores — fast enough that Tsai's footpoint sweeping is not needed:
+//! 0.17–0.19 s for 129 × 129 × 126 nodes on five boxes with 2 cores, 0.03 s for 64 cells,
 //! `examples/bench_field.rs`), truncated at a cap `c ≥ clearance + radius + 4h`: the node value is
 //! `min(f, c)`. Between nodes the field is trilinearly interpolated ([`DistanceField::value`],
 //! with the gradient of the interpolant in [`DistanceField::value_and_gradient`]).
@@ -35,7 +36,8 @@
 //!
 //! [`GeodesicField::compute`] solves the eikonal equation `|∇T| = 1`, `T(source) = 0` on the
 //! nodes by Zhao's fast sweeping (Godunov upwind update, 8 alternating sweep orders, repeated
-//! until no value changes by more than `1e-12·h`), with nodes **blocked** (`T = ∞`) where the
+//! until no value changes by more than `1e-12·h`; with locking, so a node is revisited only
+//! after a neighbour changed: 0.32–0.34 s for the 128-cell grid above), with nodes **blocked** (`T = ∞`) where the
 //! exact node distance is `< clearance + radius`. The nodes within two cells of the source
 //! start with their exact Euclidean distance. In free space the scheme is first-order: for a
 //! point source its error grows like `h·log(R/h)` at distance `R`. Measured in an empty box
@@ -53,7 +55,11 @@
 //! `≥ clearance + radius`, every point of the returned polyline has exact distance
 //! `≥ clearance + radius − (√3/2) h` (node segments join free nodes at most a cell diagonal
 //! apart; pulled segments by the bound above). An unreachable target (blocked, or in a free
-//! region not connected to the source) is [`ErrorKind::Infeasible`].
+//! region not connected to the source) is [`ErrorKind::Infeasible`]. [`initial_curve`] does
+//! this for a sequence of keys as in Alg. 6 step 2.
+//!
+//! [`DistanceField::decide`] is the fast path with the exact engine where the field cannot
+//! decide a comparison with a threshold (within the bound of it).
 
 use super::geom::V3;
 use super::scene::Scene;
