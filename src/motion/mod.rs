@@ -258,28 +258,17 @@ pub fn solve(
                 exact[k] = true;
             }
         }
-        let mut scaled = |info: &IterationInfo| {
-            progress(&IterationInfo {
-                energy: info.energy * energy_scale,
-                ..*info
-            })
-        };
-        let (e_final, opt) = optimize_split(
+        optimize_into_report(
             &op,
             &fixed,
             targets12.as_deref(),
             &mut x,
             &w,
             &opts.optim,
-            &mut scaled,
+            energy_scale,
+            progress,
+            &mut report,
         )?;
-        report.iterations = opt.iterations;
-        report.converged = opt.converged;
-        report.residual = opt.residual;
-        report.residual_floor = opt.residual_floor;
-        report.backtracks = opt.backtracks;
-        report.energies = opt.energies.iter().map(|e| e * energy_scale).collect();
-        report.energy_final = e_final * energy_scale;
         if soft {
             exact.iter_mut().for_each(|e| *e = false);
         }
@@ -348,6 +337,37 @@ fn scheme_in_unit_time(scheme: &Scheme, span: f64) -> Scheme {
         },
         other => other.clone(),
     }
+}
+
+/// Runs [`optimize_split`] and records its outcome in `report`, with energies (reported and
+/// passed to `progress`) converted back to the caller's time unit by `energy_scale`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn optimize_into_report(
+    op: &EnergyOperator,
+    fixed: &[bool],
+    targets12: Option<&[f64]>,
+    x: &mut [f64],
+    w: &[f64; 3],
+    optim: &OptimOptions,
+    energy_scale: f64,
+    progress: &mut dyn FnMut(&IterationInfo) -> bool,
+    report: &mut SolveReport,
+) -> Result<()> {
+    let mut scaled = |info: &IterationInfo| {
+        progress(&IterationInfo {
+            energy: info.energy * energy_scale,
+            ..*info
+        })
+    };
+    let (e_final, opt) = optimize_split(op, fixed, targets12, x, w, optim, &mut scaled)?;
+    report.iterations = opt.iterations;
+    report.converged = opt.converged;
+    report.residual = opt.residual;
+    report.residual_floor = opt.residual_floor;
+    report.backtracks = opt.backtracks;
+    report.energies = opt.energies.iter().map(|e| e * energy_scale).collect();
+    report.energy_final = e_final * energy_scale;
+    Ok(())
 }
 
 /// Summary of [`optimize_split`].

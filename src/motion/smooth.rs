@@ -10,7 +10,7 @@
 use std::time::Instant;
 
 use super::discretize;
-use super::{Method, Motion, SolveOptions, SolveReport, metric12, optimize_split, quat_wxyz};
+use super::{Method, Motion, SolveOptions, SolveReport, metric12, quat_wxyz};
 use crate::error::{Error, Result, try_vec};
 use crate::kinematics::Body;
 use crate::optimize::{
@@ -97,28 +97,17 @@ pub fn smooth(
         unconstrained_minimizer_with_targets(&op, targets.as_deref(), fixed, &mut p, 12)?;
         report.energy_affine = op.objective(&p, &g12, targets.as_deref()) * energy_scale;
     }
-    let mut scaled = |info: &IterationInfo| {
-        progress(&IterationInfo {
-            energy: info.energy * energy_scale,
-            ..*info
-        })
-    };
-    let (e_final, opt) = optimize_split(
+    super::optimize_into_report(
         &op,
         fixed,
         targets.as_deref(),
         &mut x,
         &w,
         &opts.optim,
-        &mut scaled,
+        energy_scale,
+        progress,
+        &mut report,
     )?;
-    report.iterations = opt.iterations;
-    report.converged = opt.converged;
-    report.residual = opt.residual;
-    report.residual_floor = opt.residual_floor;
-    report.backtracks = opt.backtracks;
-    report.energies = opt.energies.iter().map(|e| e * energy_scale).collect();
-    report.energy_final = e_final * energy_scale;
 
     let key_nodes: Vec<usize> = (0..n).filter(|&i| fixed[i]).collect();
     let exact: Vec<Option<usize>> = (0..n).map(|i| fixed[i].then_some(i)).collect();
