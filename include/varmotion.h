@@ -273,6 +273,11 @@ typedef struct vm_config vm_config;
 typedef struct vm_motion vm_motion;
 
 /**
+ * A computed point path. Immutable; a `const vm_path *` may be shared by concurrent readers.
+ */
+typedef struct vm_path vm_path;
+
+/**
  * A set of fixed obstacles (closed triangle meshes in world coordinates).
  * `vm_scene_add_obstacle` needs exclusive access; a `const vm_scene *` may be shared by
  * concurrent solves and distance queries.
@@ -379,6 +384,12 @@ typedef struct vm_progress {
    * Relative tangential residual of the current motion.
    */
   double residual;
+  /**
+   * Blend radius (world units) of the barrier surface the iteration runs on: it shrinks
+   * towards 0 over the rounds of an obstacle method's path optimisation; 0 for iterations
+   * without a barrier (VMD, the rotations of the enclosing-ball method).
+   */
+  double blend_radius;
 } vm_progress;
 
 /**
@@ -491,7 +502,122 @@ typedef struct vm_report {
    * Padding, always 0 (keeps `sizeof(vm_report)` equal to the bytes a full write covers).
    */
   uint32_t reserved;
+  /**
+   * Energy of the unconstrained motion through the same keys with the same settings (VMD,
+   * or CMD when CMD was asked for), for comparison with `energy_final`: equal to it when
+   * the unconstrained motion was returned.
+   */
+  double energy_unconstrained;
+  /**
+   * Certified lower bound of the body–scene distance over the whole motion that
+   * `vm_motion_sample` evaluates, between the output poses too: `INFINITY` without
+   * obstacles, `-INFINITY` when not certified (`certified = 0`). The enclosing-ball
+   * method certifies its ball (radius `enclosing_radius` about the barycenter) and reports
+   * the ball's bound, which is below the body's true distance.
+   */
+  double certified_clearance;
+  /**
+   * Seconds of `seconds` spent in distance work: key and clearance checks, the obstacle
+   * method's distance queries, its grid and geodesic initial curve.
+   */
+  double distance_seconds;
+  /**
+   * The last blend radius of the barrier surface (world units; 0 when no barrier
+   * iteration ran).
+   */
+  double blend_radius;
+  /**
+   * Radius of the enclosing ball about the barycenter (enclosing-ball method; 0 otherwise).
+   */
+  double enclosing_radius;
+  /**
+   * Key intervals whose barycenter path started from a geodesic in free space (Alg. 6
+   * step 2) because the unconstrained path came too close there.
+   */
+  uint32_t geodesic_intervals;
+  /**
+   * Padding, always 0.
+   */
+  uint32_t reserved2;
 } vm_report;
+
+/**
+ * What `vm_plan_path` did (a growing struct: set `struct_size = sizeof(vm_path_report)`
+ * before the call; the library writes the fields that fit and sets `struct_size` to the
+ * bytes written).
+ */
+typedef struct vm_path_report {
+  /**
+   * Size of this struct in bytes, set by the caller; on return the bytes written.
+   */
+  uint32_t struct_size;
+  /**
+   * The energy (`VM_ENERGY_*`) minimised.
+   */
+  int32_t energy;
+  /**
+   * Optimiser iterations over all blend-radius rounds (0 when the unconstrained spline
+   * already kept the clearance).
+   */
+  uint32_t iterations;
+  /**
+   * Blend-radius rounds (0 when nothing was optimised).
+   */
+  uint32_t rounds;
+  /**
+   * 1 when the last round met the configured tolerance (or nothing was optimised).
+   */
+  int32_t converged;
+  /**
+   * 1 when the C² cubic spline through the points (with their times; periodic for cyclic
+   * paths) is certified to keep the clearance everywhere, not only at the points. Always 1
+   * for a returned path: `vm_plan_path` fails with `VM_ERR_INFEASIBLE` otherwise.
+   */
+  int32_t certified;
+  /**
+   * Key intervals that started from a geodesic in free space (Alg. 6 step 2) because the
+   * unconstrained spline came too close there; 0 means the result is that spline.
+   */
+  uint32_t geodesic_intervals;
+  /**
+   * Padding, always 0.
+   */
+  uint32_t reserved;
+  /**
+   * Energy of the unconstrained spline through the same points (a lower bound).
+   */
+  double energy_unconstrained;
+  /**
+   * Energy of the returned path.
+   */
+  double energy_final;
+  /**
+   * Smallest exact point–obstacle distance over the returned points.
+   */
+  double min_distance;
+  /**
+   * Certified lower bound of the distance along the spline through the points
+   * (`INFINITY` without obstacles).
+   */
+  double certified_clearance;
+  /**
+   * The last blend radius of the barrier surface (0 when nothing was optimised).
+   */
+  double blend_radius;
+  /**
+   * Extra clearance the last round used so that the spline between the points keeps the
+   * clearance (0 if none was needed).
+   */
+  double padding;
+  /**
+   * Wall-clock seconds of the whole computation.
+   */
+  double seconds;
+  /**
+   * Of which distance work (queries, grid, geodesics).
+   */
+  double distance_seconds;
+} vm_path_report;
 
 /**
  * Result of `vm_scene_distance_ex` (a growing struct: set `struct_size =
@@ -1071,6 +1197,81 @@ vm_status vm_motion_report(const struct vm_motion *motion,
  * Releases a motion (from `vm_solve` or `vm_smooth_motion`). NULL is a no-op.
  */
 void vm_motion_free(struct vm_motion *motion);
+
+/**
+ * Designs an energy-minimizing path of a point through `point_count` key points that keeps
+ * the configured clearance from every obstacle (thesis Alg. 6, VCDPO): the unconstrained
+ * spline when it keeps the clearance, otherwise geodesics in free space as the start
+ * (which fixes the way around each obstacle: the shorter one) optimised on a barrier
+ * surface whose blend radius shrinks to 0 over rounds of iterations.
+ *
+ * - `scene`: obstacles, or NULL (then the result is the unconstrained spline).
+ * - `points`: `3 * point_count` doubles (x, y, z per point), `point_count ≥ 2` (3 for E3,
+ *   open), each at least the clearance away from every obstacle.
+ * - `times`: NULL for chord-length times starting at 0 (then consecutive points must
+ *   differ), or strictly increasing times: `point_count` of them for open paths,
+ *   `point_count + 1` for cyclic ones.
+ * - `config`: energy (E1, E2, tension or E3; not smoothing), cyclic flag, sample count (the
+ *   number of path points; 0: 50 per key interval, + 1 when open), clearance, iteration
+ *   limit and tolerance of the last round, step rule, progress callback (`blend_radius` in
+ *   the progress struct shows the rounds). The method and curve scheme are not used.
+ * - `out_path`: receives a new path owned by the caller (release with `vm_path_free`); NULL
+ *   on failure.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (too few points, non-finite or
+ * too large coordinates, bad times, the smoothing energy, sample count too small),
+ * `VM_ERR_KEY_COLLISION` (a point closer than the clearance to an obstacle, naming both),
+ * `VM_ERR_INFEASIBLE` (no path keeps the clearance between two key points, or none with
+ * the configured number of points could be certified between them), `VM_ERR_CANCELLED`,
+ * `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+ */
+vm_status vm_plan_path(const struct vm_scene *scene,
+                       const double *points,
+                       size_t point_count,
+                       const double *times,
+                       const struct vm_config *config,
+                       struct vm_path **out_path);
+
+/**
+ * Writes the number of points of the path to `*out_count`.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`.
+ */
+vm_status vm_path_point_count(const struct vm_path *path,
+                              size_t *out_count);
+
+/**
+ * Copies the path's points into `out` (room for `capacity` doubles: 3 per point, x, y, z).
+ * Key points are reproduced exactly.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
+ */
+vm_status vm_path_points(const struct vm_path *path,
+                         double *out,
+                         size_t capacity);
+
+/**
+ * Copies the points' times into `out` (room for `capacity` doubles; cyclic paths exclude
+ * the closing time, when the path is back at its first point).
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
+ */
+vm_status vm_path_times(const struct vm_path *path,
+                        double *out,
+                        size_t capacity);
+
+/**
+ * Writes the path's report into `*report` (set `report->struct_size` first).
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (`struct_size` < 4).
+ */
+vm_status vm_path_report(const struct vm_path *path,
+                         struct vm_path_report *report);
+
+/**
+ * Releases a path from `vm_plan_path`. NULL is a no-op.
+ */
+void vm_path_free(struct vm_path *path);
 
 /**
  * Creates an empty scene. `out_scene` receives a handle owned by the caller (release with

@@ -13,7 +13,9 @@ use parry3d_f64::shape::{TriMesh, TriMeshFlags, Triangle};
 use varmotion::ErrorKind;
 use varmotion::kinematics::Body;
 use varmotion::motion::{Method, Motion, SolveOptions, solve};
-use varmotion::obstacles::{BodyDistance, Scene, SceneReport, check_keys, solve_in_scene};
+use varmotion::obstacles::{
+    BodyDistance, Scene, SceneMethod, SceneOptions, SceneReport, check_keys, solve_in_scene,
+};
 
 fn pv(p: &Vector3<f64>) -> PVec {
     PVec::new(p.x, p.y, p.z)
@@ -485,7 +487,12 @@ fn solve_in(
         method,
         ..Default::default()
     };
-    solve_in_scene(body, scene, q, t, None, &opts, clearance, &mut |_| true)
+    let scene_opts = SceneOptions {
+        method: SceneMethod::Unconstrained,
+        clearance,
+        ..Default::default()
+    };
+    solve_in_scene(body, scene, q, t, None, &opts, &scene_opts, &mut |_| true)
 }
 
 /// Key validation: keys overlapping an obstacle, within the clearance, inside an obstacle
@@ -622,15 +629,25 @@ fn motion_clearance_is_checked_between_poses() {
         cyclic: true,
         ..Default::default()
     };
-    let (m, r) =
-        solve_in_scene(&body, &scene_far, &q, &t, None, &opts, 0.0, &mut |_| true).unwrap();
+    let (m, r) = solve_in_scene(
+        &body,
+        &scene_far,
+        &q,
+        &t,
+        None,
+        &opts,
+        &Default::default(),
+        &mut |_| true,
+    )
+    .unwrap();
     assert_eq!(r.clearance.poses_checked, m.pose_count() * 10);
     assert!(r.clearance.min_distance > 20.0);
-    // A wall across the whole path: always refused, with the minimum distance found.
+    // A wall across the whole path: the unconstrained method refuses, with the minimum
+    // distance found.
     let wall = box_mesh(0.1, 20.0, 20.0, [3.0, 0.0, 0.0]);
     let scene = scene_of(&[&wall]);
     let e = solve_in(&body, &scene, &q, &t, Method::Vmd, 0.0).unwrap_err();
-    assert_eq!(e.kind, ErrorKind::Unsupported);
+    assert_eq!(e.kind, ErrorKind::Infeasible);
     assert!(e.message.contains("obstacle 0"), "{}", e.message);
     assert!(e.message.contains("signed distance -"), "{}", e.message);
     // Without obstacles nothing is measured and the motion equals the plain solve.

@@ -143,6 +143,33 @@ impl CubicSpline {
     }
 }
 
+impl CubicSpline {
+    /// Number of knot intervals.
+    pub(crate) fn interval_count(&self) -> usize {
+        self.knots.len() - 1
+    }
+
+    /// Knots of interval `i`.
+    pub(crate) fn interval(&self, i: usize) -> (f64, f64) {
+        (self.knots[i], self.knots[i + 1])
+    }
+
+    /// Taylor coefficients of component `k` on interval `i` about its start:
+    /// `y(u_i + τ) = c0 + c1 τ + c2 τ² + c3 τ³` for `0 ≤ τ ≤ u_{i+1} − u_i`.
+    pub(crate) fn taylor(&self, i: usize, k: usize) -> [f64; 4] {
+        let d = self.dim;
+        let h = self.knots[i + 1] - self.knots[i];
+        let (y0, y1) = (self.values[i * d + k], self.values[(i + 1) * d + k]);
+        let (m0, m1) = (self.second[i * d + k], self.second[(i + 1) * d + k]);
+        [
+            y0,
+            (y1 - y0) / h - h * (2.0 * m0 + m1) / 6.0,
+            0.5 * m0,
+            (m1 - m0) / (6.0 * h),
+        ]
+    }
+}
+
 impl Curve for CubicSpline {
     fn dim(&self) -> usize {
         self.dim

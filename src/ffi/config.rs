@@ -93,6 +93,10 @@ pub struct vm_progress {
     pub energy: f64,
     /// Relative tangential residual of the current motion.
     pub residual: f64,
+    /// Blend radius (world units) of the barrier surface the iteration runs on: it shrinks
+    /// towards 0 over the rounds of an obstacle method's path optimisation; 0 for iterations
+    /// without a barrier (VMD, the rotations of the enclosing-ball method).
+    pub blend_radius: f64,
 }
 
 /// Progress callback: called on the thread that called `vm_solve`, once per optimiser
@@ -281,11 +285,12 @@ pub unsafe extern "C" fn vm_config_set_cyclic(config: *mut vm_config, cyclic: i3
 pub unsafe extern "C" fn vm_config_set_method(config: *mut vm_config, method: i32) -> vm_status {
     with_config(config, |c| {
         match method {
-            VM_METHOD_AUTO | VM_METHOD_CMD | VM_METHOD_VMD => {}
-            VM_METHOD_ENCLOSING_BALL | VM_METHOD_FULL_SHAPE => {
+            VM_METHOD_AUTO | VM_METHOD_CMD | VM_METHOD_VMD | VM_METHOD_ENCLOSING_BALL => {}
+            VM_METHOD_FULL_SHAPE => {
                 return Err(Error::new(
                     ErrorKind::Unsupported,
-                    format!("method {method} (obstacle avoidance) is not built yet"),
+                    "method VM_METHOD_FULL_SHAPE (the barrier manifold of VMDPO II) is not \
+                     built yet",
                 ));
             }
             _ => {

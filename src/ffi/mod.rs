@@ -15,6 +15,7 @@
 mod body;
 mod config;
 mod motion;
+mod path;
 mod scene;
 
 use std::cell::{Cell, RefCell};
@@ -27,6 +28,7 @@ use crate::error::{Error, ErrorKind};
 pub use body::*;
 pub use config::*;
 pub use motion::*;
+pub use path::*;
 pub use scene::*;
 
 /// Status code returned by every fallible call. Values are append-only.

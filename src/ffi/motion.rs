@@ -2,15 +2,17 @@
 
 use std::mem::offset_of;
 
-use super::config::{VM_METHOD_CMD, VM_METHOD_VMD, vm_config, vm_progress};
+use super::config::{
+    VM_METHOD_AUTO, VM_METHOD_CMD, VM_METHOD_ENCLOSING_BALL, VM_METHOD_VMD, vm_config, vm_progress,
+};
 use super::scene::vm_scene;
 use super::{
     clear_out, copy_to_buffer, guard, guard_void, handle, null_error, slice_arg, vm_body,
     vm_status, write_out, write_sized,
 };
 use crate::error::{Error, ErrorKind};
-use crate::motion::{Method, Motion, smooth, solve};
-use crate::obstacles::solve_in_scene;
+use crate::motion::{Motion, smooth};
+use crate::obstacles::{MethodRan, Scene, SceneMethod, SceneOptions, solve_in_scene};
 use crate::optimize::EnergyKind;
 
 /// A rigid pose mapping body coordinates to world coordinates:
@@ -33,6 +35,32 @@ pub struct vm_motion {
     pub(crate) scheme: i32,
     pub(crate) certified: bool,
     pub(crate) min_clearance: f64,
+    pub(crate) obstacle: ObstacleInfo,
+}
+
+/// What the obstacle handling of a solve measured (see `vm_report`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ObstacleInfo {
+    pub(crate) energy_unconstrained: f64,
+    pub(crate) certified_clearance: f64,
+    pub(crate) distance_seconds: f64,
+    pub(crate) blend_radius: f64,
+    pub(crate) enclosing_radius: f64,
+    pub(crate) geodesic_intervals: u32,
+}
+
+impl ObstacleInfo {
+    /// A solve without obstacles.
+    pub(crate) fn free(energy: f64) -> Self {
+        ObstacleInfo {
+            energy_unconstrained: energy,
+            certified_clearance: f64::INFINITY,
+            distance_seconds: 0.0,
+            blend_radius: 0.0,
+            enclosing_radius: 0.0,
+            geodesic_intervals: 0,
+        }
+    }
 }
 
 /// What a solve did (a growing struct: set `struct_size = sizeof(vm_report)` before the call;
@@ -99,6 +127,29 @@ pub struct vm_report {
     pub medial_axis_refinements: u32,
     /// Padding, always 0 (keeps `sizeof(vm_report)` equal to the bytes a full write covers).
     pub reserved: u32,
+    /// Energy of the unconstrained motion through the same keys with the same settings (VMD,
+    /// or CMD when CMD was asked for), for comparison with `energy_final`: equal to it when
+    /// the unconstrained motion was returned.
+    pub energy_unconstrained: f64,
+    /// Certified lower bound of the body–scene distance over the whole motion that
+    /// `vm_motion_sample` evaluates, between the output poses too: `INFINITY` without
+    /// obstacles, `-INFINITY` when not certified (`certified = 0`). The enclosing-ball
+    /// method certifies its ball (radius `enclosing_radius` about the barycenter) and reports
+    /// the ball's bound, which is below the body's true distance.
+    pub certified_clearance: f64,
+    /// Seconds of `seconds` spent in distance work: key and clearance checks, the obstacle
+    /// method's distance queries, its grid and geodesic initial curve.
+    pub distance_seconds: f64,
+    /// The last blend radius of the barrier surface (world units; 0 when no barrier
+    /// iteration ran).
+    pub blend_radius: f64,
+    /// Radius of the enclosing ball about the barycenter (enclosing-ball method; 0 otherwise).
+    pub enclosing_radius: f64,
+    /// Key intervals whose barycenter path started from a geodesic in free space (Alg. 6
+    /// step 2) because the unconstrained path came too close there.
+    pub geodesic_intervals: u32,
+    /// Padding, always 0.
+    pub reserved2: u32,
 }
 
 const REPORT_FIELDS: &[usize] = &[
@@ -120,9 +171,16 @@ const REPORT_FIELDS: &[usize] = &[
     offset_of!(vm_report, residual_floor) + 8,
     offset_of!(vm_report, medial_axis_refinements) + 4,
     offset_of!(vm_report, reserved) + 4,
+    offset_of!(vm_report, energy_unconstrained) + 8,
+    offset_of!(vm_report, certified_clearance) + 8,
+    offset_of!(vm_report, distance_seconds) + 8,
+    offset_of!(vm_report, blend_radius) + 8,
+    offset_of!(vm_report, enclosing_radius) + 8,
+    offset_of!(vm_report, geodesic_intervals) + 4,
+    offset_of!(vm_report, reserved2) + 4,
 ];
 
-fn energy_id(kind: EnergyKind) -> i32 {
+pub(crate) fn energy_id(kind: EnergyKind) -> i32 {
     match kind {
         EnergyKind::E1 => super::config::VM_ENERGY_E1,
         EnergyKind::E2 => super::config::VM_ENERGY_E2,
@@ -219,36 +277,49 @@ pub unsafe extern "C" fn vm_solve(
         let q: Vec<[f64; 4]> = k.iter().map(|p| p.rotation).collect();
         let t: Vec<[f64; 3]> = k.iter().map(|p| p.translation).collect();
         let mut progress = progress_adapter(cfg);
-        let (motion, certified, min_clearance) = match scene {
-            Some(s) if !s.scene.is_empty() => {
-                let (motion, r) = solve_in_scene(
-                    &b.inner,
-                    &s.scene,
-                    &q,
-                    &t,
-                    times,
-                    &cfg.options,
-                    cfg.clearance,
-                    &mut progress,
-                )?;
-                (motion, r.certified, r.clearance.min_distance)
-            }
-            _ => (
-                solve(&b.inner, &q, &t, times, &cfg.options, &mut progress)?,
-                true,
-                f64::INFINITY,
-            ),
+        let scene_opts = SceneOptions {
+            method: match cfg.method {
+                VM_METHOD_AUTO => SceneMethod::Auto,
+                VM_METHOD_ENCLOSING_BALL => SceneMethod::EnclosingBall,
+                _ => SceneMethod::Unconstrained,
+            },
+            clearance: cfg.clearance,
+            ..Default::default()
         };
-        let method = match motion.report().method {
-            Some(Method::Cmd) => VM_METHOD_CMD,
-            _ => VM_METHOD_VMD,
+        let empty = Scene::new();
+        let s = scene.map_or(&empty, |s| &s.scene);
+        let (motion, r) = solve_in_scene(
+            &b.inner,
+            s,
+            &q,
+            &t,
+            times,
+            &cfg.options,
+            &scene_opts,
+            &mut progress,
+        )?;
+        let method = match r.method {
+            MethodRan::Cmd => VM_METHOD_CMD,
+            MethodRan::Vmd => VM_METHOD_VMD,
+            MethodRan::EnclosingBall => VM_METHOD_ENCLOSING_BALL,
         };
+        let mut obstacle = ObstacleInfo::free(motion.report().energy_final);
+        obstacle.energy_unconstrained = r.energy_unconstrained;
+        obstacle.certified_clearance = r.certified_distance;
+        obstacle.distance_seconds = r.distance_seconds;
+        if let Some(ball) = &r.ball {
+            obstacle.blend_radius = ball.path.blend_radius;
+            obstacle.enclosing_radius = ball.radius;
+            obstacle.geodesic_intervals =
+                ball.path.geodesic_intervals.min(u32::MAX as usize) as u32;
+        }
         let m = Box::new(vm_motion {
             method,
             energy: energy_id(cfg.options.energy),
             scheme: cfg.scheme,
-            certified,
-            min_clearance,
+            certified: r.certified,
+            min_clearance: r.clearance.min_distance,
+            obstacle,
             inner: motion,
         });
         // SAFETY: checked non-NULL above.
@@ -258,7 +329,9 @@ pub unsafe extern "C" fn vm_solve(
 }
 
 /// The optimiser's progress callback calling the config's C callback (if any).
-fn progress_adapter(cfg: &vm_config) -> impl FnMut(&crate::optimize::IterationInfo) -> bool + '_ {
+pub(crate) fn progress_adapter(
+    cfg: &vm_config,
+) -> impl FnMut(&crate::optimize::IterationInfo) -> bool + '_ {
     let max_iterations = cfg.options.optim.max_iterations.min(u32::MAX as usize) as u32;
     move |info: &crate::optimize::IterationInfo| -> bool {
         match cfg.progress {
@@ -271,6 +344,7 @@ fn progress_adapter(cfg: &vm_config) -> impl FnMut(&crate::optimize::IterationIn
                     reserved: 0,
                     energy: info.energy,
                     residual: info.residual,
+                    blend_radius: info.blend_radius,
                 };
                 // SAFETY: the callback and user_data were supplied by the caller, who
                 // guarantees they are valid to call on this thread (header contract).
@@ -389,6 +463,7 @@ pub unsafe extern "C" fn vm_smooth_motion(
             scheme: -1,
             certified: true,
             min_clearance: f64::INFINITY,
+            obstacle: ObstacleInfo::free(motion.report().energy_final),
             inner: motion,
         });
         // SAFETY: checked non-NULL above.
@@ -586,6 +661,13 @@ pub unsafe extern "C" fn vm_motion_report(
             residual_floor: r.residual_floor,
             medial_axis_refinements: r.medial_axis_refinements.min(u32::MAX as usize) as u32,
             reserved: 0,
+            energy_unconstrained: m.obstacle.energy_unconstrained,
+            certified_clearance: m.obstacle.certified_clearance,
+            distance_seconds: m.obstacle.distance_seconds,
+            blend_radius: m.obstacle.blend_radius,
+            enclosing_radius: m.obstacle.enclosing_radius,
+            geodesic_intervals: m.obstacle.geodesic_intervals,
+            reserved2: 0,
         };
         // SAFETY: `report` is valid for its declared struct_size (contract).
         unsafe { write_sized(report, &out, REPORT_FIELDS, "report") }

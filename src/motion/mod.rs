@@ -168,6 +168,59 @@ pub fn solve(
     progress: &mut dyn FnMut(&IterationInfo) -> bool,
 ) -> Result<Motion> {
     let start = Instant::now();
+    let mut prep = prepare(body, quaternions, translations, times, opts)?;
+    if opts.method == Method::Vmd {
+        prep.fix_keys();
+        optimize_into_report(
+            &prep.op,
+            &prep.fixed,
+            prep.targets12.as_deref(),
+            None,
+            &mut prep.x,
+            &prep.w,
+            &opts.optim,
+            prep.energy_scale,
+            progress,
+            &mut prep.report,
+        )?;
+        if prep.soft {
+            prep.exact.iter_mut().for_each(|e| *e = false);
+        }
+    }
+    let mut m = prep.finish(body, opts.cyclic)?;
+    m.report.seconds = start.elapsed().as_secs_f64();
+    Ok(m)
+}
+
+/// A solve set up up to CMD: validated keys, the node layout, the energy in unit time and
+/// CMD's polygon (the start of every optimisation).
+pub(crate) struct Prepared {
+    pub(crate) keys: Vec<discretize::Key>,
+    pub(crate) user_times: Vec<f64>,
+    pub(crate) t0: f64,
+    pub(crate) span: f64,
+    pub(crate) energy_scale: f64,
+    pub(crate) lay: discretize::NodeLayout,
+    pub(crate) w: [f64; 3],
+    /// The polygon, 12 numbers per node (principal frame).
+    pub(crate) x: Vec<f64>,
+    /// Per key: whether its output pose is the key exactly.
+    pub(crate) exact: Vec<bool>,
+    pub(crate) op: EnergyOperator,
+    pub(crate) fixed: Vec<bool>,
+    pub(crate) soft: bool,
+    pub(crate) targets12: Option<Vec<f64>>,
+    pub(crate) report: SolveReport,
+}
+
+/// Validates the input, lays out the nodes and runs CMD (see [`solve`]).
+pub(crate) fn prepare(
+    body: &Body,
+    quaternions: &[[f64; 4]],
+    translations: &[[f64; 3]],
+    times: Option<&[f64]>,
+    opts: &SolveOptions,
+) -> Result<Prepared> {
     validate_energy(opts.energy)?;
     let keys = discretize::validate_keys(body, quaternions, translations)?;
     #[cfg(feature = "panic-test-hook")]
@@ -209,8 +262,8 @@ pub fn solve(
         opts.medial_axis,
         &w,
     )?;
-    let mut x = c.x;
-    let mut exact: Vec<bool> = c.key_matched;
+    let x = c.x;
+    let exact: Vec<bool> = c.key_matched;
 
     let mut op = EnergyOperator::new(&lay.times, opts.cyclic, energy)?;
     let soft = energy.has_data();
@@ -249,74 +302,94 @@ pub fn solve(
         unconstrained_minimizer_with_targets(&op, targets12.as_deref(), &fixed, &mut p, 12)?;
         report.energy_affine = op.objective(&p, &g12, targets12.as_deref()) * energy_scale;
     }
+    Ok(Prepared {
+        keys,
+        user_times,
+        t0,
+        span,
+        energy_scale,
+        lay,
+        w,
+        x,
+        exact,
+        op,
+        fixed,
+        soft,
+        targets12,
+        report,
+    })
+}
 
-    if opts.method == Method::Vmd {
-        if !soft {
-            // VMD interpolates: the keys are its fixed nodes whatever CMD's scheme did there.
-            for (k, &kn) in lay.key_nodes.iter().enumerate() {
-                x[kn * 12..(kn + 1) * 12].copy_from_slice(&keys[k].pose.to_vec12());
-                exact[k] = true;
+impl Prepared {
+    /// Puts the keys exactly at their nodes (VMD interpolates whatever CMD's scheme did
+    /// there); no-op for soft keys.
+    pub(crate) fn fix_keys(&mut self) {
+        if self.soft {
+            return;
+        }
+        for (k, &kn) in self.lay.key_nodes.iter().enumerate() {
+            self.x[kn * 12..(kn + 1) * 12].copy_from_slice(&self.keys[k].pose.to_vec12());
+            self.exact[k] = true;
+        }
+    }
+
+    /// The motion of the polygon `self.x`.
+    pub(crate) fn finish(self, body: &Body, cyclic: bool) -> Result<Motion> {
+        let Prepared {
+            keys,
+            user_times,
+            t0,
+            span,
+            lay,
+            x,
+            exact,
+            mut report,
+            ..
+        } = self;
+        let n = lay.count;
+        report.keys_interpolated = exact.iter().all(|&e| e);
+        let mut exact_nodes = vec![None; n];
+        for (k, &kn) in lay.key_nodes.iter().enumerate() {
+            if exact[k] {
+                exact_nodes[kn] = Some(k);
             }
         }
-        optimize_into_report(
-            &op,
-            &fixed,
-            targets12.as_deref(),
-            &mut x,
-            &w,
-            &opts.optim,
-            energy_scale,
-            progress,
-            &mut report,
-        )?;
-        if soft {
-            exact.iter_mut().for_each(|e| *e = false);
+        let user: Vec<([f64; 4], [f64; 3])> = keys
+            .iter()
+            .map(|k| (quat_wxyz(&k.quaternion), k.translation.into()))
+            .collect();
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(Error::internal(
+                "the solve produced a non-finite pose; please report this input as a bug",
+            ));
         }
-    }
-    report.keys_interpolated = exact.iter().all(|&e| e);
-
-    let mut exact_nodes = vec![None; n];
-    for (k, &kn) in lay.key_nodes.iter().enumerate() {
-        if exact[k] {
-            exact_nodes[kn] = Some(k);
+        // Back to the caller's time unit; keys (and the period's end) exactly at their times.
+        let mut node_times: Vec<f64> = lay.times.iter().map(|u| t0 + span * u).collect();
+        for (k, &kn) in lay.key_nodes.iter().enumerate() {
+            node_times[kn] = user_times[k];
         }
+        if cyclic {
+            node_times[n] = user_times[user_times.len() - 1];
+        }
+        report.keys_interpolated = exact.iter().all(|&e| e);
+        Motion::from_nodes(
+            body,
+            cyclic,
+            node_times,
+            &x,
+            lay.key_nodes,
+            &exact_nodes,
+            &user,
+            report,
+        )
     }
-    let user: Vec<([f64; 4], [f64; 3])> = keys
-        .iter()
-        .map(|k| (quat_wxyz(&k.quaternion), k.translation.into()))
-        .collect();
-    if !x.iter().all(|v| v.is_finite()) {
-        return Err(Error::internal(
-            "the solve produced a non-finite pose; please report this input as a bug",
-        ));
-    }
-    // Back to the caller's time unit; keys (and the period's end) exactly at their times.
-    let mut node_times: Vec<f64> = lay.times.iter().map(|u| t0 + span * u).collect();
-    for (k, &kn) in lay.key_nodes.iter().enumerate() {
-        node_times[kn] = user_times[k];
-    }
-    if opts.cyclic {
-        node_times[n] = user_times[user_times.len() - 1];
-    }
-    let mut m = Motion::from_nodes(
-        body,
-        opts.cyclic,
-        node_times,
-        &x,
-        lay.key_nodes,
-        &exact_nodes,
-        &user,
-        report,
-    )?;
-    m.report.seconds = start.elapsed().as_secs_f64();
-    Ok(m)
 }
 
 /// The energy in unit time and the factor that converts its values back to the caller's
 /// time unit: with `u = span·u'`, k-th derivatives scale by `span^{-k}`, so `∫‖x⁽ᵏ⁾‖² du`
 /// scales by `span^{1−2k}`; weights in 1/time² (tension) and 1/time³ (smoothing) convert so
 /// that the minimiser is the same.
-fn energy_in_unit_time(energy: EnergyKind, span: f64) -> (EnergyKind, f64) {
+pub(crate) fn energy_in_unit_time(energy: EnergyKind, span: f64) -> (EnergyKind, f64) {
     match energy {
         EnergyKind::E1 => (EnergyKind::E1, 1.0 / span),
         EnergyKind::E2 => (EnergyKind::E2, span.powi(-3)),
@@ -346,6 +419,7 @@ pub(crate) fn optimize_into_report(
     op: &EnergyOperator,
     fixed: &[bool],
     targets12: Option<&[f64]>,
+    translations: Option<&[f64]>,
     x: &mut [f64],
     w: &[f64; 3],
     optim: &OptimOptions,
@@ -359,7 +433,8 @@ pub(crate) fn optimize_into_report(
             ..*info
         })
     };
-    let (e_final, opt) = optimize_split(op, fixed, targets12, x, w, optim, &mut scaled)?;
+    let (e_final, opt) =
+        optimize_split(op, fixed, targets12, translations, x, w, optim, &mut scaled)?;
     report.iterations = opt.iterations;
     report.converged = opt.converged;
     report.residual = opt.residual;
@@ -382,12 +457,15 @@ pub(crate) struct SplitReport {
 
 /// Minimises the energy over rigid polygons `x` (12 numbers per node) with `fixed` nodes held:
 /// the barycenter path decouples (Thm. 6; with a data term too, since the metric and the data
-/// term split into translation and rotation parts) and is the exact discrete minimiser; the
+/// term split into translation and rotation parts) and is the exact discrete minimiser, or
+/// `translations` (3 numbers per node) when given (the obstacle-avoiding path of VMDPO I); the
 /// rotations are optimised on M^3 (Alg. 5 step 3). Returns the final energy.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn optimize_split(
     op: &EnergyOperator,
     fixed: &[bool],
     targets12: Option<&[f64]>,
+    translations: Option<&[f64]>,
     x: &mut [f64],
     w: &[f64; 3],
     optim: &OptimOptions,
@@ -411,7 +489,11 @@ pub(crate) fn optimize_split(
         }
         None => (None, None),
     };
-    unconstrained_minimizer_with_targets(op, pt.as_deref(), fixed, &mut trans, 3)?;
+    match translations {
+        Some(path) if path.len() == n * 3 => trans.copy_from_slice(path),
+        Some(_) => return Err(Error::internal("optimize_split: translation path size")),
+        None => unconstrained_minimizer_with_targets(op, pt.as_deref(), fixed, &mut trans, 3)?,
+    }
     let e_trans = op.objective(&trans, &[1.0; 3], pt.as_deref());
     let manifold = RotationManifold::new(*w);
     let mut cb = |info: &IterationInfo| {

@@ -101,6 +101,7 @@ pub fn smooth(
         &op,
         fixed,
         targets.as_deref(),
+        None,
         &mut x,
         &w,
         &opts.optim,

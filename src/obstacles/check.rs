@@ -1,9 +1,8 @@
-//! Checks of key poses and of computed motions against a scene.
-//!
-//! Obstacle-avoiding methods are not built yet: a solve in a scene validates the keys
-//! ([`check_keys`]), computes the unconstrained motion, and measures its distance to the
+//! Checks of key poses and of computed motions against a scene, and the solve in a scene
+//! ([`solve_in_scene`]): key validation ([`check_keys`]), the method (unconstrained, or the
+//! enclosing-ball method of [`super::ball`]), and the distance of the result to the
 //! obstacles at the output poses and at evenly spaced samples of the motion's interpolant
-//! between them ([`motion_clearance`]). Nothing is certified between those samples.
+//! between them ([`motion_clearance`]).
 
 use std::time::Instant;
 
@@ -137,21 +136,83 @@ pub fn motion_clearance(
     Ok(out)
 }
 
+/// Which method [`solve_in_scene`] runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SceneMethod {
+    /// The unconstrained motion (`SolveOptions::method`) when it keeps the clearance at the
+    /// checked poses, else the enclosing-ball method.
+    #[default]
+    Auto,
+    /// The unconstrained motion (CMD or VMD, `SolveOptions::method`); a motion that comes
+    /// closer than the clearance is [`ErrorKind::Infeasible`], never returned.
+    Unconstrained,
+    /// VMDPO I ([`super::ball`]).
+    EnclosingBall,
+}
+
+/// Obstacle settings of [`solve_in_scene`].
+#[derive(Debug, Clone, Copy)]
+pub struct SceneOptions {
+    /// The method.
+    pub method: SceneMethod,
+    /// Distance δ ≥ 0 to keep from every obstacle.
+    pub clearance: f64,
+    /// Cells along the longest axis of the geodesic grid of the obstacle methods.
+    pub field_resolution: usize,
+}
+
+impl Default for SceneOptions {
+    fn default() -> Self {
+        SceneOptions {
+            method: SceneMethod::Auto,
+            clearance: 0.0,
+            field_resolution: super::vcdpo::DEFAULT_FIELD_RESOLUTION,
+        }
+    }
+}
+
+/// The method that produced a motion in a scene.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MethodRan {
+    /// CMD (no obstacle came near, or CMD was asked for).
+    Cmd,
+    /// VMD without obstacle constraints (nothing came near).
+    #[default]
+    Vmd,
+    /// VMDPO I.
+    EnclosingBall,
+}
+
 /// What [`solve_in_scene`] measured.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct SceneReport {
+    /// The method that ran.
+    pub method: MethodRan,
     /// The smallest distance over the checked poses ([`motion_clearance`] with
     /// [`CLEARANCE_SUBSTEPS`]).
     pub clearance: MotionClearance,
-    /// Always false so far: nothing is proven between the checked poses.
+    /// Whether the body is proven to keep the clearance over the whole sampled motion
+    /// (between the poses too): vacuously without obstacles; by the barycenter certificate
+    /// for the enclosing-ball method; not yet for unconstrained motions among obstacles.
     pub certified: bool,
+    /// Certified lower bound of the body–scene distance over the sampled motion (`+∞`
+    /// without obstacles, `−∞` when not certified).
+    pub certified_distance: f64,
+    /// Energy of the unconstrained motion through the same keys (the VMD motion's, for
+    /// comparison; equal to the result's energy when the unconstrained motion was returned).
+    pub energy_unconstrained: f64,
+    /// The enclosing-ball method's report, when it ran.
+    pub ball: Option<super::ball::BallReport>,
+    /// Seconds of distance work (key checks, clearance checks, the obstacle method's
+    /// queries, grid and geodesics).
+    pub distance_seconds: f64,
 }
 
-/// Solves in a scene while obstacle-avoiding methods are not built: validates the keys
-/// against the scene with the `clearance` margin ([`check_keys`]), computes the unconstrained
-/// motion with `opts` ([`solve`]) and returns it when it keeps at least `clearance` at every
-/// checked pose ([`motion_clearance`]); otherwise [`ErrorKind::Unsupported`] with the
-/// smallest distance found. The motion's reported seconds include the checks.
+/// Solves in a scene: validates the keys against the scene with the clearance margin
+/// ([`check_keys`]) and runs `scene_opts.method` (see [`SceneMethod`]); the returned motion
+/// keeps the clearance at every checked pose ([`motion_clearance`]) or an error says where it
+/// does not. The motion's reported seconds include the checks. `progress` is called once per
+/// optimiser iterate (with the blend radius for the obstacle methods); `false` cancels.
 #[allow(clippy::too_many_arguments)]
 pub fn solve_in_scene(
     body: &Body,
@@ -160,35 +221,119 @@ pub fn solve_in_scene(
     translations: &[[f64; 3]],
     times: Option<&[f64]>,
     opts: &SolveOptions,
-    clearance: f64,
+    scene_opts: &SceneOptions,
     progress: &mut dyn FnMut(&IterationInfo) -> bool,
 ) -> Result<(Motion, SceneReport)> {
     let start = Instant::now();
+    let clearance = scene_opts.clearance;
     check_clearance(clearance)?;
+    let mut distance_seconds = 0.0;
     if !scene.is_empty() {
+        let t = Instant::now();
         let keys = validate_keys(body, quaternions, translations)?;
         check_keys(scene, body, &keys, clearance)?;
+        distance_seconds += t.elapsed().as_secs_f64();
     }
-    let mut motion = solve(body, quaternions, translations, times, opts, progress)?;
-    let c = motion_clearance(scene, &motion, CLEARANCE_SUBSTEPS)?;
-    if c.min_distance < clearance {
-        let id = c.obstacle.map_or(u32::MAX, |o| o);
-        return Err(Error::new(
-            ErrorKind::Unsupported,
-            format!(
-                "the unconstrained motion comes to signed distance {} from obstacle {id} at \
-                 t = {} (clearance {clearance}); avoiding obstacles needs the obstacle methods \
-                 (enclosing ball, full shape), which are not built yet",
-                c.min_distance, c.time
-            ),
-        ));
-    }
-    motion.set_seconds(start.elapsed().as_secs_f64());
-    Ok((
-        motion,
-        SceneReport {
-            clearance: c,
-            certified: scene.is_empty(),
+    let unconstrained_kind = if opts.method == crate::motion::Method::Cmd {
+        MethodRan::Cmd
+    } else {
+        MethodRan::Vmd
+    };
+    let mut report = SceneReport {
+        method: unconstrained_kind,
+        clearance: MotionClearance {
+            min_distance: f64::INFINITY,
+            time: 0.0,
+            obstacle: None,
+            poses_checked: 0,
         },
-    ))
+        certified: scene.is_empty(),
+        certified_distance: if scene.is_empty() {
+            f64::INFINITY
+        } else {
+            f64::NEG_INFINITY
+        },
+        energy_unconstrained: f64::NAN,
+        ball: None,
+        distance_seconds: 0.0,
+    };
+    let mut motion = None;
+    if scene_opts.method != SceneMethod::EnclosingBall || scene.is_empty() {
+        let m = solve(body, quaternions, translations, times, opts, progress)?;
+        let t = Instant::now();
+        let c = motion_clearance(scene, &m, CLEARANCE_SUBSTEPS)?;
+        distance_seconds += t.elapsed().as_secs_f64();
+        report.energy_unconstrained = m.report().energy_final;
+        report.clearance = c;
+        if c.min_distance >= clearance {
+            motion = Some(m);
+        } else if scene_opts.method == SceneMethod::Unconstrained {
+            let id = c.obstacle.map_or(u32::MAX, |o| o);
+            return Err(Error::new(
+                ErrorKind::Infeasible,
+                format!(
+                    "the unconstrained {} motion comes to signed distance {} from obstacle {id} \
+                     at t = {} (clearance {clearance}); use the automatic or an obstacle method",
+                    if unconstrained_kind == MethodRan::Cmd {
+                        "CMD"
+                    } else {
+                        "VMD"
+                    },
+                    c.min_distance,
+                    c.time
+                ),
+            ));
+        }
+    }
+    let mut motion = match motion {
+        Some(m) => m,
+        None => {
+            let path_opts = super::vcdpo::PathOptions {
+                clearance,
+                optim: opts.optim,
+                field_resolution: scene_opts.field_resolution,
+            };
+            let mut cb = |info: &IterationInfo, rho: f64| {
+                progress(&IterationInfo {
+                    blend_radius: rho,
+                    ..*info
+                })
+            };
+            let vmd = crate::motion::SolveOptions {
+                method: crate::motion::Method::Vmd,
+                ..opts.clone()
+            };
+            let (m, ball) = super::ball::enclosing_ball_motion(
+                body,
+                scene,
+                quaternions,
+                translations,
+                times,
+                &vmd,
+                &path_opts,
+                &mut cb,
+            )?;
+            let t = Instant::now();
+            let c = motion_clearance(scene, &m, CLEARANCE_SUBSTEPS)?;
+            distance_seconds += t.elapsed().as_secs_f64() + ball.path.distance_seconds;
+            if c.min_distance < clearance {
+                // The ball's clearance implies the body's: only a bug gets here.
+                return Err(Error::internal(format!(
+                    "the enclosing-ball motion comes to distance {} at t = {} (clearance \
+                     {clearance}); please report this input as a bug",
+                    c.min_distance, c.time
+                )));
+            }
+            report.method = MethodRan::EnclosingBall;
+            report.clearance = c;
+            report.certified = ball.certified;
+            report.certified_distance = ball.certified_distance;
+            report.energy_unconstrained = ball.energy_unconstrained;
+            report.ball = Some(ball);
+            m
+        }
+    };
+    report.distance_seconds = distance_seconds;
+    motion.set_seconds(start.elapsed().as_secs_f64());
+    Ok((motion, report))
 }

@@ -42,6 +42,8 @@
 //! For a body given as sample points, d is the smallest signed distance of a point to the
 //! obstacle surfaces (negative inside: minus the depth of the deepest point).
 
+pub mod ball;
+pub mod barrier;
 mod bvh;
 pub mod check;
 mod distance;
@@ -49,9 +51,11 @@ pub mod field;
 pub mod geom;
 mod scene;
 mod shape;
+pub mod vcdpo;
 
 pub use check::{
-    CLEARANCE_SUBSTEPS, MotionClearance, SceneReport, check_keys, motion_clearance, solve_in_scene,
+    CLEARANCE_SUBSTEPS, MethodRan, MotionClearance, SceneMethod, SceneOptions, SceneReport,
+    check_keys, motion_clearance, solve_in_scene,
 };
 pub use field::{DistanceField, GeodesicField, initial_curve};
 pub use scene::{BodyDistance, PointDistance, Scene};

@@ -26,6 +26,20 @@ pub trait Manifold {
     fn tangent_basis(&self, x: &[f64], basis: &mut [f64]);
     /// Projects `y` (near `S`) onto `S`, writing the result into `out`.
     fn project(&self, y: &[f64], out: &mut [f64]) -> Result<(), ProjectionFailure>;
+    /// Whether a node may move from `from` to `to` (both on `S`) in one step; `false` makes
+    /// the optimiser shorten the step. Manifolds with holes use it to keep nodes from
+    /// jumping across them (a barrier surface's obstacles); the default allows every move.
+    fn admissible_move(&self, from: &[f64], to: &[f64]) -> bool {
+        let _ = (from, to);
+        true
+    }
+    /// Whether the whole polygon `x` (`ambient_dim` numbers per node; `cyclic`: closed) is
+    /// admissible after a step, checked once per trial step after every node was projected;
+    /// `false` shortens the step. The default allows every polygon.
+    fn admissible_polygon(&self, x: &[f64], cyclic: bool) -> bool {
+        let _ = (x, cyclic);
+        true
+    }
 }
 
 /// Margin below which a projection inside the optimiser is refused (the step is shortened).

@@ -58,6 +58,9 @@ pub struct IterationInfo {
     pub energy: f64,
     /// `‖t‖_Q / ‖X‖_Q` at the current polygon.
     pub residual: f64,
+    /// Blend radius of the barrier surface the iteration runs on (0 without obstacles and
+    /// in the rotation part of the enclosing-ball method).
+    pub blend_radius: f64,
 }
 
 /// Outcome of a minimisation.
@@ -296,6 +299,7 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
             iteration: iter,
             energy: f_c,
             residual,
+            blend_radius: 0.0,
         };
         if !progress(&info) {
             return Err(Error::new(
@@ -377,11 +381,14 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
                 if manifold
                     .project(&y, &mut x_new[i * dd..(i + 1) * dd])
                     .is_err()
+                    || !manifold
+                        .admissible_move(&x[i * dd..(i + 1) * dd], &x_new[i * dd..(i + 1) * dd])
                 {
                     ok = false;
                     break;
                 }
             }
+            ok = ok && manifold.admissible_polygon(&x_new, op.cyclic());
             if ok {
                 // F(x_+) − F(x_c) = ⟨x_+ − x_c, x_+ + x_c⟩_Q, evaluated without the
                 // cancellation of subtracting two nearly equal energies.

@@ -1,0 +1,648 @@
+//! Variational curve design in the presence of obstacles (VCDPO, thesis sect. 6.1, Alg. 6):
+//! energy-minimizing point paths through key points that keep a clearance from the scene.
+//!
+//! # Algorithm
+//!
+//! 1. The unconstrained discrete minimiser (a banded solve) is the start. When every node
+//!    keeps the clearance and the C² cubic interpolant through the nodes is certified to keep
+//!    it too (below), it is the answer (`initializer = Unconstrained`, no barrier iteration):
+//!    far from obstacles VCDPO is exactly the unconstrained spline.
+//! 2. Otherwise the key intervals whose unconstrained piece comes closer than the clearance
+//!    start from the geodesic in free space (Alg. 6 step 2: [`GeodesicField`] by fast
+//!    sweeping on a [`DistanceField`] grid with blocked nodes, back-traced from the next key,
+//!    string-pulled and resampled to the interval's nodes); the others keep the unconstrained
+//!    piece. The initial curve thereby fixes the combinatorial type (Fig. 6.4): it goes the
+//!    shorter way around each obstacle.
+//! 3. The curve is lifted onto the barrier surface [`BarrierPoints`] with the largest blend
+//!    radius `ρ₀` and optimised there by Alg. 4 ([`minimize`]); `ρ` is halved after each round
+//!    of at most [`ROUND_ITERATIONS`] iterations until it is below [`RHO_END`] of the scene
+//!    scale, where a last round runs to the caller's tolerance (steps 4–6).
+//! 4. Between the nodes the C² cubic interpolant is checked by conservative advancement with
+//!    the exact point distance (1-Lipschitz) and a bound on the cubic's displacement from its
+//!    Taylor coefficients; where it fails, the last round is repeated with the clearance
+//!    padded by twice the deficit (at most [`PAD_ROUNDS`] times).
+//!
+//! The result's nodes keep `distance ≥ clearance − 1e-12·scale` (the projection's rounding
+//! slack) and, when `certified`, so does the whole interpolant.
+
+use std::time::Instant;
+
+use super::barrier::{BarrierPoints, BarrierStats};
+use super::field::{DistanceField, GeodesicField};
+use super::geom::V3;
+use super::scene::Scene;
+use crate::curves::CubicSpline;
+use crate::error::{Error, ErrorKind, Result, try_vec};
+use crate::optimize::{EnergyOperator, IterationInfo, OptimOptions, minimize};
+
+/// Iteration limit of each intermediate blend-radius round.
+pub const ROUND_ITERATIONS: usize = 12;
+/// Factor by which the blend radius shrinks after each round.
+pub const RHO_FACTOR: f64 = 0.25;
+/// The last blend radius, relative to the scene scale.
+pub const RHO_END: f64 = 1e-6;
+/// The first blend radius, relative to the scene scale.
+pub const RHO_START: f64 = 0.1;
+/// How many times the clearance is padded when the interpolant is not certified.
+pub const PAD_ROUNDS: usize = 3;
+/// Largest deficit (relative to the clearance, or 1e-3 of the scale) repaired by padding.
+pub const MAX_PAD: f64 = 0.1;
+/// Default cells along the longest axis of the grid for geodesic initial curves.
+pub const DEFAULT_FIELD_RESOLUTION: usize = 64;
+/// Largest bisection depth of the interpolant certification per node interval.
+const CERTIFY_DEPTH: usize = 24;
+
+/// How the optimised curve started.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PathInitializer {
+    /// The unconstrained spline kept the clearance: nothing to optimise.
+    #[default]
+    Unconstrained,
+    /// Geodesics in free space for the colliding key intervals, the spline elsewhere.
+    Geodesic,
+}
+
+/// Settings of the obstacle-avoiding point path.
+#[derive(Debug, Clone, Copy)]
+pub struct PathOptions {
+    /// Distance to keep from every obstacle (≥ 0).
+    pub clearance: f64,
+    /// Iteration limit and tolerance of the last round (earlier rounds stop at
+    /// [`ROUND_ITERATIONS`] or a relative residual of `1e-6`).
+    pub optim: OptimOptions,
+    /// Cells along the longest axis of the geodesic grid (4–256).
+    pub field_resolution: usize,
+}
+
+impl Default for PathOptions {
+    fn default() -> Self {
+        PathOptions {
+            clearance: 0.0,
+            optim: OptimOptions::default(),
+            field_resolution: DEFAULT_FIELD_RESOLUTION,
+        }
+    }
+}
+
+/// What an obstacle-avoiding path computation did.
+#[derive(Debug, Clone, Default)]
+pub struct PathReport {
+    /// How the curve started.
+    pub initializer: PathInitializer,
+    /// Key intervals started from a geodesic.
+    pub geodesic_intervals: usize,
+    /// Blend-radius rounds run (0 when the unconstrained spline was kept).
+    pub rounds: usize,
+    /// Optimiser iterations over all rounds.
+    pub iterations: usize,
+    /// Whether the last round met its tolerance (true when nothing was optimised).
+    pub converged: bool,
+    /// The last blend radius (0 when nothing was optimised).
+    pub blend_radius: f64,
+    /// Clearance padding added for the interpolant (0 if none was needed).
+    pub padding: f64,
+    /// Energy of the unconstrained discrete minimiser (a lower bound), unit time.
+    pub energy_unconstrained: f64,
+    /// Energy of the result (3-D part), unit time.
+    pub energy_final: f64,
+    /// Smallest exact point–scene distance over the nodes.
+    pub min_node_distance: f64,
+    /// Whether the cubic interpolant through the nodes keeps the clearance everywhere.
+    pub certified: bool,
+    /// A certified lower bound of the point–scene distance along the interpolant (`−∞` when
+    /// not certified; `+∞` without obstacles).
+    pub certified_distance: f64,
+    /// Exact point-distance queries, in the optimiser and the checks.
+    pub exact_queries: usize,
+    /// Points decided by the distance field.
+    pub field_decisions: usize,
+    /// Seconds of distance work (queries, the grid, the geodesics).
+    pub distance_seconds: f64,
+    /// Seconds in total.
+    pub seconds: f64,
+}
+
+/// The problem: nodes at `times` (cyclic: with the period's end appended), `fixed` nodes
+/// (the keys) held, energy `op` (unit time).
+pub(crate) struct PathProblem<'a> {
+    pub scene: &'a Scene,
+    pub op: &'a EnergyOperator,
+    pub fixed: &'a [bool],
+    pub times: &'a [f64],
+    pub key_nodes: &'a [usize],
+    pub cyclic: bool,
+}
+
+/// Smallest exact distance of the nodes, with a cut-off.
+fn node_distances(scene: &Scene, x: &[f64], cutoff: f64, report: &mut PathReport) -> Vec<f64> {
+    let start = Instant::now();
+    let out = x
+        .chunks_exact(3)
+        .map(|p| {
+            report.exact_queries += 1;
+            scene
+                .point_distance(&V3::new(p[0], p[1], p[2]), cutoff)
+                .distance
+        })
+        .collect();
+    report.distance_seconds += start.elapsed().as_secs_f64();
+    out
+}
+
+/// Outcome of certifying a point path's interpolant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathCertificate {
+    /// Whether the whole interpolant keeps `clearance`.
+    pub certified: bool,
+    /// Certified lower bound of the distance (valid when `certified`).
+    pub lower_bound: f64,
+    /// The largest shortfall `clearance − bound` over the pieces that failed (0 if none).
+    pub deficit: f64,
+    /// A sample found below the clearance (refutes).
+    pub violated: bool,
+    /// Exact queries made.
+    pub queries: usize,
+}
+
+/// Certifies that the C² cubic spline through the nodes `x` (3 numbers each) at `times`
+/// (natural, or periodic with the period's end appended) keeps `clearance` from the scene:
+/// on every piece `[τa, τb]` of a node interval, `d(p(τa)) − sup |p(τ) − p(τa)| ≥ clearance`
+/// with the sup bounded by `|p′(τa)| δ + |p″(τa)/2| δ² + |p‴/6| δ³` (`δ = τb − τa`; the cubic's
+/// Taylor expansion) and `d` 1-Lipschitz; pieces that fail are bisected up to depth 24.
+pub fn certify_point_path(
+    scene: &Scene,
+    x: &[f64],
+    times: &[f64],
+    cyclic: bool,
+    clearance: f64,
+) -> Result<PathCertificate> {
+    let mut cert = PathCertificate {
+        certified: true,
+        lower_bound: f64::INFINITY,
+        deficit: 0.0,
+        violated: false,
+        queries: 0,
+    };
+    if scene.is_empty() {
+        return Ok(cert);
+    }
+    let spline = if cyclic {
+        CubicSpline::periodic(times, x, 3)?
+    } else {
+        CubicSpline::natural(times, x, 3)?
+    };
+    for i in 0..spline.interval_count() {
+        let (u0, u1) = spline.interval(i);
+        let c: Vec<[f64; 4]> = (0..3).map(|k| spline.taylor(i, k)).collect();
+        let eval = |tau: f64| -> (V3, f64, f64, f64) {
+            let mut p = V3::zeros();
+            let mut v = V3::zeros();
+            let mut a = V3::zeros();
+            let mut j = V3::zeros();
+            for k in 0..3 {
+                let [c0, c1, c2, c3] = c[k];
+                p[k] = c0 + tau * (c1 + tau * (c2 + tau * c3));
+                v[k] = c1 + tau * (2.0 * c2 + 3.0 * tau * c3);
+                a[k] = c2 + 3.0 * c3 * tau;
+                j[k] = c3;
+            }
+            (p, v.norm(), a.norm(), j.norm())
+        };
+        let mut stack = vec![(0.0, u1 - u0, 0usize)];
+        while let Some((ta, tb, depth)) = stack.pop() {
+            let (p, v, a, j) = eval(ta);
+            let dl = tb - ta;
+            // Rounding slack of evaluating the cubic.
+            let slack = 1e-14 * (1.0 + p.amax()) + f64::EPSILON * (v * dl + a * dl * dl);
+            let bound = v * dl + a * dl * dl + j * dl * dl * dl + slack;
+            cert.queries += 1;
+            let d = scene.point_distance(&p, clearance + bound).distance;
+            if d < clearance {
+                cert.violated = true;
+                cert.certified = false;
+                cert.deficit = cert.deficit.max(clearance - d);
+                continue;
+            }
+            if d - bound >= clearance {
+                cert.lower_bound = cert.lower_bound.min(d - bound);
+                continue;
+            }
+            if depth >= CERTIFY_DEPTH {
+                cert.certified = false;
+                cert.deficit = cert.deficit.max(clearance - (d - bound));
+                continue;
+            }
+            let mid = 0.5 * (ta + tb);
+            stack.push((mid, tb, depth + 1));
+            stack.push((ta, mid, depth + 1));
+        }
+    }
+    if !cert.certified {
+        cert.lower_bound = f64::NEG_INFINITY;
+    }
+    Ok(cert)
+}
+
+/// Length scale of a node set: the diagonal of its bounding box (at least `floor`).
+fn scale_of(x: &[f64], floor: f64) -> f64 {
+    let mut lo = V3::repeat(f64::INFINITY);
+    let mut hi = V3::repeat(f64::NEG_INFINITY);
+    for p in x.chunks_exact(3) {
+        let v = V3::new(p[0], p[1], p[2]);
+        lo = lo.inf(&v);
+        hi = hi.sup(&v);
+    }
+    (hi - lo).norm().max(floor)
+}
+
+/// Computes the obstacle-avoiding path: `x` (3 numbers per node) holds the key points at the
+/// fixed nodes on entry (other nodes are overwritten) and the result on return.
+pub(crate) fn optimize_path(
+    problem: &PathProblem,
+    opts: &PathOptions,
+    x: &mut [f64],
+    progress: &mut dyn FnMut(&IterationInfo, f64) -> bool,
+) -> Result<PathReport> {
+    let start = Instant::now();
+    let PathProblem {
+        scene,
+        op,
+        fixed,
+        times,
+        key_nodes,
+        cyclic,
+    } = *problem;
+    let n = op.nodes();
+    let c = opts.clearance;
+    let mut report = PathReport {
+        converged: true,
+        ..Default::default()
+    };
+    crate::optimize::unconstrained_minimizer(op, fixed, x, 3)?;
+    report.energy_unconstrained = op.energy(x, &[1.0; 3]);
+    report.energy_final = report.energy_unconstrained;
+    if scene.is_empty() {
+        report.min_node_distance = f64::INFINITY;
+        report.certified = true;
+        report.certified_distance = f64::INFINITY;
+        report.seconds = start.elapsed().as_secs_f64();
+        return Ok(report);
+    }
+    let keys: Vec<V3> = key_nodes
+        .iter()
+        .map(|&k| V3::new(x[3 * k], x[3 * k + 1], x[3 * k + 2]))
+        .collect();
+    let scale = scale_of(x, c.max(1e-300));
+    let dist = node_distances(scene, x, f64::INFINITY, &mut report);
+    let clear_nodes = dist.iter().all(|&d| d >= c);
+    if clear_nodes {
+        let t0 = Instant::now();
+        let cert = certify_point_path(scene, x, times, cyclic, c)?;
+        report.exact_queries += cert.queries;
+        report.distance_seconds += t0.elapsed().as_secs_f64();
+        if cert.certified {
+            report.min_node_distance = dist.iter().copied().fold(f64::INFINITY, f64::min);
+            report.certified = true;
+            report.certified_distance = cert.lower_bound;
+            report.seconds = start.elapsed().as_secs_f64();
+            return Ok(report);
+        }
+    }
+
+    // Step 2: geodesic starts for the key intervals that collide.
+    report.initializer = PathInitializer::Geodesic;
+    let t_field = Instant::now();
+    let field = DistanceField::build(scene, c, 0.0, opts.field_resolution, &keys)?;
+    let nkeys = keys.len();
+    let intervals = if cyclic { nkeys } else { nkeys - 1 };
+    let mut geodesics: Vec<Option<GeodesicField>> = (0..nkeys).map(|_| None).collect();
+    for iv in 0..intervals {
+        let (a, b) = (
+            key_nodes[iv],
+            if iv + 1 < nkeys { key_nodes[iv + 1] } else { n },
+        );
+        let collides = (a..=b).any(|node| dist[node % n] < c);
+        if !collides {
+            continue;
+        }
+        report.geodesic_intervals += 1;
+        let target = (iv + 1) % nkeys;
+        let (source, from) = if geodesics[iv].is_some() {
+            (iv, target)
+        } else {
+            (target, iv)
+        };
+        if geodesics[source].is_none() {
+            geodesics[source] =
+                Some(GeodesicField::compute(&field, &keys[source]).map_err(|e| {
+                    Error::new(
+                        e.kind,
+                        format!("initial curve from key {source}: {}", e.message),
+                    )
+                })?);
+        }
+        let geo = geodesics[source].as_ref().expect("computed above");
+        let mut path = geo.path(&keys[from], b - a + 1).map_err(|e| {
+            let kind = if e.kind == ErrorKind::Infeasible {
+                ErrorKind::Infeasible
+            } else {
+                e.kind
+            };
+            Error::new(
+                kind,
+                format!(
+                    "no path between key {iv} and key {target} keeps the clearance {c}: {}",
+                    e.message
+                ),
+            )
+        })?;
+        if source == target {
+            path.reverse();
+        }
+        for (k, node) in (a + 1..b).enumerate() {
+            let p = path[k + 1];
+            x[3 * node..3 * node + 3].copy_from_slice(p.as_slice());
+        }
+    }
+    drop(geodesics);
+    report.distance_seconds += t_field.elapsed().as_secs_f64();
+
+    // Steps 3–6: the barrier surface with shrinking blend radius.
+    let mut x4 = try_vec(n * 4, 0.0, "barrier path")?;
+    for i in 0..n {
+        x4[4 * i..4 * i + 3].copy_from_slice(&x[3 * i..3 * i + 3]);
+    }
+    let rho_end = RHO_END * scale;
+    let mut rho = RHO_START * scale;
+    let mut clearance = c;
+    let mut stats = BarrierStats::default();
+    let mut pad_rounds = 0;
+    loop {
+        let last = rho <= rho_end;
+        let manifold = BarrierPoints::new(scene, Some(&field), clearance, rho, scale);
+        // Onto this round's surface: fixed nodes lifted, free ones projected.
+        for i in 0..n {
+            let y: [f64; 4] = x4[4 * i..4 * i + 4].try_into().expect("4 numbers");
+            let out = &mut x4[4 * i..4 * i + 4];
+            if fixed[i] {
+                out[3] = manifold.lift(&V3::new(y[0], y[1], y[2]));
+            } else {
+                use crate::optimize::Manifold;
+                manifold.project(&y, out).map_err(|f| {
+                    Error::new(
+                        ErrorKind::Infeasible,
+                        format!(
+                            "node {i} of the initial curve cannot be placed outside the \
+                             obstacles' clearance offset (offset distance {})",
+                            f.margin
+                        ),
+                    )
+                })?;
+            }
+        }
+        let round_opts = if last {
+            opts.optim
+        } else {
+            OptimOptions {
+                max_iterations: ROUND_ITERATIONS.min(opts.optim.max_iterations),
+                tolerance: opts.optim.tolerance.max(1e-6),
+                ..opts.optim
+            }
+        };
+        let done = report.iterations;
+        let mut cb = |info: &IterationInfo| {
+            progress(
+                &IterationInfo {
+                    iteration: done + info.iteration,
+                    ..*info
+                },
+                rho,
+            )
+        };
+        let r = minimize(&manifold, op, fixed, &mut x4, &round_opts, &mut cb)?;
+        let s = manifold.stats();
+        stats.exact_queries += s.exact_queries;
+        stats.field_decisions += s.field_decisions;
+        stats.distance_seconds += s.distance_seconds;
+        report.iterations += r.iterations;
+        report.rounds += 1;
+        report.converged = r.converged;
+        report.blend_radius = rho;
+        if !last {
+            rho = (RHO_FACTOR * rho).max(rho_end);
+            continue;
+        }
+        for i in 0..n {
+            x[3 * i..3 * i + 3].copy_from_slice(&x4[4 * i..4 * i + 3]);
+        }
+        let t0 = Instant::now();
+        let cert = certify_point_path(scene, x, times, cyclic, c)?;
+        report.exact_queries += cert.queries;
+        report.distance_seconds += t0.elapsed().as_secs_f64();
+        report.certified = cert.certified;
+        report.certified_distance = cert.lower_bound;
+        // Padding helps where the interpolant sags a little below the clearance between
+        // nodes on the offset; a large deficit means the curve passes an obstacle.
+        if cert.certified
+            || pad_rounds >= PAD_ROUNDS
+            || cert.deficit > MAX_PAD * c.max(scale * 1e-3)
+        {
+            break;
+        }
+        pad_rounds += 1;
+        clearance += 2.0 * cert.deficit + 1e-9 * scale;
+        report.padding = clearance - c;
+    }
+    report.exact_queries += stats.exact_queries;
+    report.field_decisions += stats.field_decisions;
+    report.distance_seconds += stats.distance_seconds;
+    let dist = node_distances(scene, x, f64::INFINITY, &mut report);
+    report.min_node_distance = dist.iter().copied().fold(f64::INFINITY, f64::min);
+    report.energy_final = op.energy(x, &[1.0; 3]);
+    report.seconds = start.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+/// An obstacle-avoiding point curve (see [`curve_among_obstacles`]).
+#[derive(Debug, Clone)]
+pub struct PointCurve {
+    /// Node times (cyclic: without the period's end).
+    pub times: Vec<f64>,
+    /// For cyclic curves the time at which the curve is back at its first point.
+    pub period_end: Option<f64>,
+    /// Node points.
+    pub points: Vec<[f64; 3]>,
+    /// Index of every key point among the nodes.
+    pub key_indices: Vec<usize>,
+    /// What the computation did; energies in the caller's time unit.
+    pub report: PathReport,
+}
+
+/// VCDPO (Alg. 6): the polyline of `sample_count` nodes (default 50 steps per key interval)
+/// through the key `points` at `times` (open: one per point, strictly increasing; cyclic: one
+/// more, when the curve is back at point 0; `None`: chord length from 0) minimising `energy`
+/// (E1, E2, tension or E3) among the scene's obstacles with `opts.clearance`. Returns the
+/// nodes; the C² cubic spline through them is certified to keep the clearance when
+/// `report.certified`.
+///
+/// Errors: [`ErrorKind::InvalidArgument`] (fewer points than the energy needs, non-finite or
+/// too large coordinates, bad times, a negative or non-finite clearance, the smoothing
+/// energy), [`ErrorKind::KeyCollision`] (a key point closer than the clearance, naming it and
+/// the obstacle), [`ErrorKind::Infeasible`] (no path keeps the clearance between two keys),
+/// [`ErrorKind::Cancelled`], [`ErrorKind::Limit`].
+#[allow(clippy::too_many_arguments)]
+pub fn curve_among_obstacles(
+    scene: &Scene,
+    points: &[[f64; 3]],
+    times: Option<&[f64]>,
+    energy: crate::optimize::EnergyKind,
+    cyclic: bool,
+    sample_count: Option<usize>,
+    opts: &PathOptions,
+    progress: &mut dyn FnMut(&IterationInfo, f64) -> bool,
+) -> Result<PointCurve> {
+    use crate::motion::discretize::{MAX_COORDINATE, layout, unit_times};
+    use crate::optimize::EnergyKind;
+    let start = Instant::now();
+    let c = opts.clearance;
+    if !(c >= 0.0) || !c.is_finite() {
+        return Err(Error::invalid(format!(
+            "clearance = {c} must be finite and non-negative"
+        )));
+    }
+    crate::motion::validate_energy(energy)?;
+    if let EnergyKind::Smoothing(_) = energy {
+        return Err(Error::invalid(
+            "the smoothing energy has soft keys; obstacle-avoiding curves interpolate their \
+             points (use E1, E2, tension or E3)",
+        ));
+    }
+    let nk = points.len();
+    let needed = energy.required_fixed(cyclic).max(2);
+    if nk < needed {
+        return Err(Error::invalid(format!(
+            "{nk} points are too few: this curve needs at least {needed}"
+        )));
+    }
+    for (i, p) in points.iter().enumerate() {
+        if !p.iter().all(|v| v.is_finite() && v.abs() <= MAX_COORDINATE) {
+            return Err(Error::invalid(format!(
+                "points[{i}] = {p:?} is not finite or exceeds {MAX_COORDINATE:e} in magnitude"
+            )));
+        }
+    }
+    let keys: Vec<V3> = points.iter().map(|p| V3::from(*p)).collect();
+    for (i, k) in keys.iter().enumerate() {
+        let d = scene.point_distance(k, c);
+        if d.exact && d.distance < c {
+            let id = d.obstacle.map_or(u32::MAX, |o| o);
+            return Err(Error::new(
+                ErrorKind::KeyCollision,
+                if d.distance < 0.0 {
+                    format!("point {i} lies inside obstacle {id} ({} deep)", -d.distance)
+                } else {
+                    format!(
+                        "point {i} is {} from obstacle {id}, closer than the clearance {c}",
+                        d.distance
+                    )
+                },
+            ));
+        }
+    }
+    let intervals = if cyclic { nk } else { nk - 1 };
+    let chords: Vec<f64> = (0..intervals)
+        .map(|i| (keys[(i + 1) % nk] - keys[i]).norm())
+        .collect();
+    let user_times: Vec<f64> = match times {
+        Some(t) => {
+            let expected = if cyclic { nk + 1 } else { nk };
+            if t.len() != expected {
+                return Err(Error::invalid(format!(
+                    "{} times given for {nk} points; {} curves take {expected}",
+                    t.len(),
+                    if cyclic { "cyclic" } else { "open" }
+                )));
+            }
+            for (i, w) in t.windows(2).enumerate() {
+                if !(w[1] > w[0]) || !w[0].is_finite() || !w[1].is_finite() {
+                    return Err(Error::invalid(format!(
+                        "times must be finite and increase strictly: times[{i}] = {}, \
+                         times[{}] = {}",
+                        w[0],
+                        i + 1,
+                        w[1]
+                    )));
+                }
+            }
+            t.to_vec()
+        }
+        None => {
+            let scale = chords.iter().fold(0.0f64, |a, &b| a.max(b));
+            let mut out = vec![0.0];
+            for (i, &ch) in chords.iter().enumerate() {
+                if !(ch > 1e-12 * scale) {
+                    return Err(Error::invalid(format!(
+                        "points {i} and {} coincide: with times = NULL the time of an interval \
+                         is its length, so give times to hold a point",
+                        (i + 1) % nk
+                    )));
+                }
+                out.push(out[i] + ch);
+            }
+            out
+        }
+    };
+    let (t0, span, key_times) = unit_times(&user_times)?;
+    let (energy_unit, energy_scale) = crate::motion::energy_in_unit_time(energy, span);
+    let lay = layout(&key_times, &chords, cyclic, sample_count)?;
+    let n = lay.count;
+    let op = EnergyOperator::new(&lay.times, cyclic, energy_unit)?;
+    let mut fixed = vec![false; n];
+    let mut x = try_vec(n * 3, 0.0, "curve nodes")?;
+    for (k, &kn) in lay.key_nodes.iter().enumerate() {
+        fixed[kn] = true;
+        x[3 * kn..3 * kn + 3].copy_from_slice(&points[k]);
+    }
+    let problem = PathProblem {
+        scene,
+        op: &op,
+        fixed: &fixed,
+        times: &lay.times,
+        key_nodes: &lay.key_nodes,
+        cyclic,
+    };
+    let mut scaled = |info: &IterationInfo, rho: f64| {
+        progress(
+            &IterationInfo {
+                energy: info.energy * energy_scale,
+                ..*info
+            },
+            rho,
+        )
+    };
+    let mut report = optimize_path(&problem, opts, &mut x, &mut scaled)?;
+    report.energy_unconstrained *= energy_scale;
+    report.energy_final *= energy_scale;
+    let mut node_times: Vec<f64> = lay.times.iter().map(|u| t0 + span * u).collect();
+    for (k, &kn) in lay.key_nodes.iter().enumerate() {
+        node_times[kn] = user_times[k];
+    }
+    let period_end = cyclic.then(|| user_times[user_times.len() - 1]);
+    node_times.truncate(n);
+    let mut pts = Vec::with_capacity(n);
+    for i in 0..n {
+        pts.push([x[3 * i], x[3 * i + 1], x[3 * i + 2]]);
+    }
+    // Keys exactly as given.
+    for (k, &kn) in lay.key_nodes.iter().enumerate() {
+        pts[kn] = points[k];
+    }
+    report.seconds = start.elapsed().as_secs_f64();
+    Ok(PointCurve {
+        times: node_times,
+        period_end,
+        points: pts,
+        key_indices: lay.key_nodes,
+        report,
+    })
+}
