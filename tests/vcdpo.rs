@@ -1,58 +1,269 @@
-//! VCDPO (Alg. 6): point curves among obstacles.
+//! VCDPO (Alg. 6): energy-minimizing point paths among obstacles, checked against an
+//! independent point–box distance, the discrete Euler–Lagrange (KKT) conditions of the
+//! constrained minimiser, and the planar case of sect. 6.1.
 
 mod common;
 
 use common::box_mesh;
+use varmotion::ErrorKind;
 use varmotion::obstacles::Scene;
-use varmotion::obstacles::geom::V3;
-use varmotion::obstacles::vcdpo::{PathInitializer, PathOptions, curve_among_obstacles};
-use varmotion::optimize::EnergyKind;
+use varmotion::obstacles::vcdpo::{
+    PathInitializer, PathOptions, PointCurve, curve_among_obstacles,
+};
+use varmotion::optimize::{EnergyKind, EnergyOperator};
 
-fn pillars() -> Scene {
+/// Axis-aligned boxes: (half extents, center).
+type Boxes = Vec<([f64; 3], [f64; 3])>;
+
+/// Independent distance from `p` to the union of boxes (negative inside one).
+fn box_distance(boxes: &Boxes, p: &[f64; 3]) -> f64 {
+    boxes
+        .iter()
+        .map(|(h, c)| {
+            let q: Vec<f64> = (0..3).map(|k| (p[k] - c[k]).abs() - h[k]).collect();
+            let outside = q.iter().map(|v| v.max(0.0).powi(2)).sum::<f64>().sqrt();
+            let inside = q.iter().copied().fold(f64::NEG_INFINITY, f64::max).min(0.0);
+            outside + inside
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn scene_of(boxes: &Boxes) -> Scene {
     let mut s = Scene::new();
-    for k in 0..3 {
-        let (v, t) = box_mesh(0.2, 1.0, 2.0, [-1.5 + 1.5 * k as f64, 0.05 * k as f64, 0.0]);
+    for (h, c) in boxes {
+        let (v, t) = box_mesh(h[0], h[1], h[2], *c);
         s.add_obstacle(&v, &t).unwrap();
     }
     s
 }
 
+/// Pillars across the straight path between the keys.
+fn pillars() -> Boxes {
+    (0..3)
+        .map(|k| {
+            (
+                [0.2, 1.0, 2.0],
+                [-1.5 + 1.5 * k as f64, 0.05 * k as f64, 0.0],
+            )
+        })
+        .collect()
+}
+
+fn plan(scene: &Scene, pts: &[[f64; 3]], clearance: f64, samples: usize) -> PointCurve {
+    let opts = PathOptions {
+        clearance,
+        ..Default::default()
+    };
+    curve_among_obstacles(
+        scene,
+        pts,
+        None,
+        EnergyKind::E2,
+        false,
+        Some(samples),
+        &opts,
+        &mut |_, _| true,
+    )
+    .unwrap()
+}
+
+/// The natural cubic spline through the points (independent: second derivatives by a dense
+/// solve), sampled at `per_interval − 1` interior points of every interval.
+fn spline_samples(c: &PointCurve, per_interval: usize) -> Vec<[f64; 3]> {
+    let u = &c.times;
+    let m = u.len();
+    let h: Vec<f64> = u.windows(2).map(|w| w[1] - w[0]).collect();
+    let mut a = nalgebra::DMatrix::<f64>::zeros(m, m);
+    let mut b = nalgebra::DMatrix::<f64>::zeros(m, 3);
+    a[(0, 0)] = 1.0;
+    a[(m - 1, m - 1)] = 1.0;
+    for i in 1..m - 1 {
+        a[(i, i - 1)] = h[i - 1];
+        a[(i, i)] = 2.0 * (h[i - 1] + h[i]);
+        a[(i, i + 1)] = h[i];
+        for k in 0..3 {
+            let y = |j: usize| c.points[j][k];
+            b[(i, k)] = 6.0 * ((y(i + 1) - y(i)) / h[i] - (y(i) - y(i - 1)) / h[i - 1]);
+        }
+    }
+    let sec = a.lu().solve(&b).unwrap();
+    let mut out = Vec::new();
+    for i in 0..m - 1 {
+        for s in 1..per_interval {
+            let t = s as f64 / per_interval as f64;
+            let (aa, bb) = (1.0 - t, t);
+            let mut p = [0.0; 3];
+            for k in 0..3 {
+                p[k] = aa * c.points[i][k]
+                    + bb * c.points[i + 1][k]
+                    + ((aa * aa * aa - aa) * sec[(i, k)] + (bb * bb * bb - bb) * sec[(i + 1, k)])
+                        * h[i]
+                        * h[i]
+                        / 6.0;
+            }
+            out.push(p);
+        }
+    }
+    out
+}
+
 #[test]
-fn explore_pillars() {
-    let scene = pillars();
+fn pillars_path_keeps_the_clearance_and_is_a_constrained_minimiser() {
+    let boxes = pillars();
+    let scene = scene_of(&boxes);
     let pts = [[-4.0, 0.0, 0.0], [0.0, 1.5, 0.3], [4.0, 0.0, 0.0]];
+    let c = 0.2;
+    let curve = plan(&scene, &pts, c, 301);
+    let r = &curve.report;
+    assert_eq!(r.initializer, PathInitializer::Geodesic);
+    assert!(r.certified);
+    // Keys exactly, clearance at every point and along the spline (independent distance).
+    for (k, &i) in curve.key_indices.iter().enumerate() {
+        assert_eq!(curve.points[i], pts[k]);
+    }
+    for p in &curve.points {
+        assert!(box_distance(&boxes, p) >= c - 1e-9);
+    }
+    for p in spline_samples(&curve, 100) {
+        let d = box_distance(&boxes, &p);
+        assert!(d >= c - 1e-9, "spline at {p:?}: {d}");
+    }
+    // The unconstrained spline is a lower bound and collides.
+    assert!(r.energy_final > r.energy_unconstrained);
+    // KKT of the discrete problem: the gradient Q x of the energy vanishes at free points
+    // away from the obstacles (the path is a discrete cubic spline there, Thm. 4 in R³) and
+    // is a non-negative multiple of the outward normal at the points in contact (the energy
+    // would pull them into the obstacle).
+    let op = EnergyOperator::new(&curve.times, false, EnergyKind::E2).unwrap();
+    let n = curve.points.len();
+    let x: Vec<f64> = curve.points.iter().flatten().copied().collect();
+    let mut g = vec![0.0; n * 3];
+    op.apply(&x, 3, &mut g);
+    let gscale = g.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let fixed: Vec<bool> = (0..n).map(|i| curve.key_indices.contains(&i)).collect();
+    let dist: Vec<f64> = curve
+        .points
+        .iter()
+        .map(|p| box_distance(&boxes, p))
+        .collect();
+    let (mut free_checked, mut contact_checked) = (0, 0);
+    for i in 2..n - 2 {
+        if fixed[i] {
+            continue;
+        }
+        let gi = nalgebra::Vector3::new(g[3 * i], g[3 * i + 1], g[3 * i + 2]);
+        let near = (i - 2..=i + 2).any(|j| dist[j] < c + 0.02);
+        if !near {
+            assert!(
+                gi.norm() <= 1e-5 * gscale,
+                "free point {i}: |grad| {}",
+                gi.norm()
+            );
+            free_checked += 1;
+        } else if dist[i] < c + r.padding + 2.0 * r.blend_radius {
+            // Outward normal by central differences of the independent distance.
+            let p = curve.points[i];
+            let e = 1e-6;
+            let nrm = nalgebra::Vector3::from_fn(|k, _| {
+                let (mut a, mut b) = (p, p);
+                a[k] += e;
+                b[k] -= e;
+                (box_distance(&boxes, &a) - box_distance(&boxes, &b)) / (2.0 * e)
+            })
+            .normalize();
+            let along = gi.dot(&nrm);
+            let tangential = (gi - nrm * along).norm();
+            // Descent (−grad) presses into the obstacle, the constraint holds it.
+            assert!(
+                along >= -1e-6 * gscale,
+                "contact point {i} pulled outward: {along}"
+            );
+            assert!(
+                tangential <= 1e-2 * gi.norm().max(1e-6 * gscale),
+                "contact point {i}: tangential gradient {tangential} vs {}",
+                gi.norm()
+            );
+            contact_checked += 1;
+        }
+    }
+    eprintln!(
+        "pillars path: E2 {:.6} (unconstrained {:.6}); {} rounds, {} iterations, {} exact \
+         queries, {:.3} s ({:.3} s distance); KKT checked at {free_checked} free and \
+         {contact_checked} contact points",
+        r.energy_final,
+        r.energy_unconstrained,
+        r.rounds,
+        r.iterations,
+        r.exact_queries,
+        r.seconds,
+        r.distance_seconds
+    );
+    assert!(free_checked > 50 && contact_checked > 0);
+}
+
+/// Sect. 6.1 starts in the plane: polygonal obstacles, points in z = 0. As prisms symmetric
+/// about the plane, the optimal path stays in it.
+#[test]
+fn planar_path_among_polygons_stays_in_the_plane() {
+    let boxes: Boxes = vec![
+        ([0.5, 0.8, 5.0], [-1.0, 0.2, 0.0]),
+        ([0.4, 0.4, 5.0], [1.2, -0.3, 0.0]),
+    ];
+    let scene = scene_of(&boxes);
+    let pts = [[-3.0, 0.0, 0.0], [0.1, 1.6, 0.0], [3.0, 0.0, 0.0]];
+    let curve = plan(&scene, &pts, 0.1, 201);
+    assert!(curve.report.certified);
+    for p in &curve.points {
+        assert!(p[2].abs() < 1e-9, "left the plane: z = {}", p[2]);
+        assert!(box_distance(&boxes, p) >= 0.1 - 1e-9);
+    }
+}
+
+#[test]
+fn free_points_give_the_unconstrained_spline() {
+    let boxes: Boxes = vec![([0.5, 0.5, 0.5], [0.0, 0.0, 20.0])];
+    let scene = scene_of(&boxes);
+    let pts = [[-3.0, 0.0, 0.0], [0.1, 1.6, 0.0], [3.0, 0.0, 0.0]];
+    let curve = plan(&scene, &pts, 0.1, 101);
+    let free = plan(&Scene::new(), &pts, 0.1, 101);
+    assert_eq!(curve.report.initializer, PathInitializer::Unconstrained);
+    assert_eq!(curve.report.iterations, 0);
+    assert_eq!(curve.points, free.points);
+}
+
+#[test]
+fn errors_name_the_point() {
+    let scene = scene_of(&pillars());
     let opts = PathOptions {
         clearance: 0.2,
         ..Default::default()
     };
-    let mut log = Vec::new();
-    let mut cb = |info: &varmotion::optimize::IterationInfo, rho: f64| {
-        log.push((info.iteration, info.energy, info.residual, rho));
-        true
+    let run = |pts: &[[f64; 3]], energy: EnergyKind, o: &PathOptions| {
+        curve_among_obstacles(&scene, pts, None, energy, false, None, o, &mut |_, _| true)
+            .map(|_| ())
+            .unwrap_err()
     };
-    let r = curve_among_obstacles(
-        &scene,
-        &pts,
-        None,
+    let e = run(&[[-4.0, 0.0, 0.0], [0.0, 0.0, 0.0]], EnergyKind::E2, &opts);
+    assert_eq!(e.kind, ErrorKind::KeyCollision);
+    assert!(e.message.contains("point 1") && e.message.contains("obstacle 1"));
+    let e = run(&[[-4.0, 0.0, 0.0], [0.0, 1.1, 0.0]], EnergyKind::E2, &opts);
+    assert_eq!(e.kind, ErrorKind::KeyCollision, "{}", e.message);
+    let e = run(
+        &[[-4.0, 0.0, 0.0], [f64::NAN, 1.1, 0.0]],
         EnergyKind::E2,
-        false,
-        Some(301),
         &opts,
-        &mut cb,
     );
-    match r {
-        Ok(c) => {
-            eprintln!("{:#?}", c.report);
-            let mut min = f64::INFINITY;
-            for p in &c.points {
-                min = min.min(scene.point_distance(&V3::from(*p), f64::INFINITY).distance);
-            }
-            eprintln!("min node distance {min}");
-            for l in log.iter().step_by(5) {
-                eprintln!("{l:?}");
-            }
-            assert_eq!(c.report.initializer, PathInitializer::Geodesic);
-        }
-        Err(e) => panic!("{e:?}"),
-    }
+    assert_eq!(e.kind, ErrorKind::InvalidArgument);
+    let e = run(
+        &[[-4.0, 0.0, 0.0], [4.0, 0.0, 0.0]],
+        EnergyKind::Smoothing(1.0),
+        &opts,
+    );
+    assert_eq!(e.kind, ErrorKind::InvalidArgument);
+    let bad = PathOptions {
+        clearance: -1.0,
+        ..opts
+    };
+    let e = run(&[[-4.0, 0.0, 0.0], [4.0, 0.0, 0.0]], EnergyKind::E2, &bad);
+    assert_eq!(e.kind, ErrorKind::InvalidArgument);
 }

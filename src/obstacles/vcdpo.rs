@@ -38,9 +38,9 @@ use crate::optimize::{EnergyOperator, IterationInfo, OptimOptions, minimize};
 /// Iteration limit of each intermediate blend-radius round.
 pub const ROUND_ITERATIONS: usize = 12;
 /// Factor by which the blend radius shrinks after each round.
-pub const RHO_FACTOR: f64 = 0.25;
+pub const RHO_FACTOR: f64 = 0.1;
 /// The last blend radius, relative to the scene scale.
-pub const RHO_END: f64 = 1e-6;
+pub const RHO_END: f64 = 1e-9;
 /// The first blend radius, relative to the scene scale.
 pub const RHO_START: f64 = 0.1;
 /// How many times the clearance is padded when the interpolant is not certified.
