@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The one test command: formatting, lints, Rust tests, the release library, the C/C++ tests
-# (plain with valgrind memcheck twins, then with AddressSanitizer + UBSan) and the Python
-# binding's tests. Runs from any directory; needs the Rust toolchain (with rustfmt and
-# clippy), python3 (>= 3.8, with venv and pip), gcc/g++ and valgrind. CMake, numpy and pytest
-# are installed into .venv on first use.
+# (plain with valgrind memcheck twins, then with AddressSanitizer + UBSan), the Python
+# binding's tests and the pip-installed package in a fresh venv. Runs from any directory;
+# needs the Rust toolchain (with rustfmt and clippy), python3 (>= 3.8, with venv and pip),
+# gcc/g++ and valgrind. CMake, numpy and pytest are installed into .venv on first use.
 #
 #   bash scripts/test.sh
 #
@@ -165,5 +165,10 @@ if [[ -d "$ROOT/bindings/python/tests" ]]; then
 else
   echo "skipped: no Python tests (bindings/python/tests does not exist)"
 fi
+
+stage "python package: pip install ./bindings/python in a fresh venv"
+# Builds the wheel (bundling the library), installs it into a temporary venv and runs the
+# quickstart from outside the source tree with VARMOTION_LIBRARY unset.
+bash "$ROOT/tests/python_package/check.sh" python3
 
 finish_stage

@@ -17,9 +17,10 @@ Poses map body coordinates to world coordinates, ``x_world = R(q) x_body + t``; 
 are unit and w-first (w, x, y, z). Energies are per unit mass. Failures raise
 :class:`VarmotionError` subclasses carrying the library's status and message.
 
-The shared library is found through ``VARMOTION_LIBRARY`` (a path), then the Cargo build
-tree above this package (``target/release``, ``target/debug``), then the system loader; see
-:func:`library_path`.
+The shared library is found through ``VARMOTION_LIBRARY`` (a path), then the copy that
+``pip install ./bindings/python`` bundles into the package (``varmotion/_native/``), then the
+Cargo build tree above this package (``target/release``, ``target/debug``), then the system
+loader; :func:`library_path` tells which one was loaded.
 """
 
 from __future__ import annotations

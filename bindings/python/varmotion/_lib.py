@@ -4,11 +4,15 @@ The library is searched in this order (the first that exists and loads wins):
 
 1. the path in the environment variable ``VARMOTION_LIBRARY`` (when set, nothing else is
    tried: a bad path is an error, not a silent fallback);
-2. the Cargo build tree: from this package's directory upwards, every ancestor's
+2. the copy bundled into the package, ``varmotion/_native/libvarmotion.so`` (``.dylib``,
+   ``.dll``): ``pip install ./bindings/python`` builds the library with cargo and puts it
+   there (see ``bindings/python/setup.py``);
+3. the Cargo build tree: from this package's directory upwards, every ancestor's
    ``target/release/`` and then ``target/debug/`` (and ``$CARGO_TARGET_DIR/release`` and
    ``/debug`` when that variable is set), so that the package works straight from the source
-   tree (``PYTHONPATH=bindings/python``) or from a virtualenv inside it;
-3. the system: ``ctypes.util.find_library("varmotion")`` and then the bare file name
+   tree (``PYTHONPATH=bindings/python``), from an editable install or from a virtualenv
+   inside it;
+4. the system: ``ctypes.util.find_library("varmotion")`` and then the bare file name
    (``libvarmotion.so``, ``libvarmotion.dylib`` or ``varmotion.dll``) through the dynamic
    loader's own search path.
 
@@ -262,6 +266,15 @@ def library_file_names() -> Tuple[str, ...]:
     return ("libvarmotion.so",)
 
 
+#: Directory of the package holding the bundled library (filled by ``setup.py``'s build step).
+NATIVE_DIR = "_native"
+
+
+def _bundled_candidates(package_dir: Path) -> Iterator[Path]:
+    for name in library_file_names():
+        yield package_dir / NATIVE_DIR / name
+
+
 def _build_tree_candidates(start: Path) -> Iterator[Path]:
     names = library_file_names()
     for directory in (start, *start.parents):
@@ -293,7 +306,7 @@ def find_and_load() -> Tuple[ctypes.CDLL, str]:
 
     tried: List[str] = []
     package_dir = Path(__file__).resolve().parent
-    for candidate in _build_tree_candidates(package_dir):
+    for candidate in (*_bundled_candidates(package_dir), *_build_tree_candidates(package_dir)):
         if not candidate.is_file():
             tried.append(f"{candidate} (not found)")
             continue
@@ -317,8 +330,9 @@ def find_and_load() -> Tuple[ctypes.CDLL, str]:
 
     listing = "\n  ".join(tried)
     raise ImportError(
-        "varmotion: could not find the shared library libvarmotion. Build it with "
-        "`cargo build --release` in the varmotion repository, install it where the dynamic "
+        "varmotion: could not find the shared library libvarmotion. Install the package "
+        "with `pip install ./bindings/python` from the varmotion repository (it bundles the "
+        "library), build it with `cargo build --release` there, install it where the dynamic "
         f"loader finds it, or set {LIBRARY_ENV_VAR} to its path. Tried:\n  {listing}"
     )
 
