@@ -151,6 +151,9 @@ fi
 stage "install + consumers (find_package and pkg-config)"
 bash "$ROOT/tests/install/check.sh" "$ROOT/build" "$CMAKE"
 
+stage "README quickstarts as written (C, C++, CMake, pkg-config, Python in a fresh venv)"
+bash "$ROOT/tests/readme/check.sh" "$ROOT/build" "$CMAKE" python3
+
 stage "C/C++ tests in build-asan/ (AddressSanitizer + UBSan)"
 # The library was built above; ASan and valgrind do not mix, so no memcheck entries here.
 "$CMAKE" -S "$ROOT" -B "$ROOT/build-asan" -DVARMOTION_LIB_DIR="$LIB_DIR" \
