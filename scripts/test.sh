@@ -3,7 +3,8 @@
 # (plain with valgrind memcheck twins, then with AddressSanitizer + UBSan), the Python
 # binding's tests and the pip-installed package in a fresh venv. Runs from any directory;
 # needs the Rust toolchain (with rustfmt and clippy), python3 (>= 3.8, with venv and pip),
-# gcc/g++ and valgrind. CMake, numpy and pytest are installed into .venv on first use.
+# gcc/g++ and valgrind. CMake, numpy, pytest and matplotlib are installed into .venv on first
+# use.
 #
 #   bash scripts/test.sh
 #
@@ -21,7 +22,7 @@ case "$TARGET_DIR" in /*) ;; *) TARGET_DIR="$ROOT/$TARGET_DIR" ;; esac
 LIB_DIR="$TARGET_DIR/release"
 
 # Minimum versions of the Python tools (anything newer is fine).
-PIP_REQUIREMENTS=("cmake>=3.16" "numpy>=1.24" "pytest>=7.0")
+PIP_REQUIREMENTS=("cmake>=3.16" "numpy>=1.24" "pytest>=7.0" "matplotlib>=3.5")
 
 STAGE_NAMES=()
 STAGE_TIMES=()
@@ -132,7 +133,7 @@ else
 fi
 "$VENV/bin/python" - <<'EOF'
 from importlib import metadata
-print(", ".join(f"{n} {metadata.version(n)}" for n in ("cmake", "numpy", "pytest")))
+print(", ".join(f"{n} {metadata.version(n)}" for n in ("cmake", "numpy", "pytest", "matplotlib")))
 EOF
 CMAKE="$VENV/bin/cmake"
 CTEST="$VENV/bin/ctest"
@@ -168,6 +169,11 @@ if [[ -d "$ROOT/bindings/python/tests" ]]; then
 else
   echo "skipped: no Python tests (bindings/python/tests does not exist)"
 fi
+
+stage "pictures: scripts/render.py (matplotlib, headless) into a temporary directory"
+# Renders docs/images' pictures elsewhere and checks they are drawn (docs/images is only
+# written by running scripts/render.py by hand).
+"$VENV/bin/python" "$ROOT/tests/render/check.py"
 
 stage "python package: pip install ./bindings/python in a fresh venv"
 # Builds the wheel (bundling the library), installs it into a temporary venv and runs the

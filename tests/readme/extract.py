@@ -43,7 +43,7 @@ def extract(text: str) -> Dict[str, List[str]]:
         body: List[str] = []
         i += 1
         while i < len(lines) and lines[i].strip() != fence:
-            body.append(lines[i][len(indent):] if lines[i].startswith(indent) else lines[i])
+            body.append(lines[i][len(indent) :] if lines[i].startswith(indent) else lines[i])
             i += 1
         if i == len(lines):
             sys.exit(f"extract.py: the block of {name!r} is not closed")
