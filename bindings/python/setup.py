@@ -128,8 +128,13 @@ class BuildPyWithLibrary(build_py):
     """``build_py`` that also copies the shared library into ``varmotion/_native/``."""
 
     def run(self) -> None:
+        editable = getattr(self, "editable_mode", False)
+        if not editable:
+            # build/lib persists between builds in the source tree: start the package afresh
+            # so that a module deleted from the sources does not linger in the next wheel.
+            shutil.rmtree(Path(self.build_lib) / "varmotion", ignore_errors=True)
         super().run()
-        if getattr(self, "editable_mode", False):
+        if editable:
             return  # an editable install uses the source tree's target/
         library = library_to_bundle()
         destination = Path(self.build_lib) / "varmotion" / NATIVE_DIR

@@ -5,7 +5,8 @@ Run from the repository root after `cargo build --release`:
 
     PYTHONPATH=bindings/python python examples/python/quickstart.py
 
-(without PYTHONPATH the script falls back to the repository's bindings/python). It solves the
+(without PYTHONPATH the script falls back to the repository's bindings/python), or anywhere
+with the package installed by `pip install ./bindings/python`. It solves the
 same keys with CMD (the projected cubic spline of the keys' affine maps) and VMD (CMD followed
 by energy minimisation on the rigid poses) and prints both reports.
 """
