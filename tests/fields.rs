@@ -371,3 +371,85 @@ fn decide_uses_the_exact_engine_only_near_the_threshold() {
     // 32 cells: the undecided band 2·bound ≈ 0.14 wide around the threshold.
     assert!(fast > 3 * exact_calls);
 }
+
+/// The fast path for posed bodies: a lower bound of the exact distance of apart solids and
+/// negative for overlapping ones;
+/// `decided` only when the exact distance keeps the threshold; one lookup far away; an
+/// obstacle inside the body's bounding sphere is never decided by the field.
+#[test]
+fn body_bound_is_a_lower_bound_and_decides_only_when_safe() {
+    let scene = scene_of(&[
+        ([0.5, 0.5, 0.5], [0.0, 0.0, 0.0]),
+        ([0.3, 1.0, 0.2], [2.0, 0.5, 0.0]),
+    ]);
+    let (v, t) = common::icosphere(0.4, [0.0; 3], 3, |d| 1.0 + 0.5 * d.x * d.x);
+    let body = varmotion::kinematics::Body::from_mesh(&v, &t).unwrap();
+    let field = DistanceField::build(&scene, 0.1, 0.4, 64, &[]).unwrap();
+    let mut rng = Rng(11);
+    let (mut decided, mut undecided) = (0, 0);
+    for _ in 0..400 {
+        let q = rng.quaternion();
+        let r = common::rot(&q);
+        let t = Vector3::new(
+            rng.range(-1.5, 3.5),
+            rng.range(-2.0, 2.5),
+            rng.range(-1.5, 1.5),
+        );
+        let threshold = rng.range(0.0, 0.3);
+        let fb = field.body_bound(&scene, &body, &r, &t, threshold);
+        let exact = scene.body_distance(&body, &r, &t, f64::INFINITY).distance;
+        if exact >= 0.0 {
+            assert!(
+                fb.lower <= exact + 1e-12,
+                "bound {} > exact {exact}",
+                fb.lower
+            );
+        } else {
+            assert!(fb.lower < 0.0, "overlap with bound {}", fb.lower);
+        }
+        if fb.decided {
+            assert!(exact >= threshold && fb.lower >= threshold);
+            decided += 1;
+        } else {
+            undecided += 1;
+        }
+    }
+    assert!(
+        decided > 50 && undecided > 20,
+        "{decided} decided, {undecided} not"
+    );
+    // Far from everything: the root sphere decides with one lookup.
+    let far = field.body_bound(
+        &scene,
+        &body,
+        &nalgebra::Matrix3::identity(),
+        &Vector3::new(0.0, 0.0, 6.0),
+        0.1,
+    );
+    assert!(far.decided && far.lookups == 1);
+    // A small obstacle inside a big body's sphere: never decided by the field, although the
+    // body surface is far from it.
+    let small = scene_of(&[([0.05, 0.05, 0.05], [0.0, 0.0, 0.0])]);
+    let (bv, bt) = common::icosphere(2.0, [0.0; 3], 2, |_| 1.0);
+    let big = varmotion::kinematics::Body::from_mesh(&bv, &bt).unwrap();
+    let f2 = DistanceField::build(&small, 0.0, 2.0, 32, &[]).unwrap();
+    let fb = f2.body_bound(
+        &small,
+        &big,
+        &nalgebra::Matrix3::identity(),
+        &Vector3::zeros(),
+        0.0,
+    );
+    assert!(!fb.decided && fb.lower == f64::NEG_INFINITY, "{fb:?}");
+    assert!(
+        small
+            .body_distance(
+                &big,
+                &nalgebra::Matrix3::identity(),
+                &Vector3::zeros(),
+                f64::INFINITY
+            )
+            .distance
+            < 0.0
+    );
+}

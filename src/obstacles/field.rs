@@ -29,8 +29,12 @@
 //! diagonal, [`DistanceField::error_bound`]. Since `g ≤ f`, the interpolated value **never
 //! exceeds the exact distance by more than the bound**: `I(p) ≤ f(p) + (√3/2) h` everywhere,
 //! and `I(p) ≥ f(p) − (√3/2) h` wherever `f < c − (√3/2) h` (no corner truncated: the field
-//! is exact there). Outside the grid the value at the nearest grid point minus the distance to
-//! it is returned, which keeps the upper bound (Lipschitz).
+//! is exact there). Outside the grid the larger of the value at the nearest grid point minus
+//! the distance to it (Lipschitz) and the distance to the obstacles' bounding box is returned,
+//! which keeps the upper bound.
+//!
+//! [`DistanceField::body_bound`] is the fast conservative path for posed bodies: the field at
+//! the body's bounding-volume spheres, descended only near the threshold.
 //!
 //! # Geodesic distance in free space
 //!
@@ -78,6 +82,9 @@ pub struct DistanceField {
     cap: f64,
     margin: f64,
     values: Vec<f64>,
+    /// Bounding box of the obstacles (empty: lo > hi).
+    obstacles_lo: V3,
+    obstacles_hi: V3,
 }
 
 impl DistanceField {
@@ -136,13 +143,17 @@ impl DistanceField {
             lo = lo.inf(p);
             hi = hi.sup(p);
         }
+        let mut obstacles_lo = V3::repeat(f64::INFINITY);
+        let mut obstacles_hi = V3::repeat(f64::NEG_INFINITY);
         for id in 0..scene.len() {
             if let Some(o) = scene.obstacle(id as u32) {
                 let (a, b) = o.aabb();
-                lo = lo.inf(&a);
-                hi = hi.sup(&b);
+                obstacles_lo = obstacles_lo.inf(&a);
+                obstacles_hi = obstacles_hi.sup(&b);
             }
         }
+        lo = lo.inf(&obstacles_lo);
+        hi = hi.sup(&obstacles_hi);
         if !(lo[0] <= hi[0]) {
             return Err(Error::invalid(
                 "distance field: empty scene and no points to cover",
@@ -199,6 +210,8 @@ impl DistanceField {
             cap,
             margin,
             values,
+            obstacles_lo,
+            obstacles_hi,
         })
     }
 
@@ -278,9 +291,10 @@ impl DistanceField {
     }
 
     /// Trilinearly interpolated signed distance at `p` and the gradient of the interpolant
-    /// (one-sided at cell faces). Outside the grid: the value at the closest grid point minus
-    /// the distance to it, and the gradient there plus the outward direction (so the value
-    /// still does not exceed the exact distance by more than [`error_bound`](Self::error_bound)).
+    /// (one-sided at cell faces). Outside the grid: the larger of the value at the closest grid
+    /// point minus the distance to it (with the gradient there plus the outward direction) and
+    /// the distance to the obstacles' bounding box (with its gradient) — both lower bounds of
+    /// the exact distance up to [`error_bound`](Self::error_bound).
     pub fn value_and_gradient(&self, p: &V3) -> (f64, V3) {
         let up = self.upper();
         let q = p.sup(&self.origin).inf(&up);
@@ -316,8 +330,98 @@ impl DistanceField {
         let mut g = V3::new(dx, dy, dz) / self.h;
         if out > 0.0 {
             g -= (p - q) / out;
+            // Farther out the obstacles' bounding box gives the better lower bound.
+            let c = p.sup(&self.obstacles_lo).inf(&self.obstacles_hi);
+            let box_distance = (p - c).norm();
+            if box_distance > v - out && box_distance.is_finite() {
+                return (box_distance, (p - c) / box_distance);
+            }
         }
         (v - out, g)
+    }
+}
+
+/// A conservative lower bound of the body–scene distance from the field
+/// ([`DistanceField::body_bound`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FieldBound {
+    /// When the solids are apart, a lower bound of their distance; when they overlap,
+    /// negative. `−∞` when an obstacle component may lie inside the body (one of its vertices
+    /// is within the body's bounding sphere).
+    pub lower: f64,
+    /// True when the field proves `distance ≥ threshold` (then `lower ≥ threshold`); false
+    /// when it cannot (the body is within the field's resolution of the threshold, or an
+    /// obstacle component may lie inside the body's bounding sphere): use the exact engine.
+    pub decided: bool,
+    /// Field evaluations made.
+    pub lookups: usize,
+}
+
+impl DistanceField {
+    /// The fast conservative path for a posed body (`x ↦ R x + t`, user body frame): the
+    /// body's bounding-volume hierarchy is descended with the field evaluated at node sphere
+    /// centers; a node whose value minus the field's [`error_bound`](Self::error_bound) minus
+    /// the node's radius is `≥ threshold` is done, others are split. Since the exact signed
+    /// distance `f` is 1-Lipschitz and `f ≥ value − error_bound` everywhere, every surface
+    /// point (mesh bodies; the points of point bodies) keeps at least the bound of the node
+    /// covering it, so the bound is below the distance of apart solids and negative when a
+    /// surface point is inside an obstacle (overlapping solids, or the body inside one). An
+    /// obstacle inside the body is not seen by surface points: when a vertex of an obstacle
+    /// component lies in the body's bounding sphere the bound is `−∞` and not decided. Cost:
+    /// one lookup when the body's sphere is far, a few dozen when near (see
+    /// `examples/bench_obstacles.rs`).
+    pub fn body_bound(
+        &self,
+        scene: &Scene,
+        body: &crate::kinematics::Body,
+        r: &nalgebra::Matrix3<f64>,
+        t: &V3,
+        threshold: f64,
+    ) -> FieldBound {
+        use super::shape::BodyShape;
+        let b = self.error_bound();
+        let nodes = match body.shape() {
+            BodyShape::Mesh(m) => &m.nodes,
+            BodyShape::Points(p) => &p.nodes,
+        };
+        let mut out = FieldBound {
+            lower: f64::INFINITY,
+            decided: true,
+            lookups: 0,
+        };
+        if scene.is_empty() || nodes.is_empty() {
+            return out;
+        }
+        let mut stack = [0u32; 128];
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let node = &nodes[stack[top] as usize];
+            let p = r * node.center + t;
+            out.lookups += 1;
+            let v = self.value(&p) - b - node.radius;
+            if v >= threshold || node.is_leaf() || top + 2 > stack.len() {
+                out.lower = out.lower.min(v);
+                if v < threshold {
+                    out.decided = false;
+                }
+                continue;
+            }
+            stack[top] = node.index;
+            stack[top + 1] = node.index + 1;
+            top += 2;
+        }
+        let props = body.mass_properties();
+        let center = r * props.barycenter + t;
+        let radius = props.bounding_radius;
+        if scene
+            .component_vertices()
+            .any(|v| (v - center).norm() <= radius)
+        {
+            out.lower = f64::NEG_INFINITY;
+            out.decided = false;
+        }
+        out
     }
 }
 

@@ -57,6 +57,6 @@ pub use check::{
     CLEARANCE_SUBSTEPS, MethodRan, MotionClearance, SceneMethod, SceneOptions, SceneReport,
     check_keys, motion_clearance, solve_in_scene,
 };
-pub use field::{DistanceField, GeodesicField, initial_curve};
+pub use field::{DistanceField, FieldBound, GeodesicField, initial_curve};
 pub use scene::{BodyDistance, PointDistance, Scene};
 pub use shape::{BodyShape, MeshShape, PointShape};

@@ -214,6 +214,13 @@ impl Scene {
         self.body_distance(body, &r, &t, max_distance)
     }
 
+    /// One vertex of every connected component of every obstacle (world coordinates).
+    pub(crate) fn component_vertices(&self) -> impl Iterator<Item = V3> + '_ {
+        self.obstacles
+            .iter()
+            .flat_map(|o| o.representatives.iter().map(|&v| o.vertices[v as usize]))
+    }
+
     /// Signed distance from the world point `p` to the scene: the smallest over the obstacles
     /// of the signed distance to the obstacle's surface (negative inside it), with the closest
     /// surface point and the gradient. Inside overlapping obstacles this is the deepest single
