@@ -141,6 +141,22 @@ impl CubicSpline {
                 + cb * self.second[(i + 1) * d + k];
         }
     }
+
+    /// First derivative on knot interval `i` at `u` (the derivative of [`Self::eval_in`]'s
+    /// cubic).
+    pub(crate) fn derivative_in(&self, i: usize, u: f64, out: &mut [f64]) {
+        let d = self.dim;
+        let h = self.knots[i + 1] - self.knots[i];
+        let a = (self.knots[i + 1] - u) / h;
+        let b = (u - self.knots[i]) / h;
+        let ca = -(3.0 * a * a - 1.0) * h / 6.0;
+        let cb = (3.0 * b * b - 1.0) * h / 6.0;
+        for k in 0..d {
+            out[k] = (self.values[(i + 1) * d + k] - self.values[i * d + k]) / h
+                + ca * self.second[i * d + k]
+                + cb * self.second[(i + 1) * d + k];
+        }
+    }
 }
 
 impl Curve for CubicSpline {

@@ -649,4 +649,15 @@ impl Motion {
         }
         Ok((q, tr))
     }
+
+    /// The C² interpolant [`Motion::sample`] evaluates: the natural or periodic cubic
+    /// spline through the principal-frame 12-vectors, knot `i` at [`Motion::node_times`]`[i]`.
+    pub(crate) fn spline(&self) -> &CubicSpline {
+        &self.spline
+    }
+
+    /// The spline's knots: the output poses' times, for cyclic motions with the period's end.
+    pub(crate) fn node_times(&self) -> &[f64] {
+        &self.times
+    }
 }

@@ -43,6 +43,7 @@
 //! obstacle surfaces (negative inside: minus the depth of the deepest point).
 
 mod bvh;
+pub mod certify;
 pub mod check;
 mod distance;
 pub mod field;
@@ -50,6 +51,7 @@ pub mod geom;
 mod scene;
 mod shape;
 
+pub use certify::{Certificate, CertifyBudget, FailedInterval, certify_motion};
 pub use check::{
     CLEARANCE_SUBSTEPS, MotionClearance, SceneReport, check_keys, motion_clearance, solve_in_scene,
 };
