@@ -7,7 +7,8 @@
 //! interval, exact queries; an upper bound on the true minimum) — for step fractions
 //! f = 1, 0.5, 0.25.
 //!
-//! Cases: a box among six pillars (meshes built in code; CMD and VMD motions), and, when the
+//! Cases: a box among six pillars (meshes built in code; CMD and VMD motions), a box through
+//! a gap between two pillars (~3 cm to spare on each side), and, when the
 //! meshes in `../shared/meshes/` (or `VARMOTION_MESHES`) are present, the Stanford bunny
 //! (0.6 m) weaving between three fandisks (0.6 m).
 
@@ -241,6 +242,27 @@ fn main() {
             reps,
         ));
     }
+
+    // Through a gap between two pillars, a few centimetres to spare on each side.
+    let mut scene = Scene::new();
+    for y in [-0.30, 0.30] {
+        let p = box_mesh(0.15, 0.15, 2.0, [2.5, y, 0.0]);
+        scene.add_obstacle(&p.0, &p.1).unwrap();
+    }
+    let q: Vec<[f64; 4]> = (0..5)
+        .map(|k| quat([1.0, 0.0, 0.0], 0.05 * (k % 2) as f64))
+        .collect();
+    let t: Vec<[f64; 3]> = (0..5).map(|k| [1.25 * k as f64, 0.0, 0.0]).collect();
+    let m = solve_motion(&body, &q, &t, Method::Vmd);
+    parts.push(case("box_through_gap_vmd", &scene, &m, 0.0, dense, reps));
+    parts.push(case(
+        "box_through_gap_vmd_clearance_0.02",
+        &scene,
+        &m,
+        0.02,
+        dense,
+        reps,
+    ));
 
     // The bunny weaving between fandisks.
     let dir = std::env::var_os("VARMOTION_MESHES")

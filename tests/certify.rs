@@ -388,3 +388,55 @@ fn clearance_is_a_margin() {
         "{c:?}"
     );
 }
+
+/// Near the medial axis the projected motion turns very fast (CMD without medial-axis
+/// handling, keys a half turn apart, few output poses): the certificate stays sound (it
+/// bounds every pose, whether or not the projection is continuous), and the collision with
+/// the nearest post is refuted.
+#[test]
+fn medial_axis_turns_stay_sound() {
+    use varmotion::motion::MedialAxisPolicy;
+    let bm = box_mesh(0.3, 0.1, 0.05, [0.0; 3]);
+    let body = Body::from_mesh(&bm.0, &bm.1).unwrap();
+    let q = vec![
+        quat([0.0, 0.0, 1.0], 0.0),
+        quat([0.0, 0.1, 1.0], std::f64::consts::PI),
+        quat([0.0, 0.0, 1.0], 0.2),
+    ];
+    let t = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]];
+    let opts = SolveOptions {
+        method: Method::Cmd,
+        medial_axis: MedialAxisPolicy::Ignore,
+        sample_count: Some(5),
+        ..Default::default()
+    };
+    let motion = solve(&body, &q, &t, None, &opts, &mut |_| true).unwrap();
+    // The largest turn between consecutive fine samples (0.05 rad over 1/2000 of an interval).
+    let mut jump: f64 = 0.0;
+    for (a, b) in intervals(&motion) {
+        let mut prev = motion.sample(a).unwrap().0;
+        for k in 1..=2000 {
+            let s = a + (b - a) * k as f64 / 2000.0;
+            let qq = motion.sample(s).unwrap().0;
+            jump = jump.max(common::angle_between(&prev, &qq));
+            prev = qq;
+        }
+    }
+    eprintln!("largest turn between fine samples: {jump} rad");
+    assert!(jump > 0.01, "the motion does not turn fast: {jump}");
+    for (k, y) in [0.45, 0.3, 0.2].into_iter().enumerate() {
+        let post = box_mesh(0.1, 0.05, 0.5, [0.5, y, 0.0]);
+        let scene = scene_of(&[&post]);
+        let c = certify_motion(&scene, &motion, 0.0, &CertifyBudget::default()).unwrap();
+        let samples = dense(&scene, &motion, 400);
+        check_sound(&scene, &motion, 0.0, &c, &samples);
+        let min = samples.iter().map(|s| s.1).fold(f64::INFINITY, f64::min);
+        eprintln!(
+            "post at y = {y}: certified {} refuted {} lb {} dense min {min} queries {}",
+            c.certified, c.refuted, c.min_distance_lower_bound, c.distance_queries
+        );
+        if k == 2 {
+            assert!(min < -0.01 && c.refuted, "{c:?}");
+        }
+    }
+}

@@ -68,26 +68,36 @@
 //!    `D₁` does not vanish as `ub → ua` when the anchor lies inside a knot interval, where
 //!    `A(ua)` is not a rotation: it keeps `≈ 2ρ‖A(ua) − R0‖_W`, which is large for fast
 //!    rotations between output poses. Hence a second bound:
-//! 4. **Speed of the closest rotation.** `R(u)` is the rotation polar factor of
+//! 4. **Turning of the closest rotation.** `R(u)` is the rotation polar factor of
 //!    `M(u) = A(u) W`; with `S = RᵀM` symmetric (eigenvalues `s1 ≥ s2 ≥ s3`, Horn's gap
-//!    `λ1 − λ2 = 2 (s2 + s3)`), differentiating `M = R S` gives
-//!    `skew(Rᵀ Ṁ) = (Ω S + S Ω)/2` for `Ω = RᵀṘ`, so in the eigenbasis of `S`
-//!    `Ω_jk = 2 skew_jk / (s_j + s_k)` and `‖Ω‖_F ≤ 4 ‖Ṁ‖_F / gap`; a body point moves at
-//!    speed `|Ω x| ≤ ‖Ω‖_F |x| / √2`. The gap along the interval is bounded below by Weyl:
-//!    Horn's `N` is linear in `M` with `‖N(X)‖₂ ≤ ‖X‖_* ≤ √3 ‖X‖_F`, so
-//!    `gap(u) ≥ gap(ua) − 2√3 max_k ‖(B_k − B_0) W‖_F` (exact margin of `A(ua)` from
-//!    [`fit_rotation`]). Where that is positive, the exact closest rotation is smooth and
-//!    `|R(u)x − R(ua)x| ≤ r (4 / √2) ∫‖Ṁ‖_F / gap_min`, `∫‖Ṁ‖_F ≤ 3 max_k ‖(B_{k+1} − B_k) W‖_F`
-//!    (the derivative's Bernstein coefficients), `r` the body's bounding radius. The computed
-//!    rotations differ from the exact ones by a quaternion angle `φ` with
+//!    `λ1 − λ2 = 2 (s2 + s3)`) and `Ṙ = R [ω]×`, differentiating `M = R S` gives
+//!    `vee(RᵀṀ − ṀᵀR) = (tr(S) I − S) ω`, so `ω = G⁻¹ v` with `G = tr(S) I − S`
+//!    (eigenvalues `s2 + s3, s1 + s3, s1 + s2`) and a body point moves at `|ω × x| ≤ |ω| |x|`.
+//!    Where `G` stays positive definite the exact closest rotation is unique and smooth, and
+//!    `|R(u)x − R(ua)x| ≤ r ∫|ω|` (`r` the bounding radius). Two bounds on `∫|ω|`, the smaller
+//!    used:
+//!    - (a) `|ω| ≤ ‖Ω‖_F/√2 ≤ 4 ‖Ṁ‖_F / (√2 gap)` (`Ω_jk = 2 skew(RᵀṀ)_jk / (s_j + s_k)` in
+//!      the eigenbasis of `S`), with the gap bounded below by Weyl: Horn's `N` is linear in
+//!      `M` with `‖N(X)‖₂ ≤ ‖X‖_* ≤ √3 ‖X‖_F`, so
+//!      `gap(u) ≥ gap(ua) − 2√3 max_k ‖(B_k − B_0) W‖_F` (exact margin of `A(ua)` from
+//!      [`fit_rotation`]), and `∫‖Ṁ‖_F ≤ 3 max_k ‖(B_{k+1} − B_k) W‖_F` (the derivative's
+//!      Bernstein coefficients);
+//!    - (b) anisotropic: `|v_i| ≤ Σ_{j≠i} w_j |ȧ_j|` (`v_i` pairs columns `r_k` of `R` with
+//!      `ȧ_j`), and `G = G0 + E` with `G0 = tr(W) I − W = diag(g_i)`,
+//!      `‖E‖₂ ≤ (1 + √3) ‖S − W‖_F ≤ (1 + √3) √w_max e` (`S − W = Rᵀ(A − R) W`, `e` the
+//!      bound of step 2), so `|ω| ≤ |v| / (min g_i − ‖E‖)` and then
+//!      `|ω_i| ≤ (|v_i| + ‖E‖ |ω|) / g_i` — exact for a rigid turn about a principal axis.
+//!
+//!    The computed rotations differ from the exact ones by a quaternion angle `φ` with
 //!    `gap · sin²φ ≤ Δ`, i.e. point displacement `≤ 2 r sqrt(Δ / gap_min)` at each end, and
 //!    the computed rotation at `ua` differs from the anchor's `R0` by `r ‖R(ua) − R0‖_F`
 //!    (rounding when `ua` is the anchor time; the turn since the anchor for later knot
 //!    intervals of a lookahead). With the translation bounded by Bernstein convexity
-//!    (`max_k |δ_k|`) this gives `D₂`, which vanishes as
-//!    `ub → ua` (up to the slacks), is about the true speed for near-isotropic bodies (at
-//!    most ~`2 w_max / (w_min + w_mid)` above it), and is infinite near the medial axis.
-//!    The bound used is `D = min(D₁, D₂)`.
+//!    (`max_k |δ_k|`) this gives `D₂`, which vanishes as `ub → ua` (up to the slacks) and is
+//!    infinite near the medial axis. The bound used is `D = min(D₁, D₂)`; the unit test
+//!    `displacement_bound_holds_on_sampled_motions` compares it with the sampled
+//!    displacement of the body's vertices (never exceeded; on short steps the bound is a
+//!    median 1.3× the sampled displacement, at most ~7×).
 //!
 //! `D₁` never differentiates the projection and does not use continuity of `R(u)`: it holds
 //! pose by pose, also where `fit_rotation_bounded` reports a tiny margin near the
@@ -118,7 +128,19 @@
 //! whose step falls below `2^-max_depth` of its length, or that keeps consuming queries, is
 //! probed at evenly spaced times for an actual violation (a refutation), and reported in
 //! [`Certificate::failed`] from the stuck time to its end; the search continues at the next
-//! output pose.
+//! output pose. Steps certified from a cut-off lower bound are re-measured at the end where
+//! they would set the reported bound, so that a certified motion reports
+//! `min_distance_lower_bound − clearance ≥ (1 − f)(true minimum − clearance)`.
+//!
+//! # Cost
+//!
+//! Measured with `examples/bench_certify` (release, this machine, f = 0.5): 300-pose motions
+//! of a box among pillars (closest approach 0.07) certify in ~2 ms with ~0.36 queries per
+//! interval, through a 3 cm gap in ~5 ms (0.6 queries per interval); the 70k-triangle bunny
+//! among three fandisks in ~22 ms (0.21 queries per interval). Coarse motions that turn
+//! fast between output poses need many more queries (the random tests: up to ~40 per
+//! interval), and near the medial axis the rotation turns so fast that the budget may run
+//! out — reported as failed, never as certified.
 
 use std::time::Instant;
 
@@ -360,7 +382,7 @@ fn displacement_bound(
     };
     let s_fit = (2.0 * tau * g.sqrt_wsum * a_norm).sqrt();
     let first = t_aff + g.rho * (e1.min(e2) + s_fit) + anchor.slack;
-    let lip = lipschitz_bound(g, anchor, &ctrl, &mats, a_norm);
+    let lip = lipschitz_bound(g, anchor, &ctrl, &mats, a_norm, e1.min(e2));
     let d = first.min(lip);
     if d.is_nan() { f64::INFINITY } else { d }
 }
@@ -373,46 +395,86 @@ fn wf_norm(m: &Matrix3<f64>, w: &[f64; 3]) -> f64 {
         .sqrt()
 }
 
+/// Point displacement from the rotation's fit error at both ends, for a gap `≥ gap_min`.
+fn fit_error(g: &Geometry, gap_min: f64, a_norm: f64) -> f64 {
+    let tau = if gap_min >= FIT_DEFICIT_MARGIN * g.exact_scale {
+        FIT_DEFICIT
+    } else {
+        FIT_DEFICIT_NEAR_AXIS
+    };
+    2.0 * 2.0 * (tau * g.sqrt_wsum * a_norm / gap_min).sqrt()
+}
+
 /// The second route (module docs, step 4): translation by Bernstein convexity, rotation by
-/// the speed bound of the closest rotation where Horn's gap stays positive.
+/// a bound on the turning of the exact closest rotation (two variants, the smaller used);
+/// `e_dev` bounds `‖R(u) − A(u)‖_W` on the interval.
 fn lipschitz_bound(
     g: &Geometry,
     anchor: &Anchor,
     ctrl: &[[f64; 12]; 4],
     mats: &[Matrix3<f64>; 4],
     a_norm: f64,
+    e_dev: f64,
 ) -> f64 {
-    let fit0 = fit_rotation(&mats[0], &g.w);
-    let lam_scale = g.sqrt_wsum * a_norm;
-    let gap0 = fit0.margin * g.exact_scale;
-    let spread = mats
-        .iter()
-        .map(|m| wf_norm(&(m - mats[0]), &g.w))
-        .fold(0.0, f64::max);
-    let gap_min = gap0 * (1.0 - 1e-9) - 2.0 * 3f64.sqrt() * spread - 1e-12 * lam_scale;
-    if !(gap_min > 0.0) {
+    let w = &g.w;
+    // (a) Gap from the exact margin at ua and Weyl; ‖Ω‖_F ≤ 4 ‖Ṁ‖_F / gap.
+    let fit0 = fit_rotation(&mats[0], w);
+    let rot_a = {
+        let gap0 = fit0.margin * g.exact_scale;
+        let spread = mats
+            .iter()
+            .map(|m| wf_norm(&(m - mats[0]), w))
+            .fold(0.0, f64::max);
+        let gap_min =
+            gap0 * (1.0 - 1e-9) - 2.0 * 3f64.sqrt() * spread - 1e-12 * g.sqrt_wsum * a_norm;
+        if gap_min > 0.0 {
+            // ∫‖Ṁ‖_F over the interval ≤ L · max over the derivative's Bernstein coefficients.
+            let travel = (0..3)
+                .map(|k| 3.0 * wf_norm(&(mats[k + 1] - mats[k]), w))
+                .fold(0.0, f64::max);
+            4.0 * travel / gap_min / std::f64::consts::SQRT_2 + fit_error(g, gap_min, a_norm)
+        } else {
+            f64::INFINITY
+        }
+    };
+    // (b) Anisotropic: ω = (tr(S) I − S)⁻¹ v with |v_i| ≤ Σ_{j≠i} w_j |ȧ_j| and
+    // ‖S − W‖_F ≤ √w_max e_dev.
+    let rot_b = {
+        let e_norm = (1.0 + 3f64.sqrt()) * g.sqrt_wmax * e_dev;
+        let gi = [w[1] + w[2], w[0] + w[2], w[0] + w[1]];
+        let lam_g = gi.iter().copied().fold(f64::INFINITY, f64::min) - e_norm;
+        if lam_g > 0.0 && e_dev.is_finite() {
+            // L · sup |ȧ_j| from the derivative's Bernstein coefficients.
+            let adot: [f64; 3] = std::array::from_fn(|j| {
+                (0..3)
+                    .map(|k| 3.0 * (mats[k + 1].column(j) - mats[k].column(j)).norm())
+                    .fold(0.0, f64::max)
+            });
+            let v: [f64; 3] =
+                std::array::from_fn(|i| (0..3).filter(|&j| j != i).map(|j| w[j] * adot[j]).sum());
+            let omega_crude = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() / lam_g;
+            let omega = (0..3)
+                .map(|i| ((v[i] + e_norm * omega_crude) / gi[i]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+                .min(omega_crude);
+            omega + fit_error(g, 2.0 * lam_g, a_norm)
+        } else {
+            f64::INFINITY
+        }
+    };
+    let turn = rot_a.min(rot_b);
+    if !turn.is_finite() {
         return f64::INFINITY;
     }
-    // ∫‖Ṁ‖_F over the interval ≤ L · max over the derivative's Bernstein coefficients.
-    let travel = (0..3)
-        .map(|k| 3.0 * wf_norm(&(mats[k + 1] - mats[k]), &g.w))
-        .fold(0.0, f64::max);
-    let tau = if gap_min >= FIT_DEFICIT_MARGIN * g.exact_scale {
-        FIT_DEFICIT
-    } else {
-        FIT_DEFICIT_NEAR_AXIS
-    };
-    let fit_err = 2.0 * (tau * lam_scale / gap_min).sqrt();
     // From the computed rotation at ua to the anchor's (rounding when ua is the anchor time;
     // for later knot intervals the rotation turned since the anchor).
     let offset = (fit0.rotation - anchor.r0).norm();
-    let rot =
-        g.radius * (4.0 * travel / gap_min / std::f64::consts::SQRT_2 + 2.0 * fit_err + offset);
     let trans = ctrl
         .iter()
         .map(|c| (Vector3::new(c[0], c[1], c[2]) - anchor.c0).norm())
         .fold(0.0, f64::max);
-    trans + rot * (1.0 + 1e-12) + anchor.slack
+    trans + g.radius * (turn + offset) * (1.0 + 1e-12) + anchor.slack
 }
 
 fn rotation(q: &[f64; 4]) -> Matrix3<f64> {
