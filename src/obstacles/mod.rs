@@ -45,6 +45,7 @@
 pub mod ball;
 pub mod barrier;
 mod bvh;
+pub mod certify;
 pub mod check;
 mod distance;
 pub mod field;
@@ -53,6 +54,7 @@ mod scene;
 mod shape;
 pub mod vcdpo;
 
+pub use certify::{Certificate, CertifyBudget, FailedInterval, certify_motion};
 pub use check::{
     CLEARANCE_SUBSTEPS, MethodRan, MotionClearance, SceneMethod, SceneOptions, SceneReport,
     check_keys, motion_clearance, solve_in_scene,
