@@ -127,8 +127,8 @@
 
 /**
  * Auto: VMD when there are no obstacles or the unconstrained VMD motion keeps the clearance
- * at the checked poses; otherwise the strongest obstacle method built (none yet:
- * `vm_solve` returns `VM_ERR_UNSUPPORTED`).
+ * at the checked poses and is certified between them; otherwise the enclosing-ball method
+ * (see `vm_solve`).
  */
 #define VM_METHOD_AUTO 0
 
@@ -143,7 +143,9 @@
 #define VM_METHOD_VMD 2
 
 /**
- * VMDPO I, the enclosing-ball method: not built yet (`VM_ERR_UNSUPPORTED`).
+ * VMDPO I (Alg. 7), the enclosing-ball method: the ball about the barycenter enclosing the
+ * body keeps the clearance along an obstacle-avoiding barycenter path (Alg. 6); rotations by
+ * VMD. Conservative: cannot pass openings narrower than the ball.
  */
 #define VM_METHOD_ENCLOSING_BALL 3
 
@@ -458,9 +460,13 @@ typedef struct vm_report {
    */
   double min_clearance;
   /**
-   * 1 when the motion is certified collision-free between all output poses: vacuously 1
-   * without obstacles; 0 with obstacles (no between-pose certificate is built yet: only
-   * the checked poses of `min_clearance` are known to keep the clearance).
+   * 1 when the body is proven to keep the clearance over the whole motion that
+   * `vm_motion_sample` evaluates, between the output poses too (conservative advancement
+   * with a rigorous bound on how far body points move along the interpolant; for the
+   * enclosing-ball method also the ball's certificate): vacuously 1 without obstacles. 0
+   * only for an unconstrained motion (explicit `VM_METHOD_CMD`/`VM_METHOD_VMD`, or auto when
+   * the obstacle method could not run) that keeps the clearance at every checked pose but
+   * could neither be proven nor refuted between them within the certificate's budget.
    */
   int32_t certified;
   /**
@@ -904,11 +910,12 @@ vm_status vm_config_set_cyclic(struct vm_config *config,
                                int32_t cyclic);
 
 /**
- * Sets the method: `VM_METHOD_AUTO`, `VM_METHOD_CMD` or `VM_METHOD_VMD`. The obstacle methods
- * are not built yet.
+ * Sets the method: `VM_METHOD_AUTO` (default), `VM_METHOD_CMD`, `VM_METHOD_VMD` or
+ * `VM_METHOD_ENCLOSING_BALL` (what each does in a scene: `vm_solve`). Without obstacles the
+ * enclosing-ball method is VMD. `VM_METHOD_FULL_SHAPE` is not built yet.
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (unknown value),
- * `VM_ERR_UNSUPPORTED` (enclosing ball, full shape).
+ * `VM_ERR_UNSUPPORTED` (full shape).
  */
 vm_status vm_config_set_method(struct vm_config *config,
                                int32_t method);
@@ -984,9 +991,9 @@ vm_status vm_config_set_sample_count(struct vm_config *config,
 
 /**
  * Sets the clearance margin δ ≥ 0 (world units) kept from obstacles (default 0). `vm_solve`
- * in a scene rejects key poses closer than δ to an obstacle (`VM_ERR_KEY_COLLISION`) and
- * motions that come closer than δ at the checked poses (`VM_ERR_UNSUPPORTED` until the
- * obstacle methods are built).
+ * in a scene rejects key poses closer than δ to an obstacle (`VM_ERR_KEY_COLLISION`); the
+ * obstacle methods keep δ along the whole motion, and no returned motion comes closer than
+ * δ at its checked poses. `vm_plan_path` keeps it for points.
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (negative or non-finite).
  */
@@ -1029,16 +1036,26 @@ vm_status vm_config_set_progress(struct vm_config *config,
  * Designs a motion through `key_count` key poses.
  *
  * - `body`: the moving body (shared, read only).
- * - `scene`: obstacles, or NULL (an empty scene is the same as NULL). Obstacle-avoiding
- *   methods are not built yet. With obstacles, every key pose must keep the configured
- *   clearance (`vm_config_set_clearance`, default 0: no overlap) from every obstacle, else
- *   `VM_ERR_KEY_COLLISION` naming the key, the obstacle and the signed distance; then the
- *   unconstrained motion (CMD or VMD; auto = VMD) is computed and measured at every output
- *   pose and at `VM_CLEARANCE_SUBSTEPS − 1` points of `vm_motion_sample` between consecutive
- *   output poses. If it keeps the clearance at all of them it is returned with
- *   `min_clearance` = the smallest distance measured and `certified = 0`; otherwise
- *   `VM_ERR_UNSUPPORTED` (avoiding the obstacles needs the obstacle methods) with the
- *   smallest distance found and where.
+ * - `scene`: obstacles, or NULL (an empty scene is the same as NULL). With obstacles, every
+ *   key pose must keep the configured clearance (`vm_config_set_clearance`, default 0: no
+ *   overlap) from every obstacle, else `VM_ERR_KEY_COLLISION` naming the key, the obstacle
+ *   and the signed distance. Then the configured method runs:
+ *   - `VM_METHOD_AUTO`: the unconstrained VMD motion when it keeps the clearance at every
+ *     output pose and at `VM_CLEARANCE_SUBSTEPS − 1` points of `vm_motion_sample` between
+ *     consecutive poses and is certified between them; otherwise the enclosing-ball method
+ *     (and, if that is infeasible, the unconstrained motion when it was clear at the checked
+ *     poses and not refuted, with `certified = 0`);
+ *   - `VM_METHOD_CMD` / `VM_METHOD_VMD`: that motion, or `VM_ERR_INFEASIBLE` when it comes
+ *     closer than the clearance at a checked pose or provably between poses;
+ *   - `VM_METHOD_ENCLOSING_BALL` (thesis Alg. 7): the barycenter path keeps the radius of the
+ *     ball about the barycenter enclosing the body (`enclosing_radius`) plus the clearance —
+ *     computed on a barrier surface from geodesic starts (Alg. 6) — and the rotations are
+ *     VMD's. Conservative: openings narrower than the ball cannot be passed
+ *     (`VM_ERR_INFEASIBLE`, as for a key whose ball comes closer than the clearance to an
+ *     obstacle).
+ *   The report gives the method that ran, `min_clearance` over the checked poses, the
+ *   certificate (`certified`, `certified_clearance`), the unconstrained energy and the time
+ *   spent in distance work.
  * - `keys`: `key_count ≥ 2` poses (body → world). Quaternions must have norm 1 within 1e-6.
  * - `key_times`: NULL for chord-length times in the body metric starting at 0 (then
  *   consecutive keys must differ), or strictly increasing times: `key_count` of them for open
@@ -1062,8 +1079,8 @@ vm_status vm_config_set_progress(struct vm_config *config,
  * value, quaternion norm off, times not increasing, equal consecutive keys with NULL times,
  * sample count too small, fewer keys than a clamped B-spline's degree + 1 or than E3 needs
  * (3, open), a ν count other than 0, 1 or `key_count`), `VM_ERR_KEY_COLLISION` (a key
- * within the clearance of an obstacle or overlapping it), `VM_ERR_UNSUPPORTED` (the
- * unconstrained motion comes closer to an obstacle than the clearance), `VM_ERR_CANCELLED`,
+ * within the clearance of an obstacle or overlapping it), `VM_ERR_INFEASIBLE` (see the
+ * methods above; the message says where and how close), `VM_ERR_CANCELLED`,
  * `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
  */
 vm_status vm_solve(const struct vm_body *body,

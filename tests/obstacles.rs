@@ -565,8 +565,8 @@ fn key_collisions_and_clearance() {
 }
 
 /// The motion check measures the output poses and the sub-steps of the interpolant; its
-/// minimum agrees with an independent evaluation, and a motion through an obstacle is
-/// refused until the obstacle methods exist.
+/// minimum agrees with an independent evaluation, the certificate bounds it from below, and
+/// the unconstrained method refuses a motion through an obstacle.
 #[test]
 fn motion_clearance_is_checked_between_poses() {
     let bm = box_mesh(0.3, 0.2, 0.1, [0.0; 3]);
@@ -579,8 +579,11 @@ fn motion_clearance_is_checked_between_poses() {
     for method in [Method::Cmd, Method::Vmd] {
         match solve_in(&body, &scene, &q, &t, method, 0.0) {
             Ok((motion, report)) => {
-                assert!(!report.certified);
+                // Certified between the poses, with a bound below every sampled distance.
                 let c = report.clearance;
+                assert!(report.certified, "{method:?}");
+                assert!(report.certified_distance <= c.min_distance);
+                assert!(report.certified_distance >= 0.0);
                 assert_eq!(
                     c.poses_checked,
                     motion.pose_count() + 9 * (motion.pose_count() - 1)

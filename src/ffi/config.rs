@@ -21,14 +21,16 @@ pub const VM_ENERGY_E3: i32 = 4;
 pub const VM_ENERGY_SMOOTHING: i32 = 5;
 
 /// Auto: VMD when there are no obstacles or the unconstrained VMD motion keeps the clearance
-/// at the checked poses; otherwise the strongest obstacle method built (none yet:
-/// `vm_solve` returns `VM_ERR_UNSUPPORTED`).
+/// at the checked poses and is certified between them; otherwise the enclosing-ball method
+/// (see `vm_solve`).
 pub const VM_METHOD_AUTO: i32 = 0;
 /// CMD (Alg. 2): the cubic spline of the keys' affine maps projected onto rigid poses.
 pub const VM_METHOD_CMD: i32 = 1;
 /// VMD (Alg. 5): CMD, then energy minimisation on the rigid poses.
 pub const VM_METHOD_VMD: i32 = 2;
-/// VMDPO I, the enclosing-ball method: not built yet (`VM_ERR_UNSUPPORTED`).
+/// VMDPO I (Alg. 7), the enclosing-ball method: the ball about the barycenter enclosing the
+/// body keeps the clearance along an obstacle-avoiding barycenter path (Alg. 6); rotations by
+/// VMD. Conservative: cannot pass openings narrower than the ball.
 pub const VM_METHOD_ENCLOSING_BALL: i32 = 3;
 /// VMDPO II, the full-shape barrier manifold: not built yet (`VM_ERR_UNSUPPORTED`).
 pub const VM_METHOD_FULL_SHAPE: i32 = 4;
@@ -276,11 +278,12 @@ pub unsafe extern "C" fn vm_config_set_cyclic(config: *mut vm_config, cyclic: i3
     })
 }
 
-/// Sets the method: `VM_METHOD_AUTO`, `VM_METHOD_CMD` or `VM_METHOD_VMD`. The obstacle methods
-/// are not built yet.
+/// Sets the method: `VM_METHOD_AUTO` (default), `VM_METHOD_CMD`, `VM_METHOD_VMD` or
+/// `VM_METHOD_ENCLOSING_BALL` (what each does in a scene: `vm_solve`). Without obstacles the
+/// enclosing-ball method is VMD. `VM_METHOD_FULL_SHAPE` is not built yet.
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (unknown value),
-/// `VM_ERR_UNSUPPORTED` (enclosing ball, full shape).
+/// `VM_ERR_UNSUPPORTED` (full shape).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_config_set_method(config: *mut vm_config, method: i32) -> vm_status {
     with_config(config, |c| {
@@ -489,9 +492,9 @@ pub unsafe extern "C" fn vm_config_set_sample_count(
 }
 
 /// Sets the clearance margin δ ≥ 0 (world units) kept from obstacles (default 0). `vm_solve`
-/// in a scene rejects key poses closer than δ to an obstacle (`VM_ERR_KEY_COLLISION`) and
-/// motions that come closer than δ at the checked poses (`VM_ERR_UNSUPPORTED` until the
-/// obstacle methods are built).
+/// in a scene rejects key poses closer than δ to an obstacle (`VM_ERR_KEY_COLLISION`); the
+/// obstacle methods keep δ along the whole motion, and no returned motion comes closer than
+/// δ at its checked poses. `vm_plan_path` keeps it for points.
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (negative or non-finite).
 #[unsafe(no_mangle)]

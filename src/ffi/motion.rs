@@ -98,9 +98,13 @@ pub struct vm_report {
     /// `vm_scene_distance`). `INFINITY` without obstacles. Nothing is measured between the
     /// checked poses.
     pub min_clearance: f64,
-    /// 1 when the motion is certified collision-free between all output poses: vacuously 1
-    /// without obstacles; 0 with obstacles (no between-pose certificate is built yet: only
-    /// the checked poses of `min_clearance` are known to keep the clearance).
+    /// 1 when the body is proven to keep the clearance over the whole motion that
+    /// `vm_motion_sample` evaluates, between the output poses too (conservative advancement
+    /// with a rigorous bound on how far body points move along the interpolant; for the
+    /// enclosing-ball method also the ball's certificate): vacuously 1 without obstacles. 0
+    /// only for an unconstrained motion (explicit `VM_METHOD_CMD`/`VM_METHOD_VMD`, or auto when
+    /// the obstacle method could not run) that keeps the clearance at every checked pose but
+    /// could neither be proven nor refuted between them within the certificate's budget.
     pub certified: i32,
     /// Control intervals in which CMD's affine curve still came near the medial axis of the
     /// rigid poses (the closest rotation nearly ambiguous, e.g. adjacent keys almost opposite)
@@ -193,16 +197,26 @@ pub(crate) fn energy_id(kind: EnergyKind) -> i32 {
 /// Designs a motion through `key_count` key poses.
 ///
 /// - `body`: the moving body (shared, read only).
-/// - `scene`: obstacles, or NULL (an empty scene is the same as NULL). Obstacle-avoiding
-///   methods are not built yet. With obstacles, every key pose must keep the configured
-///   clearance (`vm_config_set_clearance`, default 0: no overlap) from every obstacle, else
-///   `VM_ERR_KEY_COLLISION` naming the key, the obstacle and the signed distance; then the
-///   unconstrained motion (CMD or VMD; auto = VMD) is computed and measured at every output
-///   pose and at `VM_CLEARANCE_SUBSTEPS − 1` points of `vm_motion_sample` between consecutive
-///   output poses. If it keeps the clearance at all of them it is returned with
-///   `min_clearance` = the smallest distance measured and `certified = 0`; otherwise
-///   `VM_ERR_UNSUPPORTED` (avoiding the obstacles needs the obstacle methods) with the
-///   smallest distance found and where.
+/// - `scene`: obstacles, or NULL (an empty scene is the same as NULL). With obstacles, every
+///   key pose must keep the configured clearance (`vm_config_set_clearance`, default 0: no
+///   overlap) from every obstacle, else `VM_ERR_KEY_COLLISION` naming the key, the obstacle
+///   and the signed distance. Then the configured method runs:
+///   - `VM_METHOD_AUTO`: the unconstrained VMD motion when it keeps the clearance at every
+///     output pose and at `VM_CLEARANCE_SUBSTEPS − 1` points of `vm_motion_sample` between
+///     consecutive poses and is certified between them; otherwise the enclosing-ball method
+///     (and, if that is infeasible, the unconstrained motion when it was clear at the checked
+///     poses and not refuted, with `certified = 0`);
+///   - `VM_METHOD_CMD` / `VM_METHOD_VMD`: that motion, or `VM_ERR_INFEASIBLE` when it comes
+///     closer than the clearance at a checked pose or provably between poses;
+///   - `VM_METHOD_ENCLOSING_BALL` (thesis Alg. 7): the barycenter path keeps the radius of the
+///     ball about the barycenter enclosing the body (`enclosing_radius`) plus the clearance —
+///     computed on a barrier surface from geodesic starts (Alg. 6) — and the rotations are
+///     VMD's. Conservative: openings narrower than the ball cannot be passed
+///     (`VM_ERR_INFEASIBLE`, as for a key whose ball comes closer than the clearance to an
+///     obstacle).
+///   The report gives the method that ran, `min_clearance` over the checked poses, the
+///   certificate (`certified`, `certified_clearance`), the unconstrained energy and the time
+///   spent in distance work.
 /// - `keys`: `key_count ≥ 2` poses (body → world). Quaternions must have norm 1 within 1e-6.
 /// - `key_times`: NULL for chord-length times in the body metric starting at 0 (then
 ///   consecutive keys must differ), or strictly increasing times: `key_count` of them for open
@@ -226,8 +240,8 @@ pub(crate) fn energy_id(kind: EnergyKind) -> i32 {
 /// value, quaternion norm off, times not increasing, equal consecutive keys with NULL times,
 /// sample count too small, fewer keys than a clamped B-spline's degree + 1 or than E3 needs
 /// (3, open), a ν count other than 0, 1 or `key_count`), `VM_ERR_KEY_COLLISION` (a key
-/// within the clearance of an obstacle or overlapping it), `VM_ERR_UNSUPPORTED` (the
-/// unconstrained motion comes closer to an obstacle than the clearance), `VM_ERR_CANCELLED`,
+/// within the clearance of an obstacle or overlapping it), `VM_ERR_INFEASIBLE` (see the
+/// methods above; the message says where and how close), `VM_ERR_CANCELLED`,
 /// `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_solve(

@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use nalgebra::{Quaternion, UnitQuaternion};
 
+use super::certify::{Certificate, CertifyBudget, certify_motion};
 use super::geom::V3;
 use super::scene::Scene;
 use crate::error::{Error, ErrorKind, Result};
@@ -140,11 +141,13 @@ pub fn motion_clearance(
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum SceneMethod {
     /// The unconstrained motion (`SolveOptions::method`) when it keeps the clearance at the
-    /// checked poses, else the enclosing-ball method.
+    /// checked poses and is certified between them, else the enclosing-ball method.
     #[default]
     Auto,
     /// The unconstrained motion (CMD or VMD, `SolveOptions::method`); a motion that comes
-    /// closer than the clearance is [`ErrorKind::Infeasible`], never returned.
+    /// closer than the clearance at a checked pose or between poses (refuted by the
+    /// certificate) is [`ErrorKind::Infeasible`], never returned; one the certificate could
+    /// neither prove nor refute within its budget is returned with `certified = false`.
     Unconstrained,
     /// VMDPO I ([`super::ball`]).
     EnclosingBall,
@@ -192,8 +195,8 @@ pub struct SceneReport {
     /// [`CLEARANCE_SUBSTEPS`]).
     pub clearance: MotionClearance,
     /// Whether the body is proven to keep the clearance over the whole sampled motion
-    /// (between the poses too): vacuously without obstacles; by the barycenter certificate
-    /// for the enclosing-ball method; not yet for unconstrained motions among obstacles.
+    /// (between the poses too): vacuously without obstacles; by the full-body certificate
+    /// ([`certify_motion`]) or, for the enclosing-ball method, also by its ball's.
     pub certified: bool,
     /// Certified lower bound of the body–scene distance over the sampled motion (`+∞`
     /// without obstacles, `−∞` when not certified).
@@ -203,6 +206,9 @@ pub struct SceneReport {
     pub energy_unconstrained: f64,
     /// The enclosing-ball method's report, when it ran.
     pub ball: Option<super::ball::BallReport>,
+    /// The full-body certificate of the returned motion ([`certify_motion`]; `None` without
+    /// obstacles).
+    pub certificate: Option<Certificate>,
     /// Seconds of distance work (key checks, clearance checks, the obstacle method's
     /// queries, grid and geodesics).
     pub distance_seconds: f64,
@@ -255,9 +261,11 @@ pub fn solve_in_scene(
         },
         energy_unconstrained: f64::NAN,
         ball: None,
+        certificate: None,
         distance_seconds: 0.0,
     };
     let mut motion = None;
+    let mut fallback = None;
     if scene_opts.method != SceneMethod::EnclosingBall || scene.is_empty() {
         let m = solve(body, quaternions, translations, times, opts, progress)?;
         let t = Instant::now();
@@ -265,7 +273,45 @@ pub fn solve_in_scene(
         distance_seconds += t.elapsed().as_secs_f64();
         report.energy_unconstrained = m.report().energy_final;
         report.clearance = c;
-        if c.min_distance >= clearance {
+        let mut refuted = None;
+        if c.min_distance >= clearance && !scene.is_empty() {
+            // Between the samples too: the full-body certificate of the sampled motion.
+            let t = Instant::now();
+            let cert = certify_motion(scene, &m, clearance, &CertifyBudget::default())?;
+            distance_seconds += t.elapsed().as_secs_f64();
+            report.certified = cert.certified;
+            report.certified_distance = if cert.certified {
+                cert.min_distance_lower_bound
+            } else {
+                f64::NEG_INFINITY
+            };
+            report.certificate = Some(cert.clone());
+            if cert.refuted {
+                refuted = cert.failed.iter().find_map(|f| f.violation);
+            }
+        }
+        let auto_wants_more = scene_opts.method == SceneMethod::Auto && !report.certified;
+        if c.min_distance >= clearance && refuted.is_none() && !auto_wants_more {
+            motion = Some(m);
+        } else if auto_wants_more && c.min_distance >= clearance && refuted.is_none() {
+            // Kept in case the obstacle method cannot do better.
+            fallback = Some((m, report.clone()));
+        } else if let (Some((time, d)), SceneMethod::Unconstrained) = (refuted, scene_opts.method) {
+            return Err(Error::new(
+                ErrorKind::Infeasible,
+                format!(
+                    "the unconstrained {} motion keeps the clearance {clearance} at the checked \
+                     poses but comes to signed distance {d} between them at t = {time}; use the \
+                     automatic or an obstacle method",
+                    if unconstrained_kind == MethodRan::Cmd {
+                        "CMD"
+                    } else {
+                        "VMD"
+                    },
+                ),
+            ));
+        } else if scene_opts.method == SceneMethod::Unconstrained && c.min_distance >= clearance {
+            // Not refuted, not certified within the budget: returned, reported uncertified.
             motion = Some(m);
         } else if scene_opts.method == SceneMethod::Unconstrained {
             let id = c.obstacle.map_or(u32::MAX, |o| o);
@@ -303,7 +349,7 @@ pub fn solve_in_scene(
                 method: crate::motion::Method::Vmd,
                 ..opts.clone()
             };
-            let (m, ball) = super::ball::enclosing_ball_motion(
+            let (m, ball) = match super::ball::enclosing_ball_motion(
                 body,
                 scene,
                 quaternions,
@@ -312,7 +358,18 @@ pub fn solve_in_scene(
                 &vmd,
                 &path_opts,
                 &mut cb,
-            )?;
+            ) {
+                Ok(r) => r,
+                Err(e) if e.kind == ErrorKind::Infeasible && fallback.is_some() => {
+                    // Auto: the unconstrained motion keeps the clearance at every checked pose
+                    // and was not refuted between them; return it, uncertified.
+                    let (mut m, mut r) = fallback.take().expect("checked");
+                    r.distance_seconds = distance_seconds;
+                    m.set_seconds(start.elapsed().as_secs_f64());
+                    return Ok((m, r));
+                }
+                Err(e) => return Err(e),
+            };
             let t = Instant::now();
             let c = motion_clearance(scene, &m, CLEARANCE_SUBSTEPS)?;
             distance_seconds += t.elapsed().as_secs_f64() + ball.path.distance_seconds;
@@ -326,8 +383,17 @@ pub fn solve_in_scene(
             }
             report.method = MethodRan::EnclosingBall;
             report.clearance = c;
-            report.certified = ball.certified;
-            report.certified_distance = ball.certified_distance;
+            // The ball's certificate holds; the full-body one is usually tighter.
+            let t = Instant::now();
+            let cert = certify_motion(scene, &m, clearance, &CertifyBudget::default())?;
+            distance_seconds += t.elapsed().as_secs_f64();
+            report.certified = ball.certified || cert.certified;
+            report.certified_distance = if cert.certified {
+                cert.min_distance_lower_bound.max(ball.certified_distance)
+            } else {
+                ball.certified_distance
+            };
+            report.certificate = Some(cert);
             report.energy_unconstrained = ball.energy_unconstrained;
             report.ball = Some(ball);
             m
