@@ -1053,6 +1053,7 @@ vm_status vm_config_set_progress(struct vm_config *config,
  *     VMD's. Conservative: openings narrower than the ball cannot be passed
  *     (`VM_ERR_INFEASIBLE`, as for a key whose ball comes closer than the clearance to an
  *     obstacle).
+ *
  *   The report gives the method that ran, `min_clearance` over the checked poses, the
  *   certificate (`certified`, `certified_clearance`), the unconstrained energy and the time
  *   spent in distance work.

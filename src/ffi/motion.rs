@@ -214,6 +214,7 @@ pub(crate) fn energy_id(kind: EnergyKind) -> i32 {
 ///     VMD's. Conservative: openings narrower than the ball cannot be passed
 ///     (`VM_ERR_INFEASIBLE`, as for a key whose ball comes closer than the clearance to an
 ///     obstacle).
+///
 ///   The report gives the method that ran, `min_clearance` over the checked poses, the
 ///   certificate (`certified`, `certified_clearance`), the unconstrained energy and the time
 ///   spent in distance work.
