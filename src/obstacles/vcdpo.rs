@@ -39,6 +39,10 @@ use crate::optimize::{EnergyOperator, IterationInfo, OptimOptions, minimize};
 pub const ROUND_ITERATIONS: usize = 12;
 /// Factor by which the blend radius shrinks after each round.
 pub const RHO_FACTOR: f64 = 0.1;
+/// Relative energy decrease over 5 iterations at which the last round stops: its points in
+/// contact sit in a bend of radius `RHO_END · scale`, where the tangential residual stalls
+/// (about 1e-6) while the energy no longer changes in its 12th digit.
+pub const FINAL_ENERGY_TOLERANCE: f64 = 1e-12;
 /// The last blend radius, relative to the scene scale.
 pub const RHO_END: f64 = 1e-9;
 /// The first blend radius, relative to the scene scale.
@@ -255,6 +259,71 @@ fn scale_of(x: &[f64], floor: f64) -> f64 {
     (hi - lo).norm().max(floor)
 }
 
+/// Replaces the nodes of every key interval whose unconstrained nodes (`dist`) come closer
+/// than `c` by the geodesic in free space on `field` between its keys; returns the number of
+/// such intervals.
+#[allow(clippy::too_many_arguments)]
+fn geodesic_starts(
+    field: &DistanceField,
+    keys: &[V3],
+    key_nodes: &[usize],
+    dist: &[f64],
+    c: f64,
+    n: usize,
+    cyclic: bool,
+    x: &mut [f64],
+) -> Result<usize> {
+    let nkeys = keys.len();
+    let intervals = if cyclic { nkeys } else { nkeys - 1 };
+    let mut geodesics: Vec<Option<GeodesicField>> = (0..nkeys).map(|_| None).collect();
+    let mut count = 0;
+    let mut out = x.to_vec();
+    for iv in 0..intervals {
+        let (a, b) = (
+            key_nodes[iv],
+            if iv + 1 < nkeys { key_nodes[iv + 1] } else { n },
+        );
+        if !(a..=b).any(|node| dist[node % n] < c) {
+            continue;
+        }
+        count += 1;
+        let target = (iv + 1) % nkeys;
+        let (source, from) = if geodesics[iv].is_some() {
+            (iv, target)
+        } else {
+            (target, iv)
+        };
+        if geodesics[source].is_none() {
+            geodesics[source] =
+                Some(GeodesicField::compute(field, &keys[source]).map_err(|e| {
+                    Error::new(
+                        e.kind,
+                        format!("initial curve from key {source}: {}", e.message),
+                    )
+                })?);
+        }
+        let geo = geodesics[source].as_ref().expect("computed above");
+        let mut path = geo.path(&keys[from], b - a + 1).map_err(|e| {
+            Error::new(
+                e.kind,
+                format!(
+                    "no path between key {iv} and key {target} keeps the clearance {c}: {}",
+                    e.message
+                ),
+            )
+        })?;
+        if source == target {
+            path.reverse();
+        }
+        for (k, node) in (a + 1..b).enumerate() {
+            let p = path[k + 1];
+            out[3 * node..3 * node + 3].copy_from_slice(p.as_slice());
+        }
+    }
+    x.copy_from_slice(&out);
+    Ok(count)
+}
+
 /// Computes the obstacle-avoiding path: `x` (3 numbers per node) holds the key points at the
 /// fixed nodes on entry (other nodes are overwritten) and the result on return.
 pub(crate) fn optimize_path(
@@ -309,62 +378,50 @@ pub(crate) fn optimize_path(
         }
     }
 
-    // Step 2: geodesic starts for the key intervals that collide.
+    // Step 2: geodesic starts for the key intervals that collide. The grid blocks nodes
+    // closer than `c + pad` with `pad ≥` its error bound, so the traced curves keep `c`
+    // exactly and need no projection; if that closes a passage (or blocks a key), the grid
+    // is rebuilt without the pad (the barrier projection then places the few points within
+    // the error bound).
     report.initializer = PathInitializer::Geodesic;
     let t_field = Instant::now();
-    let field = DistanceField::build(scene, c, 0.0, opts.field_resolution, &keys)?;
-    let nkeys = keys.len();
-    let intervals = if cyclic { nkeys } else { nkeys - 1 };
-    let mut geodesics: Vec<Option<GeodesicField>> = (0..nkeys).map(|_| None).collect();
-    for iv in 0..intervals {
-        let (a, b) = (
-            key_nodes[iv],
-            if iv + 1 < nkeys { key_nodes[iv + 1] } else { n },
-        );
-        let collides = (a..=b).any(|node| dist[node % n] < c);
-        if !collides {
+    let unit = {
+        let mut lo = V3::repeat(f64::INFINITY);
+        let mut hi = V3::repeat(f64::NEG_INFINITY);
+        for k in &keys {
+            lo = lo.inf(k);
+            hi = hi.sup(k);
+        }
+        for id in 0..scene.len() {
+            if let Some(o) = scene.obstacle(id as u32) {
+                let (a, b) = o.aabb();
+                lo = lo.inf(&a);
+                hi = hi.sup(&b);
+            }
+        }
+        ((hi - lo).max() + 2.0 * c) / (opts.field_resolution.max(5) - 4) as f64
+    };
+    let mut starts = None;
+    let mut last_err = None;
+    for pad in [1.2 * unit, 0.0] {
+        let field = DistanceField::build(scene, c, pad, opts.field_resolution, &keys)?;
+        let pad_ok = pad >= field.error_bound() || pad == 0.0;
+        if !pad_ok {
             continue;
         }
-        report.geodesic_intervals += 1;
-        let target = (iv + 1) % nkeys;
-        let (source, from) = if geodesics[iv].is_some() {
-            (iv, target)
-        } else {
-            (target, iv)
-        };
-        if geodesics[source].is_none() {
-            geodesics[source] =
-                Some(GeodesicField::compute(&field, &keys[source]).map_err(|e| {
-                    Error::new(
-                        e.kind,
-                        format!("initial curve from key {source}: {}", e.message),
-                    )
-                })?);
-        }
-        let geo = geodesics[source].as_ref().expect("computed above");
-        let mut path = geo.path(&keys[from], b - a + 1).map_err(|e| {
-            let kind = if e.kind == ErrorKind::Infeasible {
-                ErrorKind::Infeasible
-            } else {
-                e.kind
-            };
-            Error::new(
-                kind,
-                format!(
-                    "no path between key {iv} and key {target} keeps the clearance {c}: {}",
-                    e.message
-                ),
-            )
-        })?;
-        if source == target {
-            path.reverse();
-        }
-        for (k, node) in (a + 1..b).enumerate() {
-            let p = path[k + 1];
-            x[3 * node..3 * node + 3].copy_from_slice(p.as_slice());
+        match geodesic_starts(&field, &keys, key_nodes, &dist, c, n, cyclic, x) {
+            Ok(count) => {
+                report.geodesic_intervals = count;
+                starts = Some(field);
+                break;
+            }
+            Err(e) if e.kind == ErrorKind::Infeasible => last_err = Some(e),
+            Err(e) => return Err(e),
         }
     }
-    drop(geodesics);
+    let Some(field) = starts else {
+        return Err(last_err.unwrap_or_else(|| Error::internal("no geodesic start")));
+    };
     report.distance_seconds += t_field.elapsed().as_secs_f64();
 
     // Steps 3–6: the barrier surface with shrinking blend radius.
@@ -379,6 +436,7 @@ pub(crate) fn optimize_path(
     let mut pad_rounds = 0;
     loop {
         let last = rho <= rho_end;
+        debug_assert!(rho >= rho_end);
         let manifold = BarrierPoints::new(scene, Some(&field), clearance, rho, scale);
         // Onto this round's surface: fixed nodes lifted, free ones projected.
         for i in 0..n {
@@ -401,7 +459,10 @@ pub(crate) fn optimize_path(
             }
         }
         let round_opts = if last {
-            opts.optim
+            OptimOptions {
+                energy_tolerance: opts.optim.energy_tolerance.max(FINAL_ENERGY_TOLERANCE),
+                ..opts.optim
+            }
         } else {
             OptimOptions {
                 max_iterations: ROUND_ITERATIONS.min(opts.optim.max_iterations),
@@ -429,7 +490,10 @@ pub(crate) fn optimize_path(
         report.converged = r.converged;
         report.blend_radius = rho;
         if !last {
-            rho = (RHO_FACTOR * rho).max(rho_end);
+            rho *= RHO_FACTOR;
+            if rho <= rho_end * (1.0 + 1e-9) {
+                rho = rho_end;
+            }
             continue;
         }
         for i in 0..n {

@@ -37,6 +37,11 @@ pub struct OptimOptions {
     pub tolerance: f64,
     /// Step-size rule.
     pub step_rule: StepRule,
+    /// When positive, the iteration also stops (converged, `energy_converged`) once the
+    /// energy decreased by at most this fraction of itself over the last 5 iterations — for
+    /// constraint manifolds with sharp bends (barrier surfaces with a small blend radius),
+    /// where the tangential residual of the points in contact cannot be resolved. 0: off.
+    pub energy_tolerance: f64,
 }
 
 impl Default for OptimOptions {
@@ -45,6 +50,7 @@ impl Default for OptimOptions {
             max_iterations: 200,
             tolerance: 1e-9,
             step_rule: StepRule::FootpointCone,
+            energy_tolerance: 0.0,
         }
     }
 }
@@ -89,6 +95,8 @@ pub struct OptimReport {
     pub residual_floor: f64,
     /// Set when the line search could not decrease the energy any more.
     pub stalled: bool,
+    /// Set when convergence was declared by `OptimOptions::energy_tolerance`.
+    pub energy_converged: bool,
 }
 
 /// Minimises the energy of `x` (`n · D` numbers) over the manifold with the nodes where
@@ -311,6 +319,15 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
             report.converged = true;
             break;
         }
+        let ne = report.energies.len();
+        if opts.energy_tolerance > 0.0
+            && ne > ENERGY_WINDOW
+            && report.energies[ne - 1 - ENERGY_WINDOW] - f_c <= opts.energy_tolerance * f_c.abs()
+        {
+            report.converged = true;
+            report.energy_converged = true;
+            break;
+        }
         if iter == opts.max_iterations {
             break;
         }
@@ -442,6 +459,8 @@ const POOR_PROGRESS: f64 = 0.5;
 
 /// Iterations without a new smallest residual after which the iteration stops.
 const MAX_STAGNANT: usize = 6;
+/// Accepted iterations over which `OptimOptions::energy_tolerance` measures the decrease.
+const ENERGY_WINDOW: usize = 5;
 
 /// Convergence is declared when the residual is within this factor of the rounding floor.
 const FLOOR_FACTOR: f64 = 1.0;
