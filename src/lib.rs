@@ -12,6 +12,8 @@
 //! - [`motion`]: CMD (Alg. 2), VMD (Alg. 5) and the resulting [`motion::Motion`].
 //! - [`obstacles`]: the obstacle scene and the distance engine (ch. 6): exact signed
 //!   body–scene and point–scene distances, key validation and motion clearance checks.
+//! - [`surfaces`]: energy-minimizing curves on surfaces in R³ (sphere, triangle meshes,
+//!   implicit surfaces) through the same optimiser (sect. 4.2.5, Figs. 4.10–4.13).
 //! - [`ffi`]: the C ABI (`include/varmotion.h`); the only module with `unsafe`.
 
 #![deny(unsafe_op_in_unsafe_fn)]
@@ -29,6 +31,7 @@ pub mod kinematics;
 pub mod motion;
 pub mod obstacles;
 pub mod optimize;
+pub mod surfaces;
 
 pub use error::{Error, ErrorKind, Result};
 
