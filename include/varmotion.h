@@ -19,6 +19,8 @@
  *   vm_point_distance) begin with struct_size: set it to sizeof(struct) before a call; the
  *   library writes only the fields that fit and sets struct_size to the number of bytes
  *   written. Appending fields never changes VM_ABI_VERSION.
+ * - Curves on surfaces: vm_surface and vm_curve are opaque handles and vm_curve_report is a
+ *   growing struct, with the same rules; points are 3 doubles (x, y, z) each.
  * - Poses (vm_pose) map body coordinates to world coordinates; rotations are unit quaternions
  *   (w, x, y, z). Energies are per unit mass.
  *
@@ -255,6 +257,35 @@
 #define VM_NO_OBSTACLE UINT32_MAX
 
 /**
+ * Start polygon of `vm_surface_curve`: the projected Euclidean spline unless it leaves the
+ * surface far (a node farther from the surface than a quarter of its point interval's chord,
+ * a node that cannot be projected, or a projected step longer than 4 times the Euclidean
+ * one) and the surface has geodesic paths (sphere, mesh): then the geodesic start.
+ */
+#define VM_INITIAL_AUTO 0
+
+/**
+ * Start polygon: the unconstrained (Euclidean) minimiser of the energy through the points,
+ * projected node by node (`VM_ERR_INFEASIBLE` when a node cannot be projected or the
+ * projection jumps).
+ */
+#define VM_INITIAL_PROJECTED 1
+
+/**
+ * Start polygon: piecewise geodesic (sphere: great-circle arcs; mesh: shortest paths along
+ * the mesh edges by Dijkstra), resampled by arc length at the nodes and straightened by E1
+ * iterations. Implicit surfaces have none (`VM_ERR_UNSUPPORTED`).
+ */
+#define VM_INITIAL_GEODESIC 2
+
+/**
+ * Input points may lie this far from the surface, relative to its scale (sphere: the radius;
+ * mesh: its bounding-box diagonal; implicit: the scale given); they are snapped onto it.
+ * Farther points are `VM_ERR_INVALID_ARGUMENT`.
+ */
+#define VM_ON_SURFACE_TOLERANCE 1e-6
+
+/**
  * A rigid body: its mass distribution and the metric it induces. Immutable once created;
  * a `const vm_body *` may be shared by concurrent calls.
  */
@@ -268,6 +299,12 @@ typedef struct vm_body vm_body;
 typedef struct vm_config vm_config;
 
 /**
+ * A polygon on a surface computed by `vm_surface_curve` or `vm_surface_smooth_curve`.
+ * Immutable; a `const vm_curve *` may be shared by concurrent readers.
+ */
+typedef struct vm_curve vm_curve;
+
+/**
  * A computed motion. Immutable; a `const vm_motion *` may be shared by concurrent readers.
  */
 typedef struct vm_motion vm_motion;
@@ -278,6 +315,13 @@ typedef struct vm_motion vm_motion;
  * concurrent solves and distance queries.
  */
 typedef struct vm_scene vm_scene;
+
+/**
+ * A constraint surface in R³ (a sphere, a closed triangle mesh or an implicit surface).
+ * Immutable after creation: a `const vm_surface *` may be shared by concurrent calls (an
+ * implicit surface's callback is then called from each calling thread).
+ */
+typedef struct vm_surface vm_surface;
 
 /**
  * Status code returned by every fallible call. Values are append-only.
@@ -575,6 +619,86 @@ typedef struct vm_point_distance {
    */
   uint32_t reserved;
 } vm_point_distance;
+
+/**
+ * Implicit surface callback: writes `F(point)` to `*out_value` and `∇F(point)` (3 doubles)
+ * to `out_gradient` for the 3 doubles at `point`, and returns 0; any other return value is a
+ * failure that aborts the computation (`VM_ERR_CANCELLED`, the message names the returned
+ * value and the point). Non-finite outputs are `VM_ERR_INVALID_ARGUMENT`. It is called on the
+ * thread that called the `vm_` function, many times per call, and must not call back into
+ * varmotion with the same surface.
+ */
+typedef int32_t (*vm_implicit_fn)(void *user_data,
+                                  const double *point,
+                                  double *out_value,
+                                  double *out_gradient);
+
+/**
+ * What a curve computation did (a growing struct: set `struct_size = sizeof(vm_curve_report)`
+ * before the call; the library writes the fields that fit and sets `struct_size` to the
+ * bytes written). Energies are in the parameter unit of the call.
+ */
+typedef struct vm_curve_report {
+  /**
+   * Size of this struct in bytes, set by the caller; on return the bytes written.
+   */
+  uint32_t struct_size;
+  /**
+   * The energy minimised (`VM_ENERGY_*`).
+   */
+  int32_t energy;
+  /**
+   * The start polygon used: `VM_INITIAL_PROJECTED` or `VM_INITIAL_GEODESIC` (never
+   * `VM_INITIAL_AUTO`); -1 for `vm_surface_smooth_curve`, which starts from its input.
+   */
+  int32_t initial_curve;
+  /**
+   * Optimiser iterations minimising the energy.
+   */
+  uint32_t iterations;
+  /**
+   * E1 iterations that straightened a geodesic start (0 otherwise).
+   */
+  uint32_t straightening_iterations;
+  /**
+   * 1 when the optimiser met its tolerance or the rounding floor `residual_floor`.
+   */
+  int32_t converged;
+  /**
+   * 1 when the line search stopped lowering the energy before converging (on meshes: nodes
+   * held on edges, see `vm_surface_new_mesh`).
+   */
+  int32_t stalled;
+  /**
+   * Step halvings done by the Armijo guard.
+   */
+  uint32_t backtracks;
+  /**
+   * Discrete energy of the start polygon.
+   */
+  double energy_initial;
+  /**
+   * Discrete energy of the returned polygon.
+   */
+  double energy_final;
+  /**
+   * Energy of the unconstrained (Euclidean, off-surface) minimiser through the fixed
+   * points: a lower bound.
+   */
+  double energy_unconstrained;
+  /**
+   * Final relative tangential residual `‖T v‖_Q / ‖X‖_Q`.
+   */
+  double residual;
+  /**
+   * Estimated rounding floor of the relative residual (0 when not estimated).
+   */
+  double residual_floor;
+  /**
+   * Wall-clock seconds of the call.
+   */
+  double seconds;
+} vm_curve_report;
 
 /**
  * Success.
@@ -1177,6 +1301,230 @@ vm_status vm_scene_point_distance(const struct vm_scene *scene,
  * Releases a scene. NULL is a no-op.
  */
 void vm_scene_free(struct vm_scene *scene);
+
+/**
+ * Creates the sphere with `center` (3 doubles) and `radius`.
+ *
+ * `out_surface` receives a new handle owned by the caller (release with `vm_surface_free`);
+ * NULL on failure.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (non-finite centre, radius not
+ * positive and finite, a value above `VM_MAX_COORDINATE`).
+ */
+vm_status vm_surface_new_sphere(const double *center,
+                                double radius,
+                                struct vm_surface **out_surface);
+
+/**
+ * Creates a surface from a closed triangle mesh. Projection is the closest point on the mesh;
+ * the tangent plane at a point is the plane of its face. The optimiser's fixed points are
+ * then exactly the critical polygons of the energy on the polyhedral surface; a node held on
+ * an edge can keep a residual across it, and the optimiser then stops on a stall
+ * (`converged = 0`, `stalled = 1` in the report) with the energy no longer decreasing. A curve
+ * on a polyhedron bends only at edges: E2/E3 curves approach those of the smooth surface when
+ * the mesh is finer than the curve's node spacing.
+ *
+ * - `vertices`: `3 * vertex_count` doubles (x, y, z per vertex).
+ * - `triangles`: `3 * triangle_count` zero-based vertex indices. The mesh must be closed and
+ *   consistently oriented (every edge shared by exactly two triangles, used in opposite
+ *   directions), without triangles of (nearly) zero area (below 1e-12 of the bounding-box
+ *   diagonal squared) or vertices whose face normals cancel.
+ * - `out_surface`: receives a new handle owned by the caller; NULL on failure.
+ *
+ * The arrays are copied. Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_MESH` (fewer than 4
+ * vertices or triangles, non-finite vertex, index out of range, repeated index in a
+ * triangle, open or inconsistently oriented surface, zero-area triangle),
+ * `VM_ERR_INVALID_ARGUMENT` (counts whose ×3 overflows), `VM_ERR_INTERNAL`.
+ */
+vm_status vm_surface_new_mesh(const double *vertices,
+                              size_t vertex_count,
+                              const uint32_t *triangles,
+                              size_t triangle_count,
+                              struct vm_surface **out_surface);
+
+/**
+ * Creates the implicit surface `F(x) = 0` of a callback giving `F` and `∇F` (see
+ * `vm_implicit_fn`); the gradient must not vanish on the surface. Projection: Newton steps
+ * along the gradient (`x ← x − F ∇F/‖∇F‖²`) alternating with moves that make `y − x`
+ * parallel to `∇F(x)` (the closest point), ending with Newton steps, so that `|F|/‖∇F‖`
+ * is at its rounding floor (a projection ending above `1e-10 · scale` fails and the
+ * optimiser shortens its step). Implicit surfaces have no geodesic initial curve.
+ *
+ * - `function`: the callback (not NULL); `user_data` is passed to it untouched and never
+ *   freed. Both must stay valid until `vm_surface_free` and be usable from every thread that
+ *   uses the surface.
+ * - `scale`: the surface's size (e.g. its bounding radius), > 0: tolerances are relative to
+ *   it (`VM_ON_SURFACE_TOLERANCE`).
+ * - `out_surface`: receives a new handle owned by the caller; NULL on failure.
+ *
+ * The callback is not called here. Returns `VM_OK`, `VM_ERR_NULL` (`function` or
+ * `out_surface` NULL), `VM_ERR_INVALID_ARGUMENT` (scale not positive and finite).
+ */
+vm_status vm_surface_new_implicit(vm_implicit_fn function,
+                                  void *user_data,
+                                  double scale,
+                                  struct vm_surface **out_surface);
+
+/**
+ * Writes the point of the surface closest to `point` (3 doubles) to `out_point` (3 doubles).
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (non-finite point; no unique
+ * closest point, e.g. the sphere's centre; an implicit projection that did not converge),
+ * `VM_ERR_CANCELLED` (the implicit callback failed).
+ */
+vm_status vm_surface_project(const struct vm_surface *surface,
+                             const double *point,
+                             double *out_point);
+
+/**
+ * Releases a surface. NULL is a no-op.
+ */
+void vm_surface_free(struct vm_surface *surface);
+
+/**
+ * Computes the energy-minimizing polygon on a surface through given points (thesis sect.
+ * 4.2.5, Figs. 4.10–4.13): E1 gives geodesics at constant speed, E2 tangentially cubic
+ * splines (Thm. 4), tension and E3 likewise.
+ *
+ * - `surface`: the surface (shared, read only).
+ * - `points`: `3 * point_count` doubles, each point on the surface within
+ *   `VM_ON_SURFACE_TOLERANCE` times its scale (snapped onto it); at least 2 points (open
+ *   curves with E3: 3). Closed curves (`vm_config_set_cyclic`) return to point 0.
+ * - `params`: NULL for chord-length parameters from 0, or strictly increasing parameter
+ *   values: `point_count` of them for open curves, `point_count + 1` for closed ones (the
+ *   last is where the curve is back at point 0).
+ * - `initial`: `VM_INITIAL_AUTO`, `VM_INITIAL_PROJECTED` or `VM_INITIAL_GEODESIC`.
+ * - `config`: energy (`VM_ENERGY_E1`, `_E2`, `_TENSION`, `_E3`), cyclic flag, sample count
+ *   (the polygon's nodes, points included; 0: 50 per point interval, +1 for open curves),
+ *   iteration limit and tolerance, step rule and progress callback (shared, read only);
+ *   method, curve scheme and clearance do not apply.
+ * - `out_curve`: receives a new curve owned by the caller (release with `vm_curve_free`);
+ *   NULL on failure.
+ *
+ * The nodes are shared out over the point intervals in proportion to their chords and are
+ * uniformly spaced in parameter within each; the points are fixed nodes, reproduced exactly
+ * (after snapping). Every node lies on the surface (sphere: to rounding; mesh: on a
+ * triangle; implicit: `|F|/‖∇F‖ ≤ 1e-10 · scale`). Not converging within the iteration limit
+ * is `VM_OK` with `converged = 0`.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (too few points, non-finite point
+ * or parameter, a point off the surface (the message gives its distance), parameters not
+ * increasing, coinciding consecutive points with NULL params, sample count too small, unknown
+ * `initial`), `VM_ERR_UNSUPPORTED` (`VM_ENERGY_SMOOTHING`; a geodesic start on an implicit
+ * surface), `VM_ERR_INFEASIBLE` (the start polygon cannot be projected, or its projection
+ * jumps, e.g. through a sphere's centre), `VM_ERR_CANCELLED` (progress callback, or an
+ * implicit callback that failed), `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+ */
+vm_status vm_surface_curve(const struct vm_surface *surface,
+                           const double *points,
+                           size_t point_count,
+                           const double *params,
+                           int32_t initial,
+                           const struct vm_config *config,
+                           struct vm_curve **out_curve);
+
+/**
+ * Smooths (fairs) a polygon on a surface (thesis Remark 4.7, Fig. 4.12): the points marked
+ * in `fixed_mask` stay in place, the others are moved by the optimiser to lower the
+ * configured energy, for the configured number of iterations or until the tolerance is met
+ * (`vm_config_set_iterations`; a few iterations smooth, many converge to the spline through
+ * the fixed points).
+ *
+ * - `points`: `3 * point_count` doubles on the surface (within `VM_ON_SURFACE_TOLERANCE`
+ *   times its scale, snapped onto it), at least 3 (4 for E3).
+ * - `params`: NULL for chord-length parameters, or strictly increasing values: `point_count`
+ *   (open) or `point_count + 1` (closed; the last is where the curve is back at point 0).
+ * - `fixed_mask`, `mask_len`: `mask_len = point_count` bytes, 1 to hold point i, 0 to let it
+ *   move. Open curves need at least 2 fixed points with E2 (3 with E3, 1 with E1 or tension
+ *   w > 0), closed ones 1.
+ * - `config`: energy, cyclic flag, iterations and tolerance, step rule, progress callback;
+ *   the sample count does not apply.
+ * - `out_curve`: receives a new curve with the `point_count` smoothed points at the input
+ *   parameters; NULL on failure. Its key indices are the fixed points.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (too few points or fixed points,
+ * `mask_len` not `point_count`, a mask value other than 0/1, non-finite or off-surface
+ * point, bad parameters), `VM_ERR_UNSUPPORTED` (`VM_ENERGY_SMOOTHING`), `VM_ERR_CANCELLED`,
+ * `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+ */
+vm_status vm_surface_smooth_curve(const struct vm_surface *surface,
+                                  const double *points,
+                                  size_t point_count,
+                                  const double *params,
+                                  const uint8_t *fixed_mask,
+                                  size_t mask_len,
+                                  const struct vm_config *config,
+                                  struct vm_curve **out_curve);
+
+/**
+ * Writes the number of polygon nodes to `*out_count` (closed curves: without the closing
+ * node, which equals node 0).
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`.
+ */
+vm_status vm_curve_point_count(const struct vm_curve *curve,
+                               size_t *out_count);
+
+/**
+ * Copies the nodes into `out` (room for `capacity` doubles; needs `3 * count`).
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
+ */
+vm_status vm_curve_points(const struct vm_curve *curve,
+                          double *out,
+                          size_t capacity);
+
+/**
+ * Copies the nodes' parameters into `out` (room for `capacity` doubles; needs `count`).
+ * Closed curves exclude the period's end (see `vm_curve_param_range`). The input points
+ * (spline) keep their parameters exactly.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
+ */
+vm_status vm_curve_params(const struct vm_curve *curve,
+                          double *out,
+                          size_t capacity);
+
+/**
+ * Writes the parameter range: the first node's parameter and the last one's (closed curves:
+ * the period's end, where the curve is back at node 0). Either out-pointer may be NULL.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL` (curve NULL).
+ */
+vm_status vm_curve_param_range(const struct vm_curve *curve,
+                               double *out_start,
+                               double *out_end);
+
+/**
+ * Writes the number of key nodes (the input points of `vm_surface_curve`, the fixed points of
+ * `vm_surface_smooth_curve`) to `*out_count`.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`.
+ */
+vm_status vm_curve_key_count(const struct vm_curve *curve,
+                             size_t *out_count);
+
+/**
+ * Copies the node index of every key node into `out` (room for `capacity` indices).
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
+ */
+vm_status vm_curve_key_indices(const struct vm_curve *curve,
+                               size_t *out,
+                               size_t capacity);
+
+/**
+ * Writes the computation's report into `*report` (set `report->struct_size` first).
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (`struct_size` < 4).
+ */
+vm_status vm_curve_report(const struct vm_curve *curve,
+                          struct vm_curve_report *report);
+
+/**
+ * Releases a curve. NULL is a no-op.
+ */
+void vm_curve_free(struct vm_curve *curve);
 
 #ifdef __cplusplus
 }  // extern "C"

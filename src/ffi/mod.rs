@@ -16,6 +16,7 @@ mod body;
 mod config;
 mod motion;
 mod scene;
+mod surface;
 
 use std::cell::{Cell, RefCell};
 use std::ffi::{CString, c_char};
@@ -28,6 +29,7 @@ pub use body::*;
 pub use config::*;
 pub use motion::*;
 pub use scene::*;
+pub use surface::*;
 
 /// Status code returned by every fallible call. Values are append-only.
 pub type vm_status = i32;

@@ -11,9 +11,9 @@ pub type ImplicitFn = dyn Fn(&V3) -> Result<(f64, V3)> + Send + Sync;
 ///
 /// Projection (the closest point, for `y` near the surface): Newton steps along the gradient,
 /// `x ← x − F(x) ∇F(x)/‖∇F(x)‖²`, until `|F|/‖∇F‖` stops decreasing (at most
-/// [`IMPLICIT_NEWTON_STEPS`]); then the component of `y − x` tangent at `x` is added and the
+/// 50); then the component of `y − x` tangent at `x` is added and the
 /// Newton steps repeat, until that tangential component is below `1e-12 · scale` (the
-/// footpoint condition `y − x ∥ ∇F(x)`), at most [`IMPLICIT_ROUNDS`] times. Every result ends
+/// footpoint condition `y − x ∥ ∇F(x)`), at most 100 times. Every result ends
 /// with Newton steps, so `|F(x)|/‖∇F(x)‖` is at its rounding floor; a result with
 /// `|F|/‖∇F‖ > 1e-10 · scale` counts as a failed projection.
 pub struct ImplicitSurface {
@@ -22,9 +22,9 @@ pub struct ImplicitSurface {
 }
 
 /// Newton steps per projection round.
-pub const IMPLICIT_NEWTON_STEPS: usize = 50;
+pub(crate) const IMPLICIT_NEWTON_STEPS: usize = 50;
 /// Tangential correction rounds per projection.
-pub const IMPLICIT_ROUNDS: usize = 100;
+pub(crate) const IMPLICIT_ROUNDS: usize = 100;
 
 impl std::fmt::Debug for ImplicitSurface {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {

@@ -17,7 +17,7 @@
 //! cubic, those of E1 geodesics at constant speed); [`smooth_on_surface`] fairs a given
 //! polygon on the surface with some of its points held (Remark 4.7).
 //!
-//! Input points must lie on the surface within [`ON_SURFACE_TOLERANCE`] times the surface's
+//! Input points must lie on the surface within `ON_SURFACE_TOLERANCE` (1e-6) times the surface's
 //! [`Surface::scale`] (sphere: the radius; mesh: its bounding-box diagonal; implicit: the
 //! scale it was given); they are then snapped onto it, so that every output point lies on the
 //! surface to rounding.
@@ -29,7 +29,7 @@ mod sphere;
 use std::cell::RefCell;
 use std::time::Instant;
 
-pub use implicit::{IMPLICIT_NEWTON_STEPS, IMPLICIT_ROUNDS, ImplicitFn, ImplicitSurface};
+pub use implicit::{ImplicitFn, ImplicitSurface};
 pub use mesh::MeshSurface;
 pub use sphere::Sphere;
 
@@ -117,18 +117,18 @@ pub trait Surface: Send + Sync {
 
 /// A projected start whose node step exceeds this multiple of the Euclidean spline's step
 /// counts as jumping (see [`InitialCurve::Auto`]).
-pub const JUMP_RATIO: f64 = 4.0;
+pub(crate) const JUMP_RATIO: f64 = 4.0;
 
 /// Input points must lie within this multiple of [`Surface::scale`] of the surface (farther:
 /// [`ErrorKind::InvalidArgument`]); within it they are snapped onto the surface.
-pub const ON_SURFACE_TOLERANCE: f64 = 1e-6;
+pub(crate) const ON_SURFACE_TOLERANCE: f64 = 1e-6;
 
 /// How the start polygon of [`spline_on_surface`] is built (thesis sect. 4.2.5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum InitialCurve {
     /// [`InitialCurve::Projected`], unless that curve leaves the surface far (some node of the
     /// Euclidean spline lies farther from the surface than a quarter of its point interval's
-    /// chord, cannot be projected, or the projection jumps: a step longer than [`JUMP_RATIO`]
+    /// chord, cannot be projected, or the projection jumps: a step longer than `JUMP_RATIO` (4)
     /// times the Euclidean one) and the surface supplies geodesic paths: then
     /// [`InitialCurve::Geodesic`].
     #[default]
@@ -327,7 +327,7 @@ fn energy_in_unit_time(energy: EnergyKind, span: f64) -> Result<(EnergyKind, f64
     })
 }
 
-/// Checks that the points are finite and on the surface (within [`ON_SURFACE_TOLERANCE`]
+/// Checks that the points are finite and on the surface (within `ON_SURFACE_TOLERANCE` (1e-6)
 /// of its scale) and snaps them onto it.
 fn snap_points(surface: &dyn Surface, points: &[V3], what: &str) -> Result<Vec<V3>> {
     let tol = ON_SURFACE_TOLERANCE * surface.scale();
@@ -461,7 +461,7 @@ fn projection_error(node: usize, f: SurfaceFailure, what: &str) -> Error {
 /// The energy-minimizing polygon on `surface` through `points` (thesis sect. 4.2.5).
 ///
 /// - `points`: at least 2 points on the surface (open E3: 3), snapped onto it (see
-///   [`ON_SURFACE_TOLERANCE`]).
+///   `ON_SURFACE_TOLERANCE` (1e-6)).
 /// - `params`: their parameter values (open: one per point; cyclic: plus the period's end),
 ///   strictly increasing; `None` for chord lengths from 0.
 /// - The polygon has `opts.sample_count` nodes (default 50 per point interval, +1 open),
@@ -687,7 +687,7 @@ pub fn spline_on_surface(
 /// tolerance is met. `opts.sample_count` and `opts.initial` do not apply.
 ///
 /// - `points`: the polygon, at least 3 nodes (4 for E3), on the surface within
-///   [`ON_SURFACE_TOLERANCE`] of its scale.
+///   `ON_SURFACE_TOLERANCE` (1e-6) of its scale.
 /// - `params`: node parameters (open: one per node; cyclic: plus the period's end), or `None`
 ///   for chord lengths.
 /// - `fixed`: one flag per node; open curves need at least 2 fixed nodes with E2 (3 with E3,
