@@ -19,7 +19,7 @@
  *   vm_point_distance) begin with struct_size: set it to sizeof(struct) before a call; the
  *   library writes only the fields that fit and sets struct_size to the number of bytes
  *   written. Appending fields never changes VM_ABI_VERSION.
- * - Curves on surfaces: vm_surface and vm_curve are opaque handles and vm_curve_report is a
+ * - Curves on surfaces: vm_surface and vm_curve are opaque handles and vm_surface_report is a
  *   growing struct, with the same rules; points are 3 doubles (x, y, z) each.
  * - Poses (vm_pose) map body coordinates to world coordinates; rotations are unit quaternions
  *   (w, x, y, z). Energies are per unit mass.
@@ -634,11 +634,11 @@ typedef int32_t (*vm_implicit_fn)(void *user_data,
                                   double *out_gradient);
 
 /**
- * What a curve computation did (a growing struct: set `struct_size = sizeof(vm_curve_report)`
+ * What a curve computation did (a growing struct: set `struct_size = sizeof(vm_surface_report)`
  * before the call; the library writes the fields that fit and sets `struct_size` to the
  * bytes written). Energies are in the parameter unit of the call.
  */
-typedef struct vm_curve_report {
+typedef struct vm_surface_report {
   /**
    * Size of this struct in bytes, set by the caller; on return the bytes written.
    */
@@ -698,7 +698,7 @@ typedef struct vm_curve_report {
    * Wall-clock seconds of the call.
    */
   double seconds;
-} vm_curve_report;
+} vm_surface_report;
 
 /**
  * Success.
@@ -1519,7 +1519,7 @@ vm_status vm_curve_key_indices(const struct vm_curve *curve,
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (`struct_size` < 4).
  */
 vm_status vm_curve_report(const struct vm_curve *curve,
-                          struct vm_curve_report *report);
+                          struct vm_surface_report *report);
 
 /**
  * Releases a curve. NULL is a no-op.

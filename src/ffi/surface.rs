@@ -63,12 +63,12 @@ pub const VM_INITIAL_GEODESIC: i32 = 2;
 /// Farther points are `VM_ERR_INVALID_ARGUMENT`.
 pub const VM_ON_SURFACE_TOLERANCE: f64 = 1e-6;
 
-/// What a curve computation did (a growing struct: set `struct_size = sizeof(vm_curve_report)`
+/// What a curve computation did (a growing struct: set `struct_size = sizeof(vm_surface_report)`
 /// before the call; the library writes the fields that fit and sets `struct_size` to the
 /// bytes written). Energies are in the parameter unit of the call.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default)]
-pub struct vm_curve_report {
+pub struct vm_surface_report {
     /// Size of this struct in bytes, set by the caller; on return the bytes written.
     pub struct_size: u32,
     /// The energy minimised (`VM_ENERGY_*`).
@@ -103,19 +103,19 @@ pub struct vm_curve_report {
 }
 
 const CURVE_REPORT_FIELDS: &[usize] = &[
-    offset_of!(vm_curve_report, energy) + 4,
-    offset_of!(vm_curve_report, initial_curve) + 4,
-    offset_of!(vm_curve_report, iterations) + 4,
-    offset_of!(vm_curve_report, straightening_iterations) + 4,
-    offset_of!(vm_curve_report, converged) + 4,
-    offset_of!(vm_curve_report, stalled) + 4,
-    offset_of!(vm_curve_report, backtracks) + 4,
-    offset_of!(vm_curve_report, energy_initial) + 8,
-    offset_of!(vm_curve_report, energy_final) + 8,
-    offset_of!(vm_curve_report, energy_unconstrained) + 8,
-    offset_of!(vm_curve_report, residual) + 8,
-    offset_of!(vm_curve_report, residual_floor) + 8,
-    offset_of!(vm_curve_report, seconds) + 8,
+    offset_of!(vm_surface_report, energy) + 4,
+    offset_of!(vm_surface_report, initial_curve) + 4,
+    offset_of!(vm_surface_report, iterations) + 4,
+    offset_of!(vm_surface_report, straightening_iterations) + 4,
+    offset_of!(vm_surface_report, converged) + 4,
+    offset_of!(vm_surface_report, stalled) + 4,
+    offset_of!(vm_surface_report, backtracks) + 4,
+    offset_of!(vm_surface_report, energy_initial) + 8,
+    offset_of!(vm_surface_report, energy_final) + 8,
+    offset_of!(vm_surface_report, energy_unconstrained) + 8,
+    offset_of!(vm_surface_report, residual) + 8,
+    offset_of!(vm_surface_report, residual_floor) + 8,
+    offset_of!(vm_surface_report, seconds) + 8,
 ];
 
 fn new_surface(out: *mut *mut vm_surface, s: Box<dyn Surface>) {
@@ -675,14 +675,14 @@ pub unsafe extern "C" fn vm_curve_key_indices(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_curve_report(
     curve: *const vm_curve,
-    report: *mut vm_curve_report,
+    report: *mut vm_surface_report,
 ) -> vm_status {
     guard(|| {
         // SAFETY: live handle or NULL.
         let c = unsafe { handle(curve, "curve")? };
         let r = &c.inner.report;
         let clamp = |v: usize| v.min(u32::MAX as usize) as u32;
-        let out = vm_curve_report {
+        let out = vm_surface_report {
             struct_size: 0,
             energy: c.energy,
             initial_curve: match r.initial {

@@ -45,3 +45,9 @@ add_executable(cmd_medial_axis cmd_medial_axis.c)
 target_link_libraries(cmd_medial_axis PRIVATE varmotion::varmotion)
 varmotion_strict_target(cmd_medial_axis)
 varmotion_add_test(cmd_medial_axis cmd_medial_axis)
+
+# Curves on surfaces: sphere, box mesh, implicit torus through a callback, errors, smoothing.
+add_executable(surface surface.c)
+target_link_libraries(surface PRIVATE varmotion::varmotion)
+varmotion_strict_target(surface)
+varmotion_add_test(surface surface)
