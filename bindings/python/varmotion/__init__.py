@@ -43,6 +43,15 @@ from ._errors import (
 from ._geometry import quaternion_to_matrix, transform_points
 from ._motion import Motion, Report
 from ._scene import BodyDistance, PointDistance, Scene
+from ._surface import (
+    INITIAL_CURVES,
+    ON_SURFACE_TOLERANCE,
+    Surface,
+    SurfaceCurve,
+    SurfaceReport,
+    curve_on_surface,
+    smooth_curve_on_surface,
+)
 from ._solve import (
     CURVE_SCHEMES,
     DEFAULT_MAX_ITERATIONS,
@@ -91,6 +100,7 @@ __all__ = [
     "DEFAULT_MAX_ITERATIONS",
     "DEFAULT_TOLERANCE",
     "ENERGIES",
+    "INITIAL_CURVES",
     "InfeasibleError",
     "InternalError",
     "NearMedialAxisError",
@@ -103,18 +113,24 @@ __all__ = [
     "MassProperties",
     "Motion",
     "NullPointerError",
+    "ON_SURFACE_TOLERANCE",
     "PointDistance",
     "Progress",
     "ProgressCallback",
     "Report",
     "STEP_RULES",
     "Scene",
+    "Surface",
+    "SurfaceCurve",
+    "SurfaceReport",
     "UnsupportedError",
     "VarmotionError",
     "__version__",
     "abi_version",
+    "curve_on_surface",
     "library_path",
     "quaternion_to_matrix",
+    "smooth_curve_on_surface",
     "smooth_motion",
     "solve",
     "status_name",

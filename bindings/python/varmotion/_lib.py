@@ -202,6 +202,45 @@ class vm_point_distance(Structure):
     ]
 
 
+class vm_surface(Structure):
+    """Opaque ``vm_surface`` (only ever used through a pointer)."""
+
+
+class vm_curve(Structure):
+    """Opaque ``vm_curve`` (only ever used through a pointer)."""
+
+
+class vm_surface_report(Structure):
+    """``vm_surface_report``: what a curve computation on a surface did (a growing struct)."""
+
+    _fields_ = [
+        ("struct_size", c_uint32),
+        ("energy", c_int32),
+        ("initial_curve", c_int32),
+        ("iterations", c_uint32),
+        ("straightening_iterations", c_uint32),
+        ("converged", c_int32),
+        ("stalled", c_int32),
+        ("backtracks", c_uint32),
+        ("energy_initial", c_double),
+        ("energy_final", c_double),
+        ("energy_unconstrained", c_double),
+        ("residual", c_double),
+        ("residual_floor", c_double),
+        ("seconds", c_double),
+    ]
+
+
+VM_INITIAL_AUTO = 0
+VM_INITIAL_PROJECTED = 1
+VM_INITIAL_GEODESIC = 2
+
+#: ``int32_t (*vm_implicit_fn)(void *user_data, const double *point, double *out_value,
+#: double *out_gradient)``
+vm_implicit_fn = CFUNCTYPE(
+    c_int32, c_void_p, POINTER(c_double), POINTER(c_double), POINTER(c_double)
+)
+
 #: ``int32_t (*vm_progress_fn)(void *user_data, const vm_progress *progress)``
 vm_progress_fn = CFUNCTYPE(c_int32, c_void_p, POINTER(vm_progress))
 
@@ -213,6 +252,7 @@ assert ctypes.sizeof(vm_progress) == 32
 assert ctypes.sizeof(vm_report) == 104
 assert ctypes.sizeof(vm_distance_result) == 96
 assert ctypes.sizeof(vm_point_distance) == 72
+assert ctypes.sizeof(vm_surface_report) == 80
 
 
 def field_end(struct: Type[Structure], name: str) -> int:
@@ -503,6 +543,53 @@ def _declare_all(lib: ctypes.CDLL) -> None:
         errcheck=status,
     )
     _declare(lib, "vm_scene_free", None, [scene_p])
+
+    # Curves on surfaces.
+    surface_p = POINTER(vm_surface)
+    curve_p = POINTER(vm_curve)
+    _declare(
+        lib, "vm_surface_new_sphere", vm_status, [d_p, c_double, POINTER(surface_p)], errcheck=status
+    )
+    _declare(
+        lib,
+        "vm_surface_new_mesh",
+        vm_status,
+        [d_p, c_size_t, u32_p, c_size_t, POINTER(surface_p)],
+        errcheck=status,
+    )
+    _declare(
+        lib,
+        "vm_surface_new_implicit",
+        vm_status,
+        [vm_implicit_fn, c_void_p, c_double, POINTER(surface_p)],
+        errcheck=status,
+    )
+    _declare(lib, "vm_surface_project", vm_status, [surface_p, d_p, d_p], errcheck=status)
+    _declare(lib, "vm_surface_free", None, [surface_p])
+    _declare(
+        lib,
+        "vm_surface_curve",
+        vm_status,
+        [surface_p, d_p, c_size_t, d_p, c_int32, config_p, POINTER(curve_p)],
+        errcheck=status,
+    )
+    _declare(
+        lib,
+        "vm_surface_smooth_curve",
+        vm_status,
+        [surface_p, d_p, c_size_t, d_p, POINTER(c_uint8), c_size_t, config_p, POINTER(curve_p)],
+        errcheck=status,
+    )
+    _declare(lib, "vm_curve_point_count", vm_status, [curve_p, size_p], errcheck=status)
+    _declare(lib, "vm_curve_points", vm_status, [curve_p, d_p, c_size_t], errcheck=status)
+    _declare(lib, "vm_curve_params", vm_status, [curve_p, d_p, c_size_t], errcheck=status)
+    _declare(lib, "vm_curve_param_range", vm_status, [curve_p, d_p, d_p], errcheck=status)
+    _declare(lib, "vm_curve_key_count", vm_status, [curve_p, size_p], errcheck=status)
+    _declare(lib, "vm_curve_key_indices", vm_status, [curve_p, size_p, c_size_t], errcheck=status)
+    _declare(
+        lib, "vm_curve_report", vm_status, [curve_p, POINTER(vm_surface_report)], errcheck=status
+    )
+    _declare(lib, "vm_curve_free", None, [curve_p])
 
 
 def _open() -> Tuple[ctypes.CDLL, str]:
