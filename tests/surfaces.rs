@@ -287,6 +287,62 @@ fn sphere_e2_end_curvature_is_normal() {
     assert!(ratios[1] < 0.05, "{ratios:?}");
 }
 
+/// Thm. 4 (4.22): E2 minimisers are tangentially C² at the interior points. Discretely the
+/// one-sided second differences `Δ²x_{k±1}` on either side of an interior point k approximate
+/// `h² c̈(u_k ± h)`, so their tangential parts must agree up to O(h) (a tangential kink of
+/// the curvature would leave an O(1) difference): relative to `‖Δ²x_k‖` the difference must
+/// shrink about linearly with the step (tangential c⃛ may jump at a point).
+#[test]
+fn sphere_e2_is_tangentially_c2_at_interior_points() {
+    let (c, r) = ([0.0; 3], 1.0);
+    let s = Sphere::new(c, r).unwrap();
+    let pts = vec![
+        on_sphere(c, r, [1.0, 0.0, 0.1]),
+        on_sphere(c, r, [0.6, 0.7, 0.4]),
+        on_sphere(c, r, [-0.2, 0.9, -0.1]),
+        on_sphere(c, r, [-0.8, 0.3, 0.3]),
+    ];
+    let mut ratios = Vec::new();
+    for samples in [61usize, 241] {
+        let curve = run(&s, &pts, None, &opts(EnergyKind::E2, samples));
+        assert!(curve.report.converged, "{}", brief(&curve.report));
+        let x = &curve.points;
+        let d2 = |i: usize| -> V3 {
+            let mut d = [0.0; 3];
+            for k in 0..3 {
+                d[k] = x[i - 1][k] - 2.0 * x[i][k] + x[i + 1][k];
+            }
+            d
+        };
+        let mut worst = 0.0f64;
+        for &k in &curve.key_nodes[1..curve.key_nodes.len() - 1] {
+            let nrm = unit(sub(&x[k], &c));
+            // The one-sided steps around node k are equal only within one interval; rescale
+            // each to the centred step's h² so that uneven intervals compare fairly.
+            let hl = norm(&sub(&x[k], &x[k - 1]));
+            let hr = norm(&sub(&x[k + 1], &x[k]));
+            let (a, b) = (d2(k - 1), d2(k + 1));
+            let mut diff = [0.0; 3];
+            for q in 0..3 {
+                diff[q] = a[q] / (hl * hl) - b[q] / (hr * hr);
+            }
+            let dn = dot(&diff, &nrm);
+            let tang = [
+                diff[0] - dn * nrm[0],
+                diff[1] - dn * nrm[1],
+                diff[2] - dn * nrm[2],
+            ];
+            let ck = d2(k);
+            let scale = norm(&ck) / (hl * hr);
+            worst = worst.max(norm(&tang) / scale);
+        }
+        ratios.push(worst);
+    }
+    println!("tangential jump of the second derivative at interior points: {ratios:?}");
+    assert!(ratios[1] < ratios[0] / 2.5, "{ratios:?}");
+    assert!(ratios[1] < 0.1, "{ratios:?}");
+}
+
 /// The closed E2 curve through points on the equator is the equator: the point set is
 /// symmetric under `z → −z`, so a unique minimiser lies in the plane z = 0.
 #[test]
