@@ -740,3 +740,57 @@ fn degenerate_meshes_are_rejected() {
     assert_eq!(e.kind, ErrorKind::InvalidMesh);
     assert!(e.message.contains("zero area"), "{}", e.message);
 }
+
+/// Less common configurations: closed curves through 2 points, closed E3 on the torus, an
+/// explicit geodesic start on the sphere (antipodal points are refused), closed smoothing.
+#[test]
+fn other_configurations() {
+    let s = Sphere::new([0.0; 3], 1.0).unwrap();
+    let (a, b) = ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+    let mut o = opts(EnergyKind::E2, 60);
+    o.cyclic = true;
+    let c = run(&s, &[a, b], None, &o);
+    assert_eq!(c.points.len(), 60);
+    assert!(c.points.iter().all(|p| (norm(p) - 1.0).abs() < 1e-12));
+    // Geodesic start on the sphere: great-circle arcs; E1 then needs no iterations beyond
+    // confirming them.
+    let mut g = opts(EnergyKind::E1, 50);
+    g.initial = InitialCurve::Geodesic;
+    let c = run(&s, &[a, b], None, &g);
+    assert_eq!(c.report.initial, Some(InitialCurve::Geodesic));
+    assert!(c.report.converged);
+    let e = spline_on_surface(&s, &[a, [-1.0, 0.0, 0.0]], None, &g, &mut |_| true).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::Infeasible, "{e:?}");
+    // Closed E3 on the torus.
+    let (big, small) = (2.0, 0.6);
+    let t = ImplicitSurface::new(torus_fn(big, small), 2.6).unwrap();
+    let f = torus_fn(big, small);
+    let mut o3 = opts(EnergyKind::E3, 90);
+    o3.cyclic = true;
+    let ring = [
+        torus_point(big, small, 0.0, 0.0),
+        torus_point(big, small, 2.1, 0.5),
+        torus_point(big, small, 4.2, -0.5),
+    ];
+    let c = run(&t, &ring, None, &o3);
+    assert!(c.points.iter().all(|p| f(p).unwrap().0.abs() <= 1e-10));
+    assert!(c.report.energy_final <= c.report.energy_initial);
+    // Closed smoothing with given parameters (n + 1 of them).
+    let n = 30;
+    let pts: Vec<V3> = (0..n)
+        .map(|i| {
+            let a = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+            let z = if i % 2 == 0 { 0.05 } else { -0.05 };
+            on_sphere([0.0; 3], 1.0, [a.cos(), a.sin(), z])
+        })
+        .collect();
+    let params: Vec<f64> = (0..=n).map(|i| i as f64).collect();
+    let mut fixed = vec![false; n];
+    fixed[0] = true;
+    let mut os = opts(EnergyKind::E2, 0);
+    os.cyclic = true;
+    os.optim.max_iterations = 3;
+    let c = smooth_on_surface(&s, &pts, Some(&params), &fixed, &os, &mut |_| true).unwrap();
+    assert_eq!(c.period_end, Some(n as f64));
+    assert!(c.report.energy_final < 0.1 * c.report.energy_initial);
+}
