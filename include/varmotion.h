@@ -20,7 +20,8 @@
  *   library writes only the fields that fit and sets struct_size to the number of bytes
  *   written. Appending fields never changes VM_ABI_VERSION.
  * - Curves on surfaces: vm_surface and vm_curve are opaque handles and vm_surface_report is a
- *   growing struct, with the same rules; points are 3 doubles (x, y, z) each.
+ *   growing struct, with the same rules; points are 3 doubles (x, y, z) each, and the start
+ *   polygon of vm_surface_curve is an int32_t VM_INITIAL_* constant.
  * - Poses (vm_pose) map body coordinates to world coordinates; rotations are unit quaternions
  *   (w, x, y, z). Energies are per unit mass.
  *
