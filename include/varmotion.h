@@ -675,7 +675,7 @@ typedef struct vm_surface_report {
    */
   uint32_t backtracks;
   /**
-   * Discrete energy of the start polygon.
+   * Discrete energy of the start polygon (for a geodesic start: after its straightening).
    */
   double energy_initial;
   /**

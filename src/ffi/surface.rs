@@ -87,7 +87,7 @@ pub struct vm_surface_report {
     pub stalled: i32,
     /// Step halvings done by the Armijo guard.
     pub backtracks: u32,
-    /// Discrete energy of the start polygon.
+    /// Discrete energy of the start polygon (for a geodesic start: after its straightening).
     pub energy_initial: f64,
     /// Discrete energy of the returned polygon.
     pub energy_final: f64,

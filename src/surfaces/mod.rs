@@ -185,7 +185,7 @@ pub struct CurveReport {
     pub converged: bool,
     /// Whether the line search stopped making progress.
     pub stalled: bool,
-    /// Energy of the start polygon.
+    /// Energy of the start polygon (for a geodesic start: after its straightening).
     pub energy_initial: f64,
     /// Energy of the result.
     pub energy_final: f64,

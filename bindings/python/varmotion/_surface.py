@@ -96,7 +96,7 @@ class Surface(OwnedHandle):
         Raises:
             InvalidArgumentError: non-finite centre, radius not positive and finite.
         """
-        c = float_array(np.reshape(np.asarray(center, dtype=np.float64), (1, 3)), (3,), "center")
+        c = float_array(np.atleast_2d(np.asarray(center, dtype=np.float64)), (3,), "center")
         out = ctypes.POINTER(_lib.vm_surface)()
         _lib.LIB.vm_surface_new_sphere(_lib.as_double_p(c), float(radius), ctypes.byref(out))
         return cls._wrap(out, f"sphere of radius {float(radius)}")
@@ -141,7 +141,7 @@ class Surface(OwnedHandle):
 
     def project(self, point: npt.ArrayLike) -> np.ndarray:
         """The point of the surface closest to ``point`` (shape ``(3,)``)."""
-        p = float_array(np.reshape(np.asarray(point, dtype=np.float64), (1, 3)), (3,), "point")
+        p = float_array(np.atleast_2d(np.asarray(point, dtype=np.float64)), (3,), "point")
         out = np.zeros(3, dtype=np.float64)
         handle = self._live()
         self._call(
