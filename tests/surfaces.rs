@@ -794,3 +794,53 @@ fn other_configurations() {
     assert_eq!(c.period_end, Some(n as f64));
     assert!(c.report.energy_final < 0.1 * c.report.energy_initial);
 }
+
+/// A non-convex mesh (a torus, with concave edges on the inner side): curves stay on the mesh,
+/// also from a geodesic start between far-apart points (which E1 then shortens).
+#[test]
+fn torus_mesh_curves_stay_on_the_mesh() {
+    let (big, small) = (2.0, 0.6);
+    let (v, t) = common::torus(big, small, [0.0; 3], 96, 48);
+    let m = MeshSurface::new(&v, &t).unwrap();
+    let snap = |p: V3| m.project(&p).unwrap();
+    let pts = [
+        snap(torus_point(big, small, 0.0, 0.3)),
+        snap(torus_point(big, small, 0.8, 1.7)),
+        snap(torus_point(big, small, 1.6, 3.0)),
+        snap(torus_point(big, small, 3.0, 4.4)),
+    ];
+    for energy in [EnergyKind::E1, EnergyKind::E2] {
+        let curve = run(&m, &pts, None, &opts(energy, 121));
+        let worst = curve
+            .points
+            .iter()
+            .map(|p| mesh_distance(&v, &t, p))
+            .fold(0.0, f64::max);
+        assert!(worst <= 1e-9, "{energy:?}: {worst:e}");
+        assert!(curve.report.energy_final <= curve.report.energy_initial);
+        println!("torus mesh {energy:?}: {}", brief(&curve.report));
+    }
+    // Opposite sides of the torus: the chord crosses the hole, so the start is geodesic.
+    let far = [
+        snap(torus_point(big, small, 0.0, 0.0)),
+        snap(torus_point(big, small, 3.0, 0.0)),
+    ];
+    let curve = run(&m, &far, None, &opts(EnergyKind::E1, 121));
+    assert_eq!(curve.report.initial, Some(InitialCurve::Geodesic));
+    for p in &curve.points {
+        assert!(mesh_distance(&v, &t, p) <= 1e-9);
+    }
+    // The outer equator joins the two points in length 3 (R + r) but is not the shortest way:
+    // its Gaussian curvature 1/(r (R + r)) puts conjugate points π sqrt(r (R + r)) ≈ 3.9
+    // apart along it, so an E1 minimiser leaves it and is shorter.
+    let length: f64 = curve
+        .points
+        .windows(2)
+        .map(|w| norm(&sub(&w[1], &w[0])))
+        .sum();
+    println!(
+        "far points on the torus mesh: E1 length {length:.4} vs outer equator {:.4}",
+        3.0 * (big + small)
+    );
+    assert!(length < 3.0 * (big + small) * 0.999, "{length}");
+}
