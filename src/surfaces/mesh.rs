@@ -9,7 +9,10 @@
 //! inside a face; its fixed points are then not critical for the energy on the mesh, the
 //! closest-point projection and the tangent steps disagree to first order, and the Armijo
 //! guard stalls the iteration (measured: no convergence in 2000 iterations on an icosphere
-//! where the face planes converge in 5).
+//! where the face planes converge in 5). Averaging the two face normals for points exactly
+//! on an edge was tried as well: fewer iterations in some cases, but again fixed points that
+//! are not critical on the mesh (one icosphere case reported convergence with twice the
+//! error against the sphere), so it is not used.
 //!
 //! Across an edge the projection is continuous (a step over a convex edge lands on the edge
 //! or the next face); a node that sits exactly on an edge gets the plane of one of the two
