@@ -17,6 +17,7 @@ mod config;
 mod motion;
 mod path;
 mod scene;
+mod surface;
 
 use std::cell::{Cell, RefCell};
 use std::ffi::{CString, c_char};
@@ -30,6 +31,7 @@ pub use config::*;
 pub use motion::*;
 pub use path::*;
 pub use scene::*;
+pub use surface::*;
 
 /// Status code returned by every fallible call. Values are append-only.
 pub type vm_status = i32;
