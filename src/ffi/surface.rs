@@ -4,12 +4,13 @@ use std::ffi::c_void;
 use std::mem::offset_of;
 
 use super::config::{VM_ENERGY_E1, VM_ENERGY_E2, VM_ENERGY_E3, VM_ENERGY_TENSION, vm_config};
+use super::motion::progress_adapter;
 use super::{
-    clear_out, copy_to_buffer, guard, guard_void, handle, null_error, slice_arg, vm_progress,
-    vm_status, write_out, write_sized,
+    clear_out, copy_to_buffer, guard, guard_void, handle, null_error, slice_arg, vm_status,
+    write_out, write_sized,
 };
 use crate::error::{Error, ErrorKind};
-use crate::optimize::{EnergyKind, IterationInfo};
+use crate::optimize::EnergyKind;
 use crate::surfaces::{
     CurveOptions, ImplicitSurface, InitialCurve, MeshSurface, Sphere, Surface, SurfaceCurve,
     smooth_on_surface, spline_on_surface,
@@ -338,28 +339,6 @@ fn curve_options(cfg: &vm_config) -> Result<(CurveOptions, i32), Error> {
         },
         energy,
     ))
-}
-
-fn progress_adapter(cfg: &vm_config) -> impl FnMut(&IterationInfo) -> bool + '_ {
-    let max_iterations = cfg.options.optim.max_iterations.min(u32::MAX as usize) as u32;
-    move |info: &IterationInfo| -> bool {
-        match cfg.progress {
-            None => true,
-            Some(cb) => {
-                let p = vm_progress {
-                    struct_size: std::mem::size_of::<vm_progress>() as u32,
-                    iteration: info.iteration.min(u32::MAX as usize) as u32,
-                    max_iterations,
-                    reserved: 0,
-                    energy: info.energy,
-                    residual: info.residual,
-                };
-                // SAFETY: the callback and user_data were supplied by the caller, who
-                // guarantees they are valid to call on this thread (header contract).
-                unsafe { cb(cfg.user_data, &p) == 0 }
-            }
-        }
-    }
 }
 
 /// Points and optional parameters read from C arrays.
