@@ -361,3 +361,83 @@ fn error_paths() {
     assert_eq!(e.kind, ErrorKind::Infeasible, "{}", e.message);
     assert!(e.message.contains("no path"), "{}", e.message);
 }
+
+/// VMDPO II (Alg. 8) from VMDPO I: lower energy (Figs. 6.11, 6.12), keys interpolated, the
+/// clearance kept at the poses and between them (independent GJK), certified.
+#[test]
+fn full_shape_lowers_the_enclosing_ball_energy() {
+    let s = pillars();
+    let delta = 0.05;
+    // The cyclic motion is longer: more poses keep the sag between them small.
+    for (cyclic, samples) in [(false, 200), (true, 400)] {
+        let opts = SolveOptions {
+            sample_count: Some(samples),
+            cyclic,
+            ..Default::default()
+        };
+        let run = |method| {
+            solve_in_scene(
+                &s.body,
+                &s.scene,
+                &s.q,
+                &s.t,
+                None,
+                &opts,
+                &options(method, delta),
+                &mut |_| true,
+            )
+            .unwrap()
+        };
+        let (mb, rb) = run(SceneMethod::EnclosingBall);
+        let mut radii = Vec::new();
+        let (mf, rf) = solve_in_scene(
+            &s.body,
+            &s.scene,
+            &s.q,
+            &s.t,
+            None,
+            &opts,
+            &options(SceneMethod::FullShape, delta),
+            &mut |info| {
+                radii.push(info.blend_radius);
+                true
+            },
+        )
+        .unwrap();
+        let fs = rf.full_shape.as_ref().expect("full shape ran");
+        assert_eq!(rf.method, MethodRan::FullShape, "cyclic {cyclic}: {fs:?}");
+        let (eb, ef) = (mb.report().energy_final, mf.report().energy_final);
+        assert!(
+            ef <= eb,
+            "cyclic {cyclic}: E2 full shape {ef} > enclosing ball {eb}"
+        );
+        assert!(ef >= rb.energy_unconstrained * (1.0 - 1e-9));
+        assert!(rf.certified);
+        let (at_poses, between) = independent_clearance(&s, &mf, 10);
+        assert!(
+            at_poses.min(between) >= delta - 1e-9,
+            "{at_poses} {between}"
+        );
+        for (k, &i) in mf.key_indices().iter().enumerate() {
+            for c in 0..3 {
+                assert!((mf.translations()[i][c] - s.t[k][c]).abs() < 1e-12);
+            }
+            assert!(common::angle_between(&mf.quaternions()[i], &s.q[k]) < 1e-9);
+        }
+        eprintln!(
+            "cyclic {cyclic}: E2 unconstrained {:.4}, enclosing ball {eb:.4}, full shape {ef:.4}; \
+             clearance {:.4}; {} iterations in {} rounds, {} exact / {} field queries, {:.2} s \
+             ({:.2} s distance)",
+            rb.energy_unconstrained,
+            at_poses.min(between),
+            fs.iterations,
+            fs.rounds,
+            fs.stats.exact_queries,
+            fs.stats.field_decisions,
+            fs.seconds,
+            fs.stats.distance_seconds
+        );
+        let path_radii: Vec<f64> = radii.iter().copied().filter(|&x| x > 0.0).collect();
+        assert!(path_radii.len() > 10);
+    }
+}

@@ -288,14 +288,11 @@ pub unsafe extern "C" fn vm_config_set_cyclic(config: *mut vm_config, cyclic: i3
 pub unsafe extern "C" fn vm_config_set_method(config: *mut vm_config, method: i32) -> vm_status {
     with_config(config, |c| {
         match method {
-            VM_METHOD_AUTO | VM_METHOD_CMD | VM_METHOD_VMD | VM_METHOD_ENCLOSING_BALL => {}
-            VM_METHOD_FULL_SHAPE => {
-                return Err(Error::new(
-                    ErrorKind::Unsupported,
-                    "method VM_METHOD_FULL_SHAPE (the barrier manifold of VMDPO II) is not \
-                     built yet",
-                ));
-            }
+            VM_METHOD_AUTO
+            | VM_METHOD_CMD
+            | VM_METHOD_VMD
+            | VM_METHOD_ENCLOSING_BALL
+            | VM_METHOD_FULL_SHAPE => {}
             _ => {
                 return Err(Error::invalid(format!(
                     "method = {method} is not a VM_METHOD_* value"

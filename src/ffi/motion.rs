@@ -3,7 +3,8 @@
 use std::mem::offset_of;
 
 use super::config::{
-    VM_METHOD_AUTO, VM_METHOD_CMD, VM_METHOD_ENCLOSING_BALL, VM_METHOD_VMD, vm_config, vm_progress,
+    VM_METHOD_AUTO, VM_METHOD_CMD, VM_METHOD_ENCLOSING_BALL, VM_METHOD_FULL_SHAPE, VM_METHOD_VMD,
+    vm_config, vm_progress,
 };
 use super::scene::vm_scene;
 use super::{
@@ -296,6 +297,7 @@ pub unsafe extern "C" fn vm_solve(
             method: match cfg.method {
                 VM_METHOD_AUTO => SceneMethod::Auto,
                 VM_METHOD_ENCLOSING_BALL => SceneMethod::EnclosingBall,
+                VM_METHOD_FULL_SHAPE => SceneMethod::FullShape,
                 _ => SceneMethod::Unconstrained,
             },
             clearance: cfg.clearance,
@@ -317,6 +319,7 @@ pub unsafe extern "C" fn vm_solve(
             MethodRan::Cmd => VM_METHOD_CMD,
             MethodRan::Vmd => VM_METHOD_VMD,
             MethodRan::EnclosingBall => VM_METHOD_ENCLOSING_BALL,
+            MethodRan::FullShape => VM_METHOD_FULL_SHAPE,
         };
         let mut obstacle = ObstacleInfo::free(motion.report().energy_final);
         obstacle.energy_unconstrained = r.energy_unconstrained;

@@ -194,6 +194,7 @@ pub fn solve(
 
 /// A solve set up up to CMD: validated keys, the node layout, the energy in unit time and
 /// CMD's polygon (the start of every optimisation).
+#[derive(Clone)]
 pub(crate) struct Prepared {
     pub(crate) keys: Vec<discretize::Key>,
     pub(crate) user_times: Vec<f64>,

@@ -72,7 +72,7 @@ pub fn closest_on_profile(rho: f64, s: f64, z: f64) -> (f64, f64) {
 }
 
 /// Unit tangent `(τ₁, τ₂)` of `Γ_ρ` at its point `(s, z)`.
-fn profile_tangent(rho: f64, s: f64, z: f64) -> (f64, f64) {
+pub(crate) fn profile_tangent(rho: f64, s: f64, z: f64) -> (f64, f64) {
     if s >= rho || z <= 0.0 {
         (1.0, 0.0)
     } else if s <= 0.0 || z >= rho {

@@ -151,6 +151,9 @@ pub enum SceneMethod {
     Unconstrained,
     /// VMDPO I ([`super::ball`]).
     EnclosingBall,
+    /// VMDPO II ([`super::full_shape`]) started from VMDPO I; VMDPO I's motion is returned
+    /// when VMDPO II does not lower its energy.
+    FullShape,
 }
 
 /// Obstacle settings of [`solve_in_scene`].
@@ -184,6 +187,8 @@ pub enum MethodRan {
     Vmd,
     /// VMDPO I.
     EnclosingBall,
+    /// VMDPO II.
+    FullShape,
 }
 
 /// What [`solve_in_scene`] measured.
@@ -206,6 +211,8 @@ pub struct SceneReport {
     pub energy_unconstrained: f64,
     /// The enclosing-ball method's report, when it ran.
     pub ball: Option<super::ball::BallReport>,
+    /// The full-shape method's report, when it ran.
+    pub full_shape: Option<super::full_shape::FullShapeReport>,
     /// The full-body certificate of the returned motion ([`certify_motion`]; `None` without
     /// obstacles).
     pub certificate: Option<Certificate>,
@@ -261,12 +268,17 @@ pub fn solve_in_scene(
         },
         energy_unconstrained: f64::NAN,
         ball: None,
+        full_shape: None,
         certificate: None,
         distance_seconds: 0.0,
     };
     let mut motion = None;
     let mut fallback = None;
-    if scene_opts.method != SceneMethod::EnclosingBall || scene.is_empty() {
+    let obstacle_method = matches!(
+        scene_opts.method,
+        SceneMethod::EnclosingBall | SceneMethod::FullShape
+    );
+    if !obstacle_method || scene.is_empty() {
         let m = solve(body, quaternions, translations, times, opts, progress)?;
         let t = Instant::now();
         let c = motion_clearance(scene, &m, CLEARANCE_SUBSTEPS)?;
@@ -396,7 +408,60 @@ pub fn solve_in_scene(
             report.certificate = Some(cert);
             report.energy_unconstrained = ball.energy_unconstrained;
             report.ball = Some(ball);
-            m
+            // VMDPO II from VMDPO I: asked for, or (auto) when the ball left energy on the
+            // table (more than 1% above the unconstrained motion's).
+            let wants_full = scene_opts.method == SceneMethod::FullShape
+                || (scene_opts.method == SceneMethod::Auto
+                    && m.report().energy_final > 1.01 * report.energy_unconstrained);
+            if wants_full {
+                match super::full_shape::full_shape_motion(
+                    body,
+                    scene,
+                    quaternions,
+                    translations,
+                    times,
+                    &vmd,
+                    clearance,
+                    &m,
+                    progress,
+                ) {
+                    Ok((fm, fr)) if fm.report().energy_final <= m.report().energy_final => {
+                        let t = Instant::now();
+                        let c = motion_clearance(scene, &fm, CLEARANCE_SUBSTEPS)?;
+                        distance_seconds += t.elapsed().as_secs_f64() + fr.stats.distance_seconds;
+                        if c.min_distance < clearance {
+                            return Err(Error::internal(format!(
+                                "the certified full-shape motion comes to distance {} at t = {} \
+                                 (clearance {clearance}); please report this input as a bug",
+                                c.min_distance, c.time
+                            )));
+                        }
+                        let cert = fr.certificate.clone().expect("certified");
+                        report.method = MethodRan::FullShape;
+                        report.clearance = c;
+                        report.certified = true;
+                        report.certified_distance = cert.min_distance_lower_bound;
+                        report.certificate = Some(cert);
+                        report.full_shape = Some(fr);
+                        fm
+                    }
+                    Ok((_, fr)) => {
+                        // Not better than the start: keep VMDPO I.
+                        distance_seconds += fr.stats.distance_seconds;
+                        report.full_shape = Some(fr);
+                        m
+                    }
+                    Err(e)
+                        if e.kind == ErrorKind::Infeasible
+                            && scene_opts.method == SceneMethod::Auto =>
+                    {
+                        m
+                    }
+                    Err(e) => return Err(e),
+                }
+            } else {
+                m
+            }
         }
     };
     report.distance_seconds = distance_seconds;

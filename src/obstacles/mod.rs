@@ -49,6 +49,7 @@ pub mod certify;
 pub mod check;
 mod distance;
 pub mod field;
+pub mod full_shape;
 pub mod geom;
 mod scene;
 mod shape;

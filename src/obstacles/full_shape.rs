@@ -1,0 +1,552 @@
+//! Variational motion design in the presence of obstacles II (VMDPO II, thesis sect. 6.3,
+//! Alg. 8): the barrier manifold `M_B ⊂ R¹³` over the rigid poses `M⁶ ⊂ R¹²`.
+//!
+//! A pose `A = (a₀, a₁, a₂, a₃)` (principal frame: `a₀` the barycenter, `aⱼ` the rotated
+//! principal axes) has the offset distance `s(A) = d(A) − δ`, with `d` the exact signed
+//! body–scene distance ([`Scene::body_distance`]) and `δ` the clearance (sect. 6.3.1 with the
+//! obstacles replaced by their δ-offsets). With the blend profile `f_ρ` of
+//! [`super::barrier`] (a quarter circle: `f(0) = ρ`, infinite slope, `f(ρ) = f′(ρ) = 0`) the
+//! barrier manifold is `{(A, f_ρ(s(A))) : s ≥ 0}` joined with the cylinder `s = 0, h ≥ ρ`.
+//!
+//! **Tangent spaces (sect. 6.3.2).** Far from the obstacles (`s ≥ ρ`): the six velocity
+//! fields of `M⁶` with a zero 13th coordinate. In the blend (`0 ≤ s < ρ`), with the closest
+//! point `p_f` on the body, the contact normal `n_c` (out of the obstacle) and `t₁, t₂ ⊥ n_c`:
+//! the five gliding motions — rotations about the lines through `p_f` along `t₁, t₂, n_c`
+//! (Plücker coordinates `(g, p_f × g)`) and translations along `t₁, t₂` (eqs. 6.3, 6.4),
+//! mapped to `R¹²` by eq. 6.1 `(c̄ + c × a₀, c × a₁, c × a₂, c × a₃)` with 13th coordinate 0
+//! (eq. 6.5) — and `T₆ = (τ₁ n_c, 0, 0, 0, τ₂)` with `(τ₁, τ₂)` the unit tangent of the
+//! profile (eq. 6.8, valid on the cylinder).
+//!
+//! **Projection (sect. 6.3.3).** Drop the 13th coordinate, project onto `M⁶` (the weighted
+//! closest rotation), recompute `d`; then the closest point `(s*, h*)` of the profile curve to
+//! `(s, h)` and a translation along `n_c` to offset `s*` (Newton steps on the exact distance;
+//! the thesis' "translate the body out of the obstacle along the common normal").
+//!
+//! **Admissible steps.** A node may not jump through an obstacle and consecutive nodes may
+//! not straddle one: between two poses `A, B` (barycenter interpolated linearly, rotation by
+//! the geodesic) every body point moves at most `|b₀ − a₀| + 2 sin(θ/2)·r` (`θ` the relative
+//! rotation angle, `r` the body's bounding radius about its barycenter), and the signed
+//! distance is 1-Lipschitz under such displacements; the segment is accepted when
+//! conservative advancement along it keeps the distance above `δ − η`,
+//! `η = max(δ/2, 0.02 r)`.
+//!
+//! **Fast path.** Every distance first asks the grid field ([`DistanceField::body_bound`],
+//! about 1 µs a pose); the exact engine runs only for poses the field cannot decide.
+
+use std::cell::Cell;
+use std::time::Instant;
+
+use nalgebra::UnitQuaternion;
+
+use super::barrier::{closest_on_profile, complete_frame, profile};
+use super::field::DistanceField;
+use super::geom::V3;
+use super::scene::Scene;
+use crate::kinematics::Body;
+use crate::kinematics::pose::Pose;
+use crate::optimize::manifold::ProjectionFailure;
+use crate::optimize::{Manifold, RigidManifold};
+
+/// Distance work done through a [`BarrierPoses`] manifold.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PoseBarrierStats {
+    /// Exact body–scene distance queries.
+    pub exact_queries: usize,
+    /// Poses decided by the distance field alone.
+    pub field_decisions: usize,
+    /// Seconds of distance work.
+    pub distance_seconds: f64,
+}
+
+/// The barrier manifold `M_B ⊂ R¹³` (see the [module docs](self)).
+pub struct BarrierPoses<'a> {
+    scene: &'a Scene,
+    body: &'a Body,
+    field: Option<&'a DistanceField>,
+    rigid: RigidManifold,
+    metric: [f64; 13],
+    clearance: f64,
+    /// The caller's clearance δ ≤ `clearance` (the manifold's may be padded): every node of
+    /// a polygon on the manifold, keys included, keeps at least δ.
+    base_clearance: f64,
+    rho: f64,
+    radius: f64,
+    slack: f64,
+    tunnel: f64,
+    stats: Cell<PoseBarrierStats>,
+}
+
+/// Offset distance of a pose with the contact frame when below the cut-off.
+#[derive(Debug, Clone, Copy)]
+struct Contact {
+    s: f64,
+    /// (contact normal, closest point on the body), world.
+    frame: Option<(V3, V3)>,
+}
+
+fn pose_of(x: &[f64]) -> Pose {
+    Pose::from_vec12_unchecked(&x[..12])
+}
+
+impl<'a> BarrierPoses<'a> {
+    /// The barrier manifold with blend radius `rho > 0` against the `clearance`-offset of the
+    /// scene for `body`; `field` (optional, built with at least this clearance + the body's
+    /// radius as margin) decides far poses without exact queries.
+    pub fn new(
+        scene: &'a Scene,
+        body: &'a Body,
+        field: Option<&'a DistanceField>,
+        clearance: f64,
+        base_clearance: f64,
+        rho: f64,
+    ) -> Self {
+        let w = body.weights();
+        let mut metric = [1.0; 13];
+        metric[..12].copy_from_slice(&crate::motion::metric12(&w));
+        let radius = body.mass_properties().bounding_radius;
+        BarrierPoses {
+            scene,
+            body,
+            field,
+            rigid: RigidManifold::new(w),
+            metric,
+            clearance,
+            base_clearance: base_clearance.min(clearance),
+            rho,
+            radius,
+            slack: 1e-12 * (radius + clearance).max(1e-300),
+            tunnel: (0.5 * clearance).max(0.02 * radius),
+            stats: Cell::new(PoseBarrierStats::default()),
+        }
+    }
+
+    /// The distance work done so far.
+    pub fn stats(&self) -> PoseBarrierStats {
+        self.stats.get()
+    }
+
+    /// The blend radius.
+    pub fn rho(&self) -> f64 {
+        self.rho
+    }
+
+    /// Lower bound of the distance when it is at least `threshold` (field), else the exact
+    /// distance with the contact frame. Returns `(distance, frame)`.
+    fn distance(&self, pose: &Pose, threshold: f64) -> (f64, Option<(V3, V3)>) {
+        let start = Instant::now();
+        let mut st = self.stats.get();
+        let (r, t) = pose.to_user(self.body);
+        if let Some(f) = self.field {
+            let b = f.body_bound(self.scene, self.body, &r, &t, threshold);
+            if b.decided {
+                st.field_decisions += 1;
+                st.distance_seconds += start.elapsed().as_secs_f64();
+                self.stats.set(st);
+                return (b.lower, None);
+            }
+        }
+        st.exact_queries += 1;
+        let d = self.scene.body_distance(self.body, &r, &t, threshold);
+        st.distance_seconds += start.elapsed().as_secs_f64();
+        self.stats.set(st);
+        if !d.exact {
+            return (d.distance, None);
+        }
+        let n = d.normal.try_normalize(0.0);
+        (d.distance, n.map(|n| (n, d.point_on_body)))
+    }
+
+    fn contact(&self, pose: &Pose, cutoff: f64) -> Contact {
+        let (d, frame) = self.distance(pose, self.clearance + cutoff);
+        match frame {
+            Some(f) => Contact {
+                s: d - self.clearance,
+                frame: Some(f),
+            },
+            None => Contact {
+                s: (d - self.clearance).max(cutoff),
+                frame: None,
+            },
+        }
+    }
+
+    /// The offset distance `s = d − clearance` of a 12-vector pose (exact below `rho`).
+    pub fn offset_distance(&self, x: &[f64]) -> f64 {
+        self.contact(&pose_of(x), self.rho).s
+    }
+
+    /// Lifts a rigid pose (12 numbers) onto the manifold: its 13th coordinate.
+    pub fn lift(&self, x: &[f64]) -> f64 {
+        profile(self.rho, self.contact(&pose_of(x), self.rho).s)
+    }
+
+    /// Whether the body moving from pose `a` to pose `b` (12-vectors; barycenter linear,
+    /// rotation geodesic) keeps the distance above `clearance − η` (see the module docs).
+    pub fn segment_clear(&self, a: &[f64], b: &[f64]) -> bool {
+        let pa = pose_of(a);
+        let pb = pose_of(b);
+        let qa = UnitQuaternion::from_matrix(&pa.rotation);
+        let qb = UnitQuaternion::from_matrix(&pb.rotation);
+        let floor = self.clearance - self.tunnel;
+        let disp = |u0: f64, u1: f64| -> f64 {
+            let dt = (pb.translation - pa.translation).norm() * (u1 - u0);
+            let theta = qa.angle_to(&qb) * (u1 - u0);
+            dt + 2.0 * (0.5 * theta.min(std::f64::consts::PI)).sin() * self.radius
+        };
+        let at = |u: f64| -> Pose {
+            let q = qa.slerp(&qb, u);
+            Pose {
+                rotation: q.to_rotation_matrix().into_inner(),
+                translation: pa.translation + (pb.translation - pa.translation) * u,
+            }
+        };
+        // Both ends keep the base clearance δ (they are nodes of a polygon on the manifold),
+        // and every point of the segment is within half its displacement of one end: short
+        // segments need no query.
+        if 0.5 * disp(0.0, 1.0) <= self.base_clearance - floor {
+            return true;
+        }
+        let mut stack = vec![(0.0f64, 1.0f64, 0u32)];
+        while let Some((u0, u1, depth)) = stack.pop() {
+            let need = disp(u0, u1);
+            let (d, _) = self.distance(&at(u0), floor + need);
+            if d >= floor + need {
+                continue;
+            }
+            if d < floor || depth >= 12 {
+                return false;
+            }
+            let mid = 0.5 * (u0 + u1);
+            stack.push((mid, u1, depth + 1));
+            stack.push((u0, mid, depth + 1));
+        }
+        true
+    }
+}
+
+#[inline]
+fn cross(a: &V3, b: &[f64]) -> V3 {
+    a.cross(&V3::new(b[0], b[1], b[2]))
+}
+
+impl Manifold for BarrierPoses<'_> {
+    fn ambient_dim(&self) -> usize {
+        13
+    }
+    fn tangent_dim(&self) -> usize {
+        6
+    }
+    fn metric(&self) -> &[f64] {
+        &self.metric
+    }
+    fn tangent_basis(&self, x: &[f64], basis: &mut [f64]) {
+        basis[..78].fill(0.0);
+        let c = self.contact(&pose_of(x), self.rho);
+        let Some((n, p)) = c.frame else {
+            let mut b12 = [0.0; 72];
+            self.rigid.tangent_basis(&x[..12], &mut b12);
+            for l in 0..6 {
+                basis[l * 13..l * 13 + 12].copy_from_slice(&b12[l * 12..(l + 1) * 12]);
+            }
+            return;
+        };
+        let (t1, t2) = complete_frame(&n);
+        // Velocity fields (c, c̄): rotations about the lines through p along t1, t2, n and the
+        // translations along t1, t2 (eqs. 6.3, 6.4).
+        let fields: [(V3, V3); 5] = [
+            (t1, p.cross(&t1)),
+            (t2, p.cross(&t2)),
+            (n, p.cross(&n)),
+            (V3::zeros(), t1),
+            (V3::zeros(), t2),
+        ];
+        for (l, (cv, cbar)) in fields.iter().enumerate() {
+            let row = &mut basis[l * 13..(l + 1) * 13];
+            let v0 = cbar + cross(cv, &x[0..3]);
+            row[0..3].copy_from_slice(v0.as_slice());
+            for k in 1..4 {
+                let v = cross(cv, &x[3 * k..3 * k + 3]);
+                row[3 * k..3 * k + 3].copy_from_slice(v.as_slice());
+            }
+        }
+        let (tau1, tau2) = super::barrier::profile_tangent(self.rho, c.s.max(0.0), x[12]);
+        let row = &mut basis[5 * 13..6 * 13];
+        row[0..3].copy_from_slice((n * tau1).as_slice());
+        row[12] = tau2;
+    }
+    fn project(&self, y: &[f64], out: &mut [f64]) -> Result<(), ProjectionFailure> {
+        let mut a = [0.0; 12];
+        self.rigid.project(&y[..12], &mut a)?;
+        let z = y[12];
+        let reach = self.rho + z.abs();
+        let mut pose = pose_of(&a);
+        let c = self.contact(&pose, reach);
+        let Some((mut n, _)) = c.frame else {
+            if c.s < reach {
+                return Err(ProjectionFailure { margin: c.s });
+            }
+            out[..12].copy_from_slice(&a);
+            out[12] = 0.0;
+            return Ok(());
+        };
+        let (target, z_new) = closest_on_profile(self.rho, c.s, z);
+        let mut s = c.s;
+        for _ in 0..8 {
+            if (s - target).abs() <= self.slack && s >= -self.slack {
+                break;
+            }
+            pose.translation += n * (target - s);
+            let q = self.contact(&pose, target + self.rho);
+            s = q.s;
+            match q.frame {
+                Some((m, _)) => n = m,
+                None => break,
+            }
+        }
+        if !(s >= -self.slack) || !pose.translation.iter().all(|v| v.is_finite()) {
+            return Err(ProjectionFailure { margin: s });
+        }
+        let v = pose.to_vec12();
+        out[..12].copy_from_slice(&v);
+        out[12] = if target > 0.0 {
+            profile(self.rho, s)
+        } else {
+            z_new.max(profile(self.rho, s))
+        };
+        Ok(())
+    }
+    fn admissible_move(&self, from: &[f64], to: &[f64]) -> bool {
+        self.segment_clear(&from[..12], &to[..12])
+    }
+    fn admissible_polygon(&self, x: &[f64], cyclic: bool) -> bool {
+        let n = x.len() / 13;
+        let edges = if cyclic { n } else { n.saturating_sub(1) };
+        (0..edges).all(|i| {
+            let j = (i + 1) % n;
+            self.segment_clear(&x[13 * i..13 * i + 12], &x[13 * j..13 * j + 12])
+        })
+    }
+}
+
+/// Iteration limit of each intermediate blend-radius round of VMDPO II.
+const ROUNDS_ITERATIONS: usize = 12;
+/// First blend radius relative to the body's bounding radius.
+const RHO_START_BODY: f64 = 0.25;
+/// Last blend radius relative to the body's bounding radius (small enough that the 13th
+/// coordinate's pull on contact poses, O(ρ/h³), is negligible; see tests/vcdpo.rs).
+const RHO_END_BODY: f64 = 1e-9;
+/// Blend-radius factor per round.
+const RHO_STEP: f64 = 0.1;
+
+/// What VMDPO II did.
+#[derive(Debug, Clone, Default)]
+pub struct FullShapeReport {
+    /// Blend-radius rounds (with padding rounds).
+    pub rounds: usize,
+    /// Optimiser iterations over all rounds.
+    pub iterations: usize,
+    /// Whether the last round met its tolerance.
+    pub converged: bool,
+    /// The last blend radius.
+    pub blend_radius: f64,
+    /// Clearance padding the last round used so that the motion between poses is certified.
+    pub padding: f64,
+    /// Energy of the start motion (caller's time unit).
+    pub energy_start: f64,
+    /// The full-body certificate of the result.
+    pub certificate: Option<super::certify::Certificate>,
+    /// Distance work inside the optimiser.
+    pub stats: PoseBarrierStats,
+    /// Seconds in total.
+    pub seconds: f64,
+}
+
+/// VMDPO II (Alg. 8): optimises `start` (a motion through the same keys with the same
+/// options, e.g. VMDPO I's) on the barrier manifold with shrinking blend radius, keeping
+/// `clearance`; the result is certified between poses ([`super::certify::certify_motion`]),
+/// with the clearance padded by twice the deficit where the interpolant sags (at most three
+/// times). Errors: [`ErrorKind::Infeasible`] when no certified motion was found (the message
+/// gives the best certified bound), [`ErrorKind::Unsupported`] for the smoothing energy,
+/// [`ErrorKind::Cancelled`].
+#[allow(clippy::too_many_arguments)]
+pub fn full_shape_motion(
+    body: &Body,
+    scene: &Scene,
+    quaternions: &[[f64; 4]],
+    translations: &[[f64; 3]],
+    times: Option<&[f64]>,
+    opts: &crate::motion::SolveOptions,
+    clearance: f64,
+    start_motion: &crate::motion::Motion,
+    progress: &mut dyn FnMut(&crate::optimize::IterationInfo) -> bool,
+) -> crate::error::Result<(crate::motion::Motion, FullShapeReport)> {
+    use crate::error::{Error, ErrorKind, try_vec};
+    use crate::optimize::{IterationInfo, OptimOptions, minimize};
+    let t_start = Instant::now();
+    let mut prep = crate::motion::prepare(body, quaternions, translations, times, opts)?;
+    if prep.soft {
+        return Err(Error::new(
+            ErrorKind::Unsupported,
+            "the smoothing energy has soft keys; the obstacle methods interpolate the keys",
+        ));
+    }
+    prep.fix_keys();
+    let n = prep.lay.count;
+    if start_motion.pose_count() != n {
+        return Err(Error::internal(
+            "full shape: the start motion has another node layout",
+        ));
+    }
+    for (i, p) in start_motion.principal_poses().iter().enumerate() {
+        if !prep.fixed[i] {
+            prep.x[12 * i..12 * i + 12].copy_from_slice(&p.to_vec12());
+        }
+    }
+    let scale = prep.energy_scale;
+    let g12 = crate::motion::metric12(&prep.w);
+    let mut report = FullShapeReport {
+        energy_start: prep.op.objective(&prep.x, &g12, None) * scale,
+        ..Default::default()
+    };
+    let radius = body.mass_properties().bounding_radius;
+    let rho_start = RHO_START_BODY * radius;
+    let rho_end = RHO_END_BODY * radius;
+    let centers: Vec<V3> = prep
+        .lay
+        .key_nodes
+        .iter()
+        .map(|&k| V3::new(prep.x[12 * k], prep.x[12 * k + 1], prep.x[12 * k + 2]))
+        .collect();
+    let t_field = Instant::now();
+    let field = DistanceField::build(
+        scene,
+        clearance,
+        radius + 2.0 * rho_start,
+        super::vcdpo::DEFAULT_FIELD_RESOLUTION,
+        &centers,
+    )?;
+    report.stats.distance_seconds += t_field.elapsed().as_secs_f64();
+    let mut x13 = try_vec(n * 13, 0.0, "barrier motion")?;
+    for i in 0..n {
+        x13[13 * i..13 * i + 12].copy_from_slice(&prep.x[12 * i..12 * i + 12]);
+    }
+    let mut rho = rho_start;
+    let mut c = clearance;
+    let mut pads = 0;
+    let (motion, cert) = loop {
+        let last = rho <= rho_end;
+        let manifold = BarrierPoses::new(scene, body, Some(&field), c, clearance, rho);
+        for i in 0..n {
+            let y: [f64; 13] = x13[13 * i..13 * i + 13].try_into().expect("13 numbers");
+            let out = &mut x13[13 * i..13 * i + 13];
+            if prep.fixed[i] {
+                out[12] = manifold.lift(&y[..12]);
+            } else {
+                manifold.project(&y, out).map_err(|f| {
+                    Error::new(
+                        ErrorKind::Infeasible,
+                        format!(
+                            "full shape: pose {i} of the start motion cannot be placed outside \
+                             the clearance offset (offset distance {})",
+                            f.margin
+                        ),
+                    )
+                })?;
+            }
+        }
+        let round_opts = if last {
+            OptimOptions {
+                energy_tolerance: opts
+                    .optim
+                    .energy_tolerance
+                    .max(super::vcdpo::FINAL_ENERGY_TOLERANCE),
+                ..opts.optim
+            }
+        } else {
+            OptimOptions {
+                max_iterations: ROUNDS_ITERATIONS.min(opts.optim.max_iterations),
+                tolerance: opts.optim.tolerance.max(1e-6),
+                ..opts.optim
+            }
+        };
+        let done = report.iterations;
+        let mut cb = |info: &IterationInfo| {
+            progress(&IterationInfo {
+                iteration: done + info.iteration,
+                energy: info.energy * scale,
+                blend_radius: rho,
+                ..*info
+            })
+        };
+        let r = minimize(
+            &manifold,
+            &prep.op,
+            &prep.fixed,
+            &mut x13,
+            &round_opts,
+            &mut cb,
+        )?;
+        let st = manifold.stats();
+        report.stats.exact_queries += st.exact_queries;
+        report.stats.field_decisions += st.field_decisions;
+        report.stats.distance_seconds += st.distance_seconds;
+        report.iterations += r.iterations;
+        report.rounds += 1;
+        report.converged = r.converged;
+        report.blend_radius = rho;
+        if !last {
+            rho *= RHO_STEP;
+            if rho <= rho_end * (1.0 + 1e-9) {
+                rho = rho_end;
+            }
+            continue;
+        }
+        let mut attempt = prep.clone();
+        for i in 0..n {
+            if !attempt.fixed[i] {
+                attempt.x[12 * i..12 * i + 12].copy_from_slice(&x13[13 * i..13 * i + 12]);
+            }
+        }
+        attempt.report.energy_final = attempt.op.objective(&attempt.x, &g12, None) * scale;
+        attempt.report.iterations = report.iterations;
+        attempt.report.converged = report.converged;
+        let m = attempt.finish(body, opts.cyclic)?;
+        let t_cert = Instant::now();
+        let cert = super::certify::certify_motion(
+            scene,
+            &m,
+            clearance,
+            &super::certify::CertifyBudget::default(),
+        )?;
+        report.stats.distance_seconds += t_cert.elapsed().as_secs_f64();
+        if cert.certified || pads >= 3 {
+            break (m, cert);
+        }
+        // Pad by twice the sampled shortfall (and a little more where the certificate could
+        // not decide); a large shortfall is not a sag between poses but a real failure.
+        let deficit = 0.6 * (clearance - cert.min_sampled_distance).max(0.0) + 5e-4 * radius;
+        if deficit > 0.1 * radius {
+            break (m, cert);
+        }
+        pads += 1;
+        c += 2.0 * deficit + 1e-9 * radius;
+        report.padding = c - clearance;
+    };
+    if !cert.certified {
+        return Err(Error::new(
+            ErrorKind::Infeasible,
+            format!(
+                "full shape: the optimised motion could not be certified to keep the clearance \
+                 {clearance} between its poses (smallest sampled distance {}, {} failed \
+                 intervals); the start motion is kept by the caller",
+                cert.min_sampled_distance,
+                cert.failed.len()
+            ),
+        ));
+    }
+    report.certificate = Some(cert);
+    report.seconds = t_start.elapsed().as_secs_f64();
+    let mut motion = motion;
+    motion.set_seconds(report.seconds);
+    Ok((motion, report))
+}
