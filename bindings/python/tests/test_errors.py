@@ -223,9 +223,8 @@ def test_e3_needs_three_keys(box_body: vm.Body, keys: tuple) -> None:
     _expect(vm.InvalidArgumentError, lambda: vm.solve(box_body, q[:2], t[:2], energy="e3"), "too few")
 
 
-@pytest.mark.parametrize("method", ["enclosing_ball", "full_shape"])
-def test_unbuilt_methods_are_unsupported(box_body: vm.Body, keys: tuple, method: str) -> None:
-    _expect(vm.UnsupportedError, lambda: vm.solve(box_body, *keys, method=method))
+def test_full_shape_is_unsupported(box_body: vm.Body, keys: tuple) -> None:
+    _expect(vm.UnsupportedError, lambda: vm.solve(box_body, *keys, method="full_shape"))
 
 
 def test_wrong_object_types(box_body: vm.Body, keys: tuple) -> None:

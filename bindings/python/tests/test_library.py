@@ -115,7 +115,15 @@ _C_TYPES = {
 @pytest.mark.skipif(not HEADER.is_file(), reason="header not available (not the source tree)")
 @pytest.mark.parametrize(
     "struct",
-    [_lib.vm_pose, _lib.vm_mass_properties, _lib.vm_progress, _lib.vm_report],
+    [
+        _lib.vm_pose,
+        _lib.vm_mass_properties,
+        _lib.vm_progress,
+        _lib.vm_report,
+        _lib.vm_path_report,
+        _lib.vm_distance_result,
+        _lib.vm_point_distance,
+    ],
     ids=lambda s: s.__name__,
 )
 def test_structs_mirror_the_header(struct: type) -> None:

@@ -143,24 +143,37 @@ def test_clearance_along_the_motion(small_body: vm.Body) -> None:
     # Independently: every output pose keeps at least that.
     d = [scene.distance(small_body, q, t) for q, t in zip(motion.quaternions, motion.translations)]
     assert min(d) == pytest.approx(motion.report.min_clearance, abs=1e-12)
-    with pytest.raises(vm.UnsupportedError, match="not built yet") as info:
-        vm.solve(small_body, quaternions, translations, scene=scene, clearance=1.3)
+    # Closer than 1.3 in the middle: VMD asked for explicitly does not avoid obstacles ...
+    with pytest.raises(vm.InfeasibleError, match="unconstrained VMD motion") as info:
+        vm.solve(small_body, quaternions, translations, scene=scene, clearance=1.3, method="vmd")
     assert "obstacle 0" in info.value.message
+    # ... auto then runs the enclosing-ball method, which keeps 1.3 at every checked pose.
+    avoiding = vm.solve(small_body, quaternions, translations, scene=scene, clearance=1.3)
+    assert avoiding.report.method == "enclosing_ball"
+    assert avoiding.report.min_clearance >= 1.3
+    assert avoiding.report.certified
     with pytest.raises(vm.KeyCollisionError, match="closer than the clearance") as info:
         vm.solve(small_body, quaternions, translations, scene=scene, clearance=3.5)
     assert "key 0" in info.value.message and "obstacle 0" in info.value.message
     assert info.value.status == 4
 
 
-def test_obstacle_across_the_path_is_unsupported(small_body: vm.Body) -> None:
+def test_obstacle_across_the_path_is_infeasible_for_unconstrained_methods(
+    small_body: vm.Body,
+) -> None:
     quaternions, translations = straight_keys()
     scene = vm.Scene()
     scene.add_obstacle(*box_mesh(0.5, 0.5, 0.5))
-    for method in ("auto", "vmd", "cmd"):
-        with pytest.raises(vm.UnsupportedError) as info:
+    for method in ("vmd", "cmd"):
+        with pytest.raises(vm.InfeasibleError) as info:
             vm.solve(small_body, quaternions, translations, scene=scene, method=method)
-        assert info.value.status == 8
+        assert info.value.status == 5
         assert "signed distance -" in info.value.message
+        assert method.upper() in info.value.message
+    # auto goes around it.
+    motion = vm.solve(small_body, quaternions, translations, scene=scene)
+    assert motion.report.method == "enclosing_ball"
+    assert motion.report.min_clearance >= 0.0
 
 
 def test_key_inside_an_obstacle(small_body: vm.Body) -> None:

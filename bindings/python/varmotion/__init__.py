@@ -13,6 +13,11 @@ motions of a rigid body through given key poses::
     q, t = motion.sample(0.5)                               # the C² interpolant
     print(motion.report.summary())
 
+Among obstacles (a :class:`Scene` of closed meshes), ``solve(..., scene=scene,
+clearance=0.05)`` returns the unconstrained motion when it keeps the clearance and otherwise
+runs the enclosing-ball method (``method="enclosing_ball"`` asks for it); ``plan_path(points,
+scene=scene, clearance=0.05)`` designs a certified point path around the obstacles.
+
 Poses map body coordinates to world coordinates, ``x_world = R(q) x_body + t``; quaternions
 are unit and w-first (w, x, y, z). Energies are per unit mass. Failures raise
 :class:`VarmotionError` subclasses carrying the library's status and message.
@@ -43,6 +48,7 @@ from ._errors import (
 )
 from ._geometry import quaternion_to_matrix, transform_points
 from ._motion import Motion, Report
+from ._path import Path, PathReport, plan_path
 from ._scene import BodyDistance, PointDistance, Scene
 from ._solve import (
     CURVE_SCHEMES,
@@ -104,6 +110,8 @@ __all__ = [
     "MassProperties",
     "Motion",
     "NullPointerError",
+    "Path",
+    "PathReport",
     "PointDistance",
     "Progress",
     "ProgressCallback",
@@ -115,6 +123,7 @@ __all__ = [
     "__version__",
     "abi_version",
     "library_path",
+    "plan_path",
     "quaternion_to_matrix",
     "smooth_motion",
     "solve",

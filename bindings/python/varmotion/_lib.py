@@ -109,6 +109,10 @@ class vm_motion(Structure):
     """Opaque ``vm_motion`` (only ever used through a pointer)."""
 
 
+class vm_path(Structure):
+    """Opaque ``vm_path`` (only ever used through a pointer)."""
+
+
 class vm_pose(Structure):
     """``vm_pose``: ``x_world = R(rotation) x_body + translation``; rotation (w, x, y, z)."""
 
@@ -144,7 +148,11 @@ class vm_progress(Structure):
         ("reserved", c_uint32),
         ("energy", c_double),
         ("residual", c_double),
+        ("blend_radius", c_double),
     ]
+
+    #: The last field every ABI-1 library writes (``blend_radius`` came later).
+    BASELINE_LAST_FIELD = "residual"
 
 
 class vm_report(Structure):
@@ -170,11 +178,41 @@ class vm_report(Structure):
         ("residual_floor", c_double),
         ("medial_axis_refinements", c_uint32),
         ("reserved", c_uint32),
+        ("energy_unconstrained", c_double),
+        ("certified_clearance", c_double),
+        ("distance_seconds", c_double),
+        ("blend_radius", c_double),
+        ("enclosing_radius", c_double),
+        ("geodesic_intervals", c_uint32),
+        ("reserved2", c_uint32),
     ]
 
     #: The last field every ABI-1 library writes; later fields may be missing from older
     #: libraries (they are appended) and are read only when ``struct_size`` covers them.
     BASELINE_LAST_FIELD = "keys_interpolated"
+
+
+class vm_path_report(Structure):
+    """``vm_path_report``: what ``vm_plan_path`` did (a growing struct)."""
+
+    _fields_ = [
+        ("struct_size", c_uint32),
+        ("energy", c_int32),
+        ("iterations", c_uint32),
+        ("rounds", c_uint32),
+        ("converged", c_int32),
+        ("certified", c_int32),
+        ("geodesic_intervals", c_uint32),
+        ("reserved", c_uint32),
+        ("energy_unconstrained", c_double),
+        ("energy_final", c_double),
+        ("min_distance", c_double),
+        ("certified_clearance", c_double),
+        ("blend_radius", c_double),
+        ("padding", c_double),
+        ("seconds", c_double),
+        ("distance_seconds", c_double),
+    ]
 
 
 class vm_distance_result(Structure):
@@ -213,8 +251,9 @@ vm_progress_fn = CFUNCTYPE(c_int32, c_void_p, POINTER(vm_progress))
 # only fixed-width integers and doubles). A mismatch means a broken ctypes, not a bad library.
 assert ctypes.sizeof(vm_pose) == 56
 assert ctypes.sizeof(vm_mass_properties) == 152
-assert ctypes.sizeof(vm_progress) == 32
-assert ctypes.sizeof(vm_report) == 104
+assert ctypes.sizeof(vm_progress) == 40
+assert ctypes.sizeof(vm_report) == 152
+assert ctypes.sizeof(vm_path_report) == 96
 assert ctypes.sizeof(vm_distance_result) == 96
 assert ctypes.sizeof(vm_point_distance) == 72
 
@@ -376,6 +415,7 @@ def _declare_all(lib: ctypes.CDLL) -> None:
     scene_p = POINTER(vm_scene)
     config_p = POINTER(vm_config)
     motion_p = POINTER(vm_motion)
+    path_p = POINTER(vm_path)
     d_p = POINTER(c_double)
     u32_p = POINTER(c_uint32)
     size_p = POINTER(c_size_t)
@@ -484,6 +524,22 @@ def _declare_all(lib: ctypes.CDLL) -> None:
     )
     _declare(lib, "vm_motion_report", vm_status, [motion_p, POINTER(vm_report)], errcheck=status)
     _declare(lib, "vm_motion_free", None, [motion_p])
+
+    # Point paths among obstacles.
+    _declare(
+        lib,
+        "vm_plan_path",
+        vm_status,
+        [scene_p, d_p, c_size_t, d_p, config_p, POINTER(path_p)],
+        errcheck=status,
+    )
+    _declare(lib, "vm_path_point_count", vm_status, [path_p, size_p], errcheck=status)
+    _declare(lib, "vm_path_points", vm_status, [path_p, d_p, c_size_t], errcheck=status)
+    _declare(lib, "vm_path_times", vm_status, [path_p, d_p, c_size_t], errcheck=status)
+    _declare(
+        lib, "vm_path_report", vm_status, [path_p, POINTER(vm_path_report)], errcheck=status
+    )
+    _declare(lib, "vm_path_free", None, [path_p])
 
     # Scenes.
     _declare(lib, "vm_scene_new", vm_status, [POINTER(scene_p)], errcheck=status)

@@ -43,12 +43,19 @@ def _name(table: Dict[int, str], value: int) -> str:
     return table.get(value, f"unknown({value})")
 
 
+def _optional_float(struct: Any, name: str) -> Optional[float]:
+    """The field ``name`` as a float, or ``None`` when the library did not write it."""
+    return float(getattr(struct, name)) if _lib.field_written(struct, name) else None
+
+
 @dataclass(frozen=True)
 class Report:
-    """What a solve did (``vm_report``). Energies are discrete and per unit mass.
+    """What a solve did (``vm_report``). Energies are discrete and per unit mass. The
+    fields from ``residual_floor`` on are ``None`` with a library too old to report them.
 
     Attributes:
-        method: the method that ran, ``"cmd"`` or ``"vmd"`` (never ``"auto"``).
+        method: the method that ran: ``"cmd"``, ``"vmd"`` or ``"enclosing_ball"`` (never
+            ``"auto"``: with ``method="auto"`` this says what auto chose).
         energy: the energy minimised and measured: ``"e1"``, ``"e2"``, ``"tension"``,
             ``"e3"`` or ``"smoothing"``.
         curve_scheme: the CMD curve scheme of the start (``"cubic"``, ``"bspline"``,
@@ -62,11 +69,17 @@ class Report:
             bound for every rigid motion with the same discretisation.
         residual: final relative tangential residual ``‖T v‖_Q / ‖X‖_Q`` (0 for CMD).
         min_clearance: smallest signed distance to the obstacles at the checked poses (every
-            output pose and 9 points of :meth:`Motion.sample` between consecutive ones;
-            ``inf`` without obstacles). Nothing is measured between the checked poses.
-        certified: whether the motion is certified collision-free between all output poses:
-            vacuously ``True`` without obstacles, ``False`` with obstacles (no between-pose
-            certificate is built yet).
+            output pose and 9 evenly spaced points of :meth:`Motion.sample` between
+            consecutive ones; ``inf`` without obstacles), exact at the smallest of them.
+            Nothing is measured between the checked poses: see ``certified``.
+        certified: whether the motion is proven to keep ``clearance`` everywhere along
+            :meth:`Motion.sample`, between the checked poses too. Vacuously ``True`` without
+            obstacles. ``"enclosing_ball"``: whether its certificate holds; the certificate
+            is for the ball (radius ``enclosing_radius``) about the barycenter along the C²
+            interpolant of the output barycenters, which encloses the body at every time
+            whatever its rotation.
+            ``"cmd"``/``"vmd"`` among obstacles: ``False`` (checked at the poses of
+            ``min_clearance`` only, not certified yet).
         medial_axis_fallbacks: control intervals whose CMD samples were replaced by the
             geodesic of the principal-frame rotations (near-ambiguous closest rotations that
             refinement did not clear).
@@ -79,6 +92,22 @@ class Report:
             ``None`` with a library too old to report it.
         medial_axis_refinements: rotation keys CMD inserted where its affine curve came near
             the medial axis (``None`` with a library too old to report it).
+        energy_unconstrained: energy of the unconstrained motion (VMD, or CMD when CMD was
+            asked for) through the same keys with the same settings: equal to
+            ``energy_final`` when the unconstrained motion was returned, otherwise the
+            price of avoiding the obstacles is ``energy_final - energy_unconstrained``.
+        certified_clearance: certified lower bound of the body–scene distance along the
+            whole of :meth:`Motion.sample` (``inf`` without obstacles, ``-inf`` when not
+            ``certified``). For ``"enclosing_ball"`` it is the ball's bound, below the
+            body's true distance (``min_clearance`` is at least this).
+        distance_seconds: seconds of ``seconds`` spent in distance work (key and clearance
+            checks, the obstacle method's queries, grid and geodesic initial curve).
+        blend_radius: the last blend radius of the barrier surface the barycenter path was
+            optimised on (world units; 0 when no barrier iteration ran).
+        enclosing_radius: radius of the enclosing ball about the barycenter (the body's
+            bounding radius; ``"enclosing_ball"`` only, 0 otherwise).
+        geodesic_intervals: key intervals whose barycenter path started from a geodesic in
+            free space (Alg. 6 step 2) because the unconstrained path came too close there.
     """
 
     method: str
@@ -98,6 +127,12 @@ class Report:
     keys_interpolated: bool
     residual_floor: Optional[float] = None
     medial_axis_refinements: Optional[int] = None
+    energy_unconstrained: Optional[float] = None
+    certified_clearance: Optional[float] = None
+    distance_seconds: Optional[float] = None
+    blend_radius: Optional[float] = None
+    enclosing_radius: Optional[float] = None
+    geodesic_intervals: Optional[int] = None
 
     @classmethod
     def _from_c(cls, r: _lib.vm_report) -> "Report":
@@ -125,6 +160,14 @@ class Report:
                 if _lib.field_written(r, "medial_axis_refinements")
                 else None
             ),
+            energy_unconstrained=_optional_float(r, "energy_unconstrained"),
+            certified_clearance=_optional_float(r, "certified_clearance"),
+            distance_seconds=_optional_float(r, "distance_seconds"),
+            blend_radius=_optional_float(r, "blend_radius"),
+            enclosing_radius=_optional_float(r, "enclosing_radius"),
+            geodesic_intervals=(
+                int(r.geodesic_intervals) if _lib.field_written(r, "geodesic_intervals") else None
+            ),
         )
 
     def summary(self) -> str:
@@ -134,8 +177,20 @@ class Report:
             f"{self.method.upper()} ({self.energy}): energy {self.energy_initial:.6g} -> "
             f"{self.energy_final:.6g} (affine bound {self.energy_affine:.6g}), "
             f"{self.iterations} iterations, {state}, residual {self.residual:.3g}, "
-            f"{self.seconds * 1e3:.2f} ms"
+            f"{self.seconds * 1e3:.2f} ms{self._obstacle_summary()}"
         )
+
+    def _obstacle_summary(self) -> str:
+        if self.min_clearance == float("inf"):
+            return ""
+        text = f"; min. clearance {self.min_clearance:.6g}"
+        if self.certified and self.certified_clearance is not None:
+            text += f", certified >= {self.certified_clearance:.6g}"
+        elif not self.certified:
+            text += ", not certified"
+        if self.energy_unconstrained is not None and self.energy_unconstrained != self.energy_final:
+            text += f", unconstrained energy {self.energy_unconstrained:.6g}"
+        return text
 
 
 class Motion(OwnedHandle):

@@ -94,9 +94,9 @@ class Scene(OwnedHandle):
 
     ``len(scene)`` is the number of obstacles. Each obstacle is the bounded solid its surface
     encloses. :func:`varmotion.solve` with obstacles validates the keys against them (with
-    the clearance) and returns the unconstrained motion when it keeps the clearance at every
-    checked pose; obstacle-avoiding methods are not built yet (then
-    :class:`~varmotion.UnsupportedError`). An empty scene equals ``scene=None``.
+    the clearance) and returns a motion that keeps the clearance (the unconstrained one when
+    it does, else by the enclosing-ball method); :func:`varmotion.plan_path` designs point
+    paths among them. An empty scene equals ``scene=None``.
 
     :meth:`add_obstacle` must not run while another thread uses this scene; the distance
     queries may run concurrently. The scene owns a C object released by :meth:`close`, at the

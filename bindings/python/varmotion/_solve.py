@@ -84,14 +84,21 @@ class Progress:
     Attributes:
         iteration: iterations completed so far.
         max_iterations: the iteration limit.
-        energy: energy of the current motion (per unit mass).
+        energy: energy of the current motion (per unit mass; of the current path for
+            :func:`varmotion.plan_path`).
         residual: relative tangential residual of the current motion.
+        blend_radius: blend radius (world units) of the barrier surface the iteration runs
+            on. It shrinks towards 0 over the rounds of an obstacle method's path
+            optimisation (the enclosing-ball method's barycenter path,
+            :func:`varmotion.plan_path`); 0 for iterations without a barrier (VMD, the
+            enclosing-ball method's rotations) and with a library too old to report it.
     """
 
     iteration: int
     max_iterations: int
     energy: float
     residual: float
+    blend_radius: float = 0.0
 
 
 #: ``progress(p)`` is called once per optimiser iterate; a truthy result cancels the solve.
@@ -157,6 +164,9 @@ class _Trampoline:
                 max_iterations=int(p.max_iterations),
                 energy=float(p.energy),
                 residual=float(p.residual),
+                blend_radius=(
+                    float(p.blend_radius) if _lib.field_written(p, "blend_radius") else 0.0
+                ),
             )
             return 1 if self.callback(info) else 0
         except BaseException as exc:  # noqa: B036 - must not cross into C, re-raised later
@@ -199,21 +209,30 @@ def solve(
         times: ``None`` for chord-length times in the body metric starting at 0 (consecutive
             keys must then differ), or strictly increasing key times: ``k`` of them for open
             motions, ``k + 1`` for cyclic ones (the last is when the motion is back at key 0).
-        scene: obstacles, or ``None`` (an empty scene equals ``None``). Obstacle-avoiding
-            methods are not built yet: with obstacles every key must keep ``clearance`` from
-            them (else :class:`KeyCollisionError`), and the unconstrained motion is returned
-            when it keeps ``clearance`` at every output pose and at 9 points of
+        scene: obstacles, or ``None`` (an empty scene equals ``None``). With obstacles
+            every key must keep ``clearance`` from them (else :class:`KeyCollisionError`).
+            What happens then depends on ``method``; every returned motion keeps
+            ``clearance`` at every output pose and at 9 evenly spaced points of
             :meth:`Motion.sample` between consecutive output poses (``report.min_clearance``
-            is the smallest distance measured there, ``report.certified`` is ``False``);
-            otherwise :class:`UnsupportedError`.
+            is the smallest distance measured there), and ``report.certified`` says whether
+            that is also proven between them.
         energy: ``"e1"`` (∫‖ẋ‖², geodesics between keys), ``"e2"`` (∫‖ẍ‖², default),
             ``"tension"`` (E2 + w·E1), ``"e3"`` (∫‖x⃛‖², quintic; open motions need 3 keys)
             or ``"smoothing"`` (∫‖ẍ‖² + μ Σ‖x(t_i) − key_i‖²: soft keys that VMD moves).
         tension_weight: w ≥ 0 (1/time²) for ``energy="tension"``; ignored otherwise.
-        method: ``"auto"`` (VMD, also in a scene until obstacle methods are built),
-            ``"cmd"`` (the curve scheme applied to the keys' affine maps, projected), ``"vmd"``
-            (CMD, then energy minimisation on rigid poses), ``"enclosing_ball"`` or
-            ``"full_shape"`` (obstacle methods, not built yet).
+        method: ``"auto"`` (default: the unconstrained VMD motion when there are no
+            obstacles or it keeps ``clearance`` at the checked poses — then
+            ``report.method == "vmd"`` and, among obstacles, ``report.certified`` is
+            ``False`` — otherwise the enclosing-ball method, ``report.method ==
+            "enclosing_ball"``), ``"cmd"`` (the curve scheme applied to the keys' affine maps,
+            projected), ``"vmd"`` (CMD, then energy minimisation on rigid poses),
+            ``"enclosing_ball"`` (VMDPO I, thesis Alg. 7: the barycenter path keeps the
+            body's bounding radius plus ``clearance`` from the obstacles, certified along
+            :meth:`Motion.sample`; the rotations are VMD's; it cannot pass openings
+            narrower than the ball) or ``"full_shape"`` (VMDPO II, not built yet:
+            :class:`UnsupportedError`). ``"cmd"`` and ``"vmd"`` never avoid obstacles: a
+            motion that comes closer than ``clearance`` raises :class:`InfeasibleError`.
+            Without obstacles ``"enclosing_ball"`` is VMD (``report.method == "vmd"``).
         cyclic: design a closed (periodic) motion.
         samples: total number of output poses (keys included; cyclic: without the closing
             pose). ``None`` (or 0) is the library default, 50 per key interval (+1 for open
@@ -258,8 +277,12 @@ def solve(
             B-spline degree out of range or above the key count − 1, bad ν or rounds.
         KeyCollisionError: a key overlaps an obstacle or comes closer than ``clearance``
             (the message names the key, the obstacle and the signed distance).
-        UnsupportedError: the unconstrained motion comes closer to an obstacle than
-            ``clearance``; obstacle methods.
+        InfeasibleError: ``method="cmd"`` or ``"vmd"`` and the motion comes closer to an
+            obstacle than ``clearance``; the enclosing-ball method found no path (a key whose
+            enclosing ball comes closer than ``clearance``, no way between two keys, or no
+            certified path with ``samples`` output poses: more may help).
+        UnsupportedError: ``method="full_shape"``; the smoothing energy with the
+            enclosing-ball method (its keys are soft).
         CancelledError: the progress callback asked to cancel.
         LimitError: too many samples.
     """
@@ -325,7 +348,8 @@ def solve(
             ctypes.byref(out),
         )
 
-    return settings.run(configure, call)
+    motion: Motion = settings.run(configure, call)
+    return motion
 
 
 def smooth_motion(
@@ -441,7 +465,8 @@ def smooth_motion(
             ctypes.byref(out),
         )
 
-    return settings.run(lambda config: None, call)
+    motion: Motion = settings.run(lambda config: None, call)
+    return motion
 
 
 def _times(
@@ -495,12 +520,22 @@ class _Settings:
         self.tolerance = DEFAULT_TOLERANCE if tolerance is None else float(tolerance)
         self.progress = progress
 
-    def run(self, configure: Callable[[Any], None], call: Callable[[Any, Any], None]) -> Motion:
+    def run(
+        self,
+        configure: Callable[[Any], None],
+        call: Callable[[Any, Any], None],
+        out_type: Any = None,
+        free: Optional[Callable[[Any], None]] = None,
+        wrap: Optional[Callable[[Any], Any]] = None,
+    ) -> Any:
+        """Runs ``call(config, out)`` with a configured ``vm_config``; ``out`` is a NULL
+        ``POINTER(out_type)`` (default ``vm_motion``) that ``wrap`` turns into the result
+        (default :meth:`Motion._wrap`) and ``free`` releases when the result is dropped."""
         lib = _lib.LIB
         trampoline = _Trampoline(self.progress) if self.progress is not None else None
         config = ctypes.POINTER(_lib.vm_config)()
         lib.vm_config_new(ctypes.byref(config))
-        out = ctypes.POINTER(_lib.vm_motion)()
+        out = ctypes.POINTER(_lib.vm_motion if out_type is None else out_type)()
         failure: Optional[VarmotionError] = None
         try:
             lib.vm_config_set_energy(config, self.energy_id, self.weight)
@@ -522,8 +557,10 @@ class _Settings:
         if trampoline is not None and trampoline.error is not None:
             # The callback raised: report its exception, not the cancellation it caused.
             # Should the library have finished all the same, the motion is dropped.
-            lib.vm_motion_free(out)
+            (lib.vm_motion_free if free is None else free)(out)
             raise trampoline.error
         if failure is not None:
             raise failure
+        if wrap is not None:
+            return wrap(out)
         return Motion._wrap(out, self.cyclic)
