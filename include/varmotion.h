@@ -6,17 +6,18 @@
  * - Status: every fallible call returns a vm_status (VM_OK = 0 on success) and writes its
  *   results through out-pointers. vm_last_error_message() then gives a human-readable message
  *   for the last failed call on the calling thread (which argument, index and value).
- * - Handles: vm_body, vm_scene, vm_config and vm_motion are opaque. Each is created by a
- *   vm_<thing>_new / _from_ function, owned by the caller, and released with vm_<thing>_free
- *   (NULL is a no-op). On any error every out-handle is set to NULL and nothing is allocated.
+ * - Handles: vm_body, vm_scene, vm_config, vm_motion and vm_path are opaque. Each is created
+ *   by a library function (vm_<thing>_new / _from_, vm_solve / vm_smooth_motion for motions,
+ *   vm_plan_path for paths), owned by the caller, and released with vm_<thing>_free (NULL is
+ *   a no-op). On any error every out-handle is set to NULL and nothing is allocated.
  * - Arrays passed in are read during the call only and never retained; array lengths are
  *   element counts (a mesh of n vertices passes 3*n doubles).
  * - Output buffers are (buffer, capacity) pairs: query the count first; a capacity smaller
  *   than the count is VM_ERR_BUFFER_TOO_SMALL and nothing is written.
  * - Enums are passed as int32_t constants (VM_ENERGY_*, VM_METHOD_*, VM_SCHEME_*, VM_STEP_*);
  *   an unknown value is VM_ERR_INVALID_ARGUMENT.
- * - Growing structs (vm_mass_properties, vm_report, vm_progress, vm_distance_result,
- *   vm_point_distance) begin with struct_size: set it to sizeof(struct) before a call; the
+ * - Growing structs (vm_mass_properties, vm_report, vm_progress, vm_plan_report,
+ *   vm_distance_result, vm_point_distance) begin with struct_size: set it to sizeof(struct) before a call; the
  *   library writes only the fields that fit and sets struct_size to the number of bytes
  *   written. Appending fields never changes VM_ABI_VERSION.
  * - Poses (vm_pose) map body coordinates to world coordinates; rotations are unit quaternions
@@ -126,9 +127,10 @@
 #define VM_ENERGY_SMOOTHING 5
 
 /**
- * Auto: VMD when there are no obstacles or the unconstrained VMD motion keeps the clearance
- * at the checked poses; otherwise the strongest obstacle method built (none yet:
- * `vm_solve` returns `VM_ERR_UNSUPPORTED`).
+ * Auto (default): VMD when there are no obstacles or the unconstrained VMD motion keeps the
+ * clearance at the checked poses (then the report names `VM_METHOD_VMD` and, among obstacles,
+ * `certified = 0`); otherwise the enclosing-ball method (`VM_METHOD_ENCLOSING_BALL`), whose
+ * errors `vm_solve` then returns.
  */
 #define VM_METHOD_AUTO 0
 
@@ -143,7 +145,12 @@
 #define VM_METHOD_VMD 2
 
 /**
- * VMDPO I, the enclosing-ball method: not built yet (`VM_ERR_UNSUPPORTED`).
+ * VMDPO I (Alg. 7), the enclosing-ball method: the barycenter path is a VCDPO path (Alg. 6)
+ * keeping the body's `bounding_radius` plus the clearance from the obstacles, so the body
+ * keeps the clearance whatever its rotation; the rotations are VMD's. Certified between the
+ * output poses (`vm_report.certified`). Conservative: it cannot pass openings narrower than
+ * the ball, nor interpolate a key whose ball comes closer than the clearance
+ * (`VM_ERR_INFEASIBLE`). Without obstacles it is VMD.
  */
 #define VM_METHOD_ENCLOSING_BALL 3
 
@@ -410,7 +417,8 @@ typedef struct vm_report {
    */
   uint32_t struct_size;
   /**
-   * The method that ran (`VM_METHOD_CMD` or `VM_METHOD_VMD`; never `VM_METHOD_AUTO`).
+   * The method that ran (`VM_METHOD_CMD`, `VM_METHOD_VMD` or `VM_METHOD_ENCLOSING_BALL`;
+   * never `VM_METHOD_AUTO`: with auto, the method auto chose).
    */
   int32_t method;
   /**
@@ -458,9 +466,13 @@ typedef struct vm_report {
    */
   double min_clearance;
   /**
-   * 1 when the motion is certified collision-free between all output poses: vacuously 1
-   * without obstacles; 0 with obstacles (no between-pose certificate is built yet: only
-   * the checked poses of `min_clearance` are known to keep the clearance).
+   * 1 when the motion `vm_motion_sample` evaluates is proven to keep the clearance at every
+   * time, between the output poses too (`certified_clearance` is then the bound):
+   * vacuously 1 without obstacles. Enclosing-ball method: the certificate is for the ball
+   * of radius `enclosing_radius` about the barycenter along the C² interpolant of the
+   * output barycenters, which contains the body whatever its rotation. CMD and VMD among
+   * obstacles (also when auto returned them): 0, no between-pose certificate is built for
+   * them yet; only the checked poses of `min_clearance` are known to keep the clearance.
    */
   int32_t certified;
   /**
@@ -513,7 +525,10 @@ typedef struct vm_report {
    * `vm_motion_sample` evaluates, between the output poses too: `INFINITY` without
    * obstacles, `-INFINITY` when not certified (`certified = 0`). The enclosing-ball
    * method certifies its ball (radius `enclosing_radius` about the barycenter) and reports
-   * the ball's bound, which is below the body's true distance.
+   * the ball's bound, which is below the body's true distance (so at most
+   * `min_clearance`). It is typically the clearance itself (the certificate's distance
+   * queries stop once the clearance is proven) and, being computed as the barycenter's
+   * bound minus the radius, may fall below the clearance by rounding.
    */
   double certified_clearance;
   /**
@@ -542,11 +557,11 @@ typedef struct vm_report {
 } vm_report;
 
 /**
- * What `vm_plan_path` did (a growing struct: set `struct_size = sizeof(vm_path_report)`
+ * What `vm_plan_path` did (a growing struct: set `struct_size = sizeof(vm_plan_report)`
  * before the call; the library writes the fields that fit and sets `struct_size` to the
  * bytes written).
  */
-typedef struct vm_path_report {
+typedef struct vm_plan_report {
   /**
    * Size of this struct in bytes, set by the caller; on return the bytes written.
    */
@@ -597,7 +612,9 @@ typedef struct vm_path_report {
   double min_distance;
   /**
    * Certified lower bound of the distance along the spline through the points
-   * (`INFINITY` without obstacles).
+   * (`INFINITY` without obstacles): at least the clearance and typically equal to it (the
+   * certificate's distance queries stop once the clearance is proven, so this is not the
+   * spline's distance; `min_distance` bounds that from above).
    */
   double certified_clearance;
   /**
@@ -617,7 +634,7 @@ typedef struct vm_path_report {
    * Of which distance work (queries, grid, geodesics).
    */
   double distance_seconds;
-} vm_path_report;
+} vm_plan_report;
 
 /**
  * Result of `vm_scene_distance_ex` (a growing struct: set `struct_size =
@@ -904,11 +921,12 @@ vm_status vm_config_set_cyclic(struct vm_config *config,
                                int32_t cyclic);
 
 /**
- * Sets the method: `VM_METHOD_AUTO`, `VM_METHOD_CMD` or `VM_METHOD_VMD`. The obstacle methods
- * are not built yet.
+ * Sets the method: `VM_METHOD_AUTO` (default), `VM_METHOD_CMD`, `VM_METHOD_VMD` or
+ * `VM_METHOD_ENCLOSING_BALL`. The full-shape method is not built yet. On an error the
+ * configuration keeps its method.
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (unknown value),
- * `VM_ERR_UNSUPPORTED` (enclosing ball, full shape).
+ * `VM_ERR_UNSUPPORTED` (`VM_METHOD_FULL_SHAPE`).
  */
 vm_status vm_config_set_method(struct vm_config *config,
                                int32_t method);
@@ -985,8 +1003,8 @@ vm_status vm_config_set_sample_count(struct vm_config *config,
 /**
  * Sets the clearance margin δ ≥ 0 (world units) kept from obstacles (default 0). `vm_solve`
  * in a scene rejects key poses closer than δ to an obstacle (`VM_ERR_KEY_COLLISION`) and
- * motions that come closer than δ at the checked poses (`VM_ERR_UNSUPPORTED` until the
- * obstacle methods are built).
+ * never returns a motion that comes closer than δ at the checked poses (see `vm_solve`);
+ * `vm_plan_path` keeps δ along its whole spline.
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (negative or non-finite).
  */
@@ -1029,16 +1047,25 @@ vm_status vm_config_set_progress(struct vm_config *config,
  * Designs a motion through `key_count` key poses.
  *
  * - `body`: the moving body (shared, read only).
- * - `scene`: obstacles, or NULL (an empty scene is the same as NULL). Obstacle-avoiding
- *   methods are not built yet. With obstacles, every key pose must keep the configured
- *   clearance (`vm_config_set_clearance`, default 0: no overlap) from every obstacle, else
- *   `VM_ERR_KEY_COLLISION` naming the key, the obstacle and the signed distance; then the
- *   unconstrained motion (CMD or VMD; auto = VMD) is computed and measured at every output
- *   pose and at `VM_CLEARANCE_SUBSTEPS − 1` points of `vm_motion_sample` between consecutive
- *   output poses. If it keeps the clearance at all of them it is returned with
- *   `min_clearance` = the smallest distance measured and `certified = 0`; otherwise
- *   `VM_ERR_UNSUPPORTED` (avoiding the obstacles needs the obstacle methods) with the
- *   smallest distance found and where.
+ * - `scene`: obstacles, or NULL (an empty scene is the same as NULL). With obstacles, every
+ *   key pose must keep the configured clearance (`vm_config_set_clearance`, default 0: no
+ *   overlap) from every obstacle, else `VM_ERR_KEY_COLLISION` naming the key, the obstacle
+ *   and the signed distance. Then, by the configured method:
+ *   - CMD, VMD: the unconstrained motion, measured at every output pose and at
+ *     `VM_CLEARANCE_SUBSTEPS − 1` points of `vm_motion_sample` between consecutive output
+ *     poses. If it keeps the clearance at all of them it is returned (`min_clearance` = the
+ *     smallest distance measured, `certified = 0`); otherwise `VM_ERR_INFEASIBLE` with the
+ *     smallest distance found and where (these methods do not avoid obstacles).
+ *   - Auto: the unconstrained VMD motion when it keeps the clearance at those poses (as
+ *     above), otherwise the enclosing-ball method (`energy_unconstrained` then holds the
+ *     VMD motion's energy).
+ *   - Enclosing ball: always that method (with obstacles), certified (`certified = 1`,
+ *     `certified_clearance`); `VM_ERR_INFEASIBLE` when a key's ball comes closer than the
+ *     clearance, no path joins two keys, or no path with the configured number of poses
+ *     could be certified (more poses may help). The smoothing energy is
+ *     `VM_ERR_UNSUPPORTED` (its keys are soft).
+ *
+ *   Every returned motion keeps the clearance at the checked poses (`min_clearance`).
  * - `keys`: `key_count ≥ 2` poses (body → world). Quaternions must have norm 1 within 1e-6.
  * - `key_times`: NULL for chord-length times in the body metric starting at 0 (then
  *   consecutive keys must differ), or strictly increasing times: `key_count` of them for open
@@ -1062,8 +1089,10 @@ vm_status vm_config_set_progress(struct vm_config *config,
  * value, quaternion norm off, times not increasing, equal consecutive keys with NULL times,
  * sample count too small, fewer keys than a clamped B-spline's degree + 1 or than E3 needs
  * (3, open), a ν count other than 0, 1 or `key_count`), `VM_ERR_KEY_COLLISION` (a key
- * within the clearance of an obstacle or overlapping it), `VM_ERR_UNSUPPORTED` (the
- * unconstrained motion comes closer to an obstacle than the clearance), `VM_ERR_CANCELLED`,
+ * within the clearance of an obstacle or overlapping it), `VM_ERR_INFEASIBLE` (CMD or VMD
+ * comes closer to an obstacle than the clearance; the enclosing-ball method found no path, see
+ * above), `VM_ERR_UNSUPPORTED` (the smoothing energy with the enclosing-ball method),
+ * `VM_ERR_CANCELLED`,
  * `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
  */
 vm_status vm_solve(const struct vm_body *body,
@@ -1252,7 +1281,8 @@ vm_status vm_path_points(const struct vm_path *path,
 
 /**
  * Copies the points' times into `out` (room for `capacity` doubles; cyclic paths exclude
- * the closing time, when the path is back at its first point).
+ * the closing time, when the path is back at its first point). The key points sit at the
+ * key times exactly (as given, or the chord-length times), in order.
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
  */
@@ -1266,7 +1296,7 @@ vm_status vm_path_times(const struct vm_path *path,
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (`struct_size` < 4).
  */
 vm_status vm_path_report(const struct vm_path *path,
-                         struct vm_path_report *report);
+                         struct vm_plan_report *report);
 
 /**
  * Releases a path from `vm_plan_path`. NULL is a no-op.

@@ -20,15 +20,21 @@ pub const VM_ENERGY_E3: i32 = 4;
 /// 1/time³. The keys are soft: VMD moves them (`keys_interpolated = 0`); μ → ∞ gives E2.
 pub const VM_ENERGY_SMOOTHING: i32 = 5;
 
-/// Auto: VMD when there are no obstacles or the unconstrained VMD motion keeps the clearance
-/// at the checked poses; otherwise the strongest obstacle method built (none yet:
-/// `vm_solve` returns `VM_ERR_UNSUPPORTED`).
+/// Auto (default): VMD when there are no obstacles or the unconstrained VMD motion keeps the
+/// clearance at the checked poses (then the report names `VM_METHOD_VMD` and, among obstacles,
+/// `certified = 0`); otherwise the enclosing-ball method (`VM_METHOD_ENCLOSING_BALL`), whose
+/// errors `vm_solve` then returns.
 pub const VM_METHOD_AUTO: i32 = 0;
 /// CMD (Alg. 2): the cubic spline of the keys' affine maps projected onto rigid poses.
 pub const VM_METHOD_CMD: i32 = 1;
 /// VMD (Alg. 5): CMD, then energy minimisation on the rigid poses.
 pub const VM_METHOD_VMD: i32 = 2;
-/// VMDPO I, the enclosing-ball method: not built yet (`VM_ERR_UNSUPPORTED`).
+/// VMDPO I (Alg. 7), the enclosing-ball method: the barycenter path is a VCDPO path (Alg. 6)
+/// keeping the body's `bounding_radius` plus the clearance from the obstacles, so the body
+/// keeps the clearance whatever its rotation; the rotations are VMD's. Certified between the
+/// output poses (`vm_report.certified`). Conservative: it cannot pass openings narrower than
+/// the ball, nor interpolate a key whose ball comes closer than the clearance
+/// (`VM_ERR_INFEASIBLE`). Without obstacles it is VMD.
 pub const VM_METHOD_ENCLOSING_BALL: i32 = 3;
 /// VMDPO II, the full-shape barrier manifold: not built yet (`VM_ERR_UNSUPPORTED`).
 pub const VM_METHOD_FULL_SHAPE: i32 = 4;
@@ -276,11 +282,12 @@ pub unsafe extern "C" fn vm_config_set_cyclic(config: *mut vm_config, cyclic: i3
     })
 }
 
-/// Sets the method: `VM_METHOD_AUTO`, `VM_METHOD_CMD` or `VM_METHOD_VMD`. The obstacle methods
-/// are not built yet.
+/// Sets the method: `VM_METHOD_AUTO` (default), `VM_METHOD_CMD`, `VM_METHOD_VMD` or
+/// `VM_METHOD_ENCLOSING_BALL`. The full-shape method is not built yet. On an error the
+/// configuration keeps its method.
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (unknown value),
-/// `VM_ERR_UNSUPPORTED` (enclosing ball, full shape).
+/// `VM_ERR_UNSUPPORTED` (`VM_METHOD_FULL_SHAPE`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_config_set_method(config: *mut vm_config, method: i32) -> vm_status {
     with_config(config, |c| {
@@ -490,8 +497,8 @@ pub unsafe extern "C" fn vm_config_set_sample_count(
 
 /// Sets the clearance margin δ ≥ 0 (world units) kept from obstacles (default 0). `vm_solve`
 /// in a scene rejects key poses closer than δ to an obstacle (`VM_ERR_KEY_COLLISION`) and
-/// motions that come closer than δ at the checked poses (`VM_ERR_UNSUPPORTED` until the
-/// obstacle methods are built).
+/// never returns a motion that comes closer than δ at the checked poses (see `vm_solve`);
+/// `vm_plan_path` keeps δ along its whole spline.
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (negative or non-finite).
 #[unsafe(no_mangle)]

@@ -70,7 +70,8 @@ impl ObstacleInfo {
 pub struct vm_report {
     /// Size of this struct in bytes, set by the caller; on return the bytes written.
     pub struct_size: u32,
-    /// The method that ran (`VM_METHOD_CMD` or `VM_METHOD_VMD`; never `VM_METHOD_AUTO`).
+    /// The method that ran (`VM_METHOD_CMD`, `VM_METHOD_VMD` or `VM_METHOD_ENCLOSING_BALL`;
+    /// never `VM_METHOD_AUTO`: with auto, the method auto chose).
     pub method: i32,
     /// The energy (`VM_ENERGY_*`) minimised and in which the energies below are measured.
     pub energy: i32,
@@ -98,9 +99,13 @@ pub struct vm_report {
     /// `vm_scene_distance`). `INFINITY` without obstacles. Nothing is measured between the
     /// checked poses.
     pub min_clearance: f64,
-    /// 1 when the motion is certified collision-free between all output poses: vacuously 1
-    /// without obstacles; 0 with obstacles (no between-pose certificate is built yet: only
-    /// the checked poses of `min_clearance` are known to keep the clearance).
+    /// 1 when the motion `vm_motion_sample` evaluates is proven to keep the clearance at every
+    /// time, between the output poses too (`certified_clearance` is then the bound):
+    /// vacuously 1 without obstacles. Enclosing-ball method: the certificate is for the ball
+    /// of radius `enclosing_radius` about the barycenter along the C² interpolant of the
+    /// output barycenters, which contains the body whatever its rotation. CMD and VMD among
+    /// obstacles (also when auto returned them): 0, no between-pose certificate is built for
+    /// them yet; only the checked poses of `min_clearance` are known to keep the clearance.
     pub certified: i32,
     /// Control intervals in which CMD's affine curve still came near the medial axis of the
     /// rigid poses (the closest rotation nearly ambiguous, e.g. adjacent keys almost opposite)
@@ -135,7 +140,10 @@ pub struct vm_report {
     /// `vm_motion_sample` evaluates, between the output poses too: `INFINITY` without
     /// obstacles, `-INFINITY` when not certified (`certified = 0`). The enclosing-ball
     /// method certifies its ball (radius `enclosing_radius` about the barycenter) and reports
-    /// the ball's bound, which is below the body's true distance.
+    /// the ball's bound, which is below the body's true distance (so at most
+    /// `min_clearance`). It is typically the clearance itself (the certificate's distance
+    /// queries stop once the clearance is proven) and, being computed as the barycenter's
+    /// bound minus the radius, may fall below the clearance by rounding.
     pub certified_clearance: f64,
     /// Seconds of `seconds` spent in distance work: key and clearance checks, the obstacle
     /// method's distance queries, its grid and geodesic initial curve.
@@ -193,16 +201,25 @@ pub(crate) fn energy_id(kind: EnergyKind) -> i32 {
 /// Designs a motion through `key_count` key poses.
 ///
 /// - `body`: the moving body (shared, read only).
-/// - `scene`: obstacles, or NULL (an empty scene is the same as NULL). Obstacle-avoiding
-///   methods are not built yet. With obstacles, every key pose must keep the configured
-///   clearance (`vm_config_set_clearance`, default 0: no overlap) from every obstacle, else
-///   `VM_ERR_KEY_COLLISION` naming the key, the obstacle and the signed distance; then the
-///   unconstrained motion (CMD or VMD; auto = VMD) is computed and measured at every output
-///   pose and at `VM_CLEARANCE_SUBSTEPS − 1` points of `vm_motion_sample` between consecutive
-///   output poses. If it keeps the clearance at all of them it is returned with
-///   `min_clearance` = the smallest distance measured and `certified = 0`; otherwise
-///   `VM_ERR_UNSUPPORTED` (avoiding the obstacles needs the obstacle methods) with the
-///   smallest distance found and where.
+/// - `scene`: obstacles, or NULL (an empty scene is the same as NULL). With obstacles, every
+///   key pose must keep the configured clearance (`vm_config_set_clearance`, default 0: no
+///   overlap) from every obstacle, else `VM_ERR_KEY_COLLISION` naming the key, the obstacle
+///   and the signed distance. Then, by the configured method:
+///   - CMD, VMD: the unconstrained motion, measured at every output pose and at
+///     `VM_CLEARANCE_SUBSTEPS − 1` points of `vm_motion_sample` between consecutive output
+///     poses. If it keeps the clearance at all of them it is returned (`min_clearance` = the
+///     smallest distance measured, `certified = 0`); otherwise `VM_ERR_INFEASIBLE` with the
+///     smallest distance found and where (these methods do not avoid obstacles).
+///   - Auto: the unconstrained VMD motion when it keeps the clearance at those poses (as
+///     above), otherwise the enclosing-ball method (`energy_unconstrained` then holds the
+///     VMD motion's energy).
+///   - Enclosing ball: always that method (with obstacles), certified (`certified = 1`,
+///     `certified_clearance`); `VM_ERR_INFEASIBLE` when a key's ball comes closer than the
+///     clearance, no path joins two keys, or no path with the configured number of poses
+///     could be certified (more poses may help). The smoothing energy is
+///     `VM_ERR_UNSUPPORTED` (its keys are soft).
+///
+///   Every returned motion keeps the clearance at the checked poses (`min_clearance`).
 /// - `keys`: `key_count ≥ 2` poses (body → world). Quaternions must have norm 1 within 1e-6.
 /// - `key_times`: NULL for chord-length times in the body metric starting at 0 (then
 ///   consecutive keys must differ), or strictly increasing times: `key_count` of them for open
@@ -226,8 +243,10 @@ pub(crate) fn energy_id(kind: EnergyKind) -> i32 {
 /// value, quaternion norm off, times not increasing, equal consecutive keys with NULL times,
 /// sample count too small, fewer keys than a clamped B-spline's degree + 1 or than E3 needs
 /// (3, open), a ν count other than 0, 1 or `key_count`), `VM_ERR_KEY_COLLISION` (a key
-/// within the clearance of an obstacle or overlapping it), `VM_ERR_UNSUPPORTED` (the
-/// unconstrained motion comes closer to an obstacle than the clearance), `VM_ERR_CANCELLED`,
+/// within the clearance of an obstacle or overlapping it), `VM_ERR_INFEASIBLE` (CMD or VMD
+/// comes closer to an obstacle than the clearance; the enclosing-ball method found no path, see
+/// above), `VM_ERR_UNSUPPORTED` (the smoothing energy with the enclosing-ball method),
+/// `VM_ERR_CANCELLED`,
 /// `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_solve(

@@ -19,12 +19,12 @@ pub struct vm_path {
     pub(crate) energy: i32,
 }
 
-/// What `vm_plan_path` did (a growing struct: set `struct_size = sizeof(vm_path_report)`
+/// What `vm_plan_path` did (a growing struct: set `struct_size = sizeof(vm_plan_report)`
 /// before the call; the library writes the fields that fit and sets `struct_size` to the
 /// bytes written).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default)]
-pub struct vm_path_report {
+pub struct vm_plan_report {
     /// Size of this struct in bytes, set by the caller; on return the bytes written.
     pub struct_size: u32,
     /// The energy (`VM_ENERGY_*`) minimised.
@@ -52,7 +52,9 @@ pub struct vm_path_report {
     /// Smallest exact point–obstacle distance over the returned points.
     pub min_distance: f64,
     /// Certified lower bound of the distance along the spline through the points
-    /// (`INFINITY` without obstacles).
+    /// (`INFINITY` without obstacles): at least the clearance and typically equal to it (the
+    /// certificate's distance queries stop once the clearance is proven, so this is not the
+    /// spline's distance; `min_distance` bounds that from above).
     pub certified_clearance: f64,
     /// The last blend radius of the barrier surface (0 when nothing was optimised).
     pub blend_radius: f64,
@@ -66,21 +68,21 @@ pub struct vm_path_report {
 }
 
 const PATH_REPORT_FIELDS: &[usize] = &[
-    offset_of!(vm_path_report, energy) + 4,
-    offset_of!(vm_path_report, iterations) + 4,
-    offset_of!(vm_path_report, rounds) + 4,
-    offset_of!(vm_path_report, converged) + 4,
-    offset_of!(vm_path_report, certified) + 4,
-    offset_of!(vm_path_report, geodesic_intervals) + 4,
-    offset_of!(vm_path_report, reserved) + 4,
-    offset_of!(vm_path_report, energy_unconstrained) + 8,
-    offset_of!(vm_path_report, energy_final) + 8,
-    offset_of!(vm_path_report, min_distance) + 8,
-    offset_of!(vm_path_report, certified_clearance) + 8,
-    offset_of!(vm_path_report, blend_radius) + 8,
-    offset_of!(vm_path_report, padding) + 8,
-    offset_of!(vm_path_report, seconds) + 8,
-    offset_of!(vm_path_report, distance_seconds) + 8,
+    offset_of!(vm_plan_report, energy) + 4,
+    offset_of!(vm_plan_report, iterations) + 4,
+    offset_of!(vm_plan_report, rounds) + 4,
+    offset_of!(vm_plan_report, converged) + 4,
+    offset_of!(vm_plan_report, certified) + 4,
+    offset_of!(vm_plan_report, geodesic_intervals) + 4,
+    offset_of!(vm_plan_report, reserved) + 4,
+    offset_of!(vm_plan_report, energy_unconstrained) + 8,
+    offset_of!(vm_plan_report, energy_final) + 8,
+    offset_of!(vm_plan_report, min_distance) + 8,
+    offset_of!(vm_plan_report, certified_clearance) + 8,
+    offset_of!(vm_plan_report, blend_radius) + 8,
+    offset_of!(vm_plan_report, padding) + 8,
+    offset_of!(vm_plan_report, seconds) + 8,
+    offset_of!(vm_plan_report, distance_seconds) + 8,
 ];
 
 /// Designs an energy-minimizing path of a point through `point_count` key points that keeps
@@ -233,7 +235,8 @@ pub unsafe extern "C" fn vm_path_points(
 }
 
 /// Copies the points' times into `out` (room for `capacity` doubles; cyclic paths exclude
-/// the closing time, when the path is back at its first point).
+/// the closing time, when the path is back at its first point). The key points sit at the
+/// key times exactly (as given, or the chord-length times), in order.
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
 #[unsafe(no_mangle)]
@@ -257,14 +260,14 @@ pub unsafe extern "C" fn vm_path_times(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_path_report(
     path: *const vm_path,
-    report: *mut vm_path_report,
+    report: *mut vm_plan_report,
 ) -> vm_status {
     guard(|| {
         // SAFETY: live handle or NULL.
         let p = unsafe { handle(path, "path")? };
         let r = &p.inner.report;
         let c = |v: usize| v.min(u32::MAX as usize) as u32;
-        let out = vm_path_report {
+        let out = vm_plan_report {
             struct_size: 0,
             energy: p.energy,
             iterations: c(r.iterations),

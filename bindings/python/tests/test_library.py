@@ -120,7 +120,7 @@ _C_TYPES = {
         _lib.vm_mass_properties,
         _lib.vm_progress,
         _lib.vm_report,
-        _lib.vm_path_report,
+        _lib.vm_plan_report,
         _lib.vm_distance_result,
         _lib.vm_point_distance,
     ],

@@ -192,8 +192,8 @@ class vm_report(Structure):
     BASELINE_LAST_FIELD = "keys_interpolated"
 
 
-class vm_path_report(Structure):
-    """``vm_path_report``: what ``vm_plan_path`` did (a growing struct)."""
+class vm_plan_report(Structure):
+    """``vm_plan_report``: what ``vm_plan_path`` did (a growing struct)."""
 
     _fields_ = [
         ("struct_size", c_uint32),
@@ -253,7 +253,7 @@ assert ctypes.sizeof(vm_pose) == 56
 assert ctypes.sizeof(vm_mass_properties) == 152
 assert ctypes.sizeof(vm_progress) == 40
 assert ctypes.sizeof(vm_report) == 152
-assert ctypes.sizeof(vm_path_report) == 96
+assert ctypes.sizeof(vm_plan_report) == 96
 assert ctypes.sizeof(vm_distance_result) == 96
 assert ctypes.sizeof(vm_point_distance) == 72
 
@@ -537,7 +537,7 @@ def _declare_all(lib: ctypes.CDLL) -> None:
     _declare(lib, "vm_path_points", vm_status, [path_p, d_p, c_size_t], errcheck=status)
     _declare(lib, "vm_path_times", vm_status, [path_p, d_p, c_size_t], errcheck=status)
     _declare(
-        lib, "vm_path_report", vm_status, [path_p, POINTER(vm_path_report)], errcheck=status
+        lib, "vm_path_report", vm_status, [path_p, POINTER(vm_plan_report)], errcheck=status
     )
     _declare(lib, "vm_path_free", None, [path_p])
 

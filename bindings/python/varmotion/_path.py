@@ -22,7 +22,7 @@ __all__ = ["Path", "PathReport", "plan_path"]
 
 @dataclass(frozen=True)
 class PathReport:
-    """What :func:`plan_path` did (``vm_path_report``).
+    """What :func:`plan_path` did (``vm_plan_report``, from ``vm_path_report``).
 
     Attributes:
         energy: the energy minimised: ``"e1"``, ``"e2"``, ``"tension"`` or ``"e3"``.
@@ -68,7 +68,7 @@ class PathReport:
     distance_seconds: float
 
     @classmethod
-    def _from_c(cls, r: _lib.vm_path_report) -> "PathReport":
+    def _from_c(cls, r: _lib.vm_plan_report) -> "PathReport":
         return cls(
             energy=_name(ENERGY_NAMES, int(r.energy)),
             iterations=int(r.iterations),
@@ -127,10 +127,10 @@ class Path:
             lib.vm_path_points(handle, _lib.as_double_p(points), 3 * n)
             times = np.zeros(n, dtype=np.float64)
             lib.vm_path_times(handle, _lib.as_double_p(times), n)
-            report = _lib.vm_path_report()
+            report = _lib.vm_plan_report()
             report.struct_size = ctypes.sizeof(report)
             lib.vm_path_report(handle, ctypes.byref(report))
-            _lib.check_written(report, "vm_path_report")
+            _lib.check_written(report, "vm_plan_report")
         finally:
             lib.vm_path_free(handle)
 
