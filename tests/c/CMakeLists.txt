@@ -45,3 +45,10 @@ add_executable(cmd_medial_axis cmd_medial_axis.c)
 target_link_libraries(cmd_medial_axis PRIVATE varmotion::varmotion)
 varmotion_strict_target(cmd_medial_axis)
 varmotion_add_test(cmd_medial_axis cmd_medial_axis)
+
+# Obstacle avoidance: vm_solve with the enclosing-ball and automatic methods among pillars,
+# vm_plan_path and its accessors, the obstacle error statuses.
+add_executable(obstacles obstacles.c)
+target_link_libraries(obstacles PRIVATE varmotion::varmotion)
+varmotion_strict_target(obstacles)
+varmotion_add_test(obstacles obstacles)

@@ -290,9 +290,9 @@ static void test_config(vm_config *cfg) {
   EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_cyclic(cfg, -1));
   EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_cyclic(cfg, 2));
 
-  /* Options that are not built yet. */
-  EXPECT(VM_ERR_UNSUPPORTED, NULL, vm_config_set_method(cfg, VM_METHOD_ENCLOSING_BALL));
-  EXPECT(VM_ERR_UNSUPPORTED, NULL, vm_config_set_method(cfg, VM_METHOD_FULL_SHAPE));
+  /* The enclosing-ball method is built; the full-shape method is not yet. */
+  EXPECT(VM_OK, NULL, vm_config_set_method(cfg, VM_METHOD_ENCLOSING_BALL));
+  EXPECT(VM_ERR_UNSUPPORTED, "FULL_SHAPE", vm_config_set_method(cfg, VM_METHOD_FULL_SHAPE));
 
   /* Bad values. */
   EXPECT(VM_ERR_INVALID_ARGUMENT, NULL, vm_config_set_energy(cfg, VM_ENERGY_TENSION, -1.0));
@@ -533,7 +533,8 @@ static void test_solve(const vm_body *body, vm_config *cfg) {
     EXPECT(VM_OK, NULL, vm_scene_add_obstacle(scene, small, 8, box_t, 12, NULL));
     EXPECT(VM_OK, NULL, vm_scene_distance(scene, body, &keys[0], &d));
     CHECK_NEAR_CASE(d, 0.8, 1e-12);
-    EXPECT_OUT_NULL(VM_ERR_UNSUPPORTED, "not built yet", m,
+    /* CMD (the method here) does not avoid obstacles: infeasible. */
+    EXPECT_OUT_NULL(VM_ERR_INFEASIBLE, "unconstrained CMD motion", m,
                     vm_solve(body, scene, keys, times, 5, cfg, &m));
     /* A clearance larger than key 0's distance: key 0 violates it. */
     EXPECT(VM_OK, NULL, vm_config_set_clearance(cfg, 0.9));

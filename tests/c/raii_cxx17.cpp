@@ -204,8 +204,8 @@ int main() {
     std::printf("ok   %d threads querying one const scene: %d differing distances\n", kThreads,
                 differ.load());
 
-    // An obstacle across the path between keys 0 and 1 (0.9 from both): not supported until
-    // the obstacle methods are built.
+    // An obstacle across the path between keys 0 and 1 (0.9 from both): VMD, asked for
+    // explicitly, does not avoid obstacles.
     const double across[3] = {1.5, 0.5, 0.0};
     vm_test_box(0.1, 0.1, 0.1, across, v, t);
     CHECK_OK(vm_scene_add_obstacle(scene.get(), v, VM_BOX_VERTICES, t, VM_BOX_TRIANGLES,
@@ -213,7 +213,7 @@ int main() {
     Motion blocked;
     const vm_status s = vm_solve(body.get(), scene.get(), keys, times, VM_TEST_KEYS,
                                  config.get(), OutPtr<Motion>(blocked));
-    CHECK(s == VM_ERR_UNSUPPORTED);
+    CHECK(s == VM_ERR_INFEASIBLE);
     CHECK(!blocked);
   }
   std::printf("ok   RAII handles: %zu poses in the reference motion\n", expected.size());
