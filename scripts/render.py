@@ -11,11 +11,12 @@ Pictures (``--only`` picks some):
 - ``cmd_vs_vmd.png``: the built-in five-key example of ``examples/python/quickstart.py``
   (an L-shaped block, energy E2) designed with CMD next to VMD.
 - ``pillars.png``: a box moving past two pillars, the unconstrained VMD motion (which runs
-  through them) next to an obstacle-avoiding one. The avoiding solve tries the methods of
-  ``--avoid-methods`` in order (default ``enclosing_ball,full_shape,auto``) in a scene with
-  ``--clearance``; when none succeeds (a library without obstacle methods answers
-  ``VM_ERR_UNSUPPORTED``), the picture shows the unconstrained motion with the obstacles
-  only, and the title and the script's output say so.
+  through them) next to an obstacle-avoiding one, each titled with its energy E2. The
+  avoiding solve tries the methods of ``--avoid-methods`` in order (default
+  ``enclosing_ball,full_shape,auto``) in a scene with ``--clearance``; when none succeeds
+  (e.g. a library without obstacle methods answers ``VM_ERR_UNSUPPORTED``), the picture
+  shows the unconstrained motion with the obstacles only, and the title and the script's
+  output say so.
 
 Usage (from anywhere; needs numpy, matplotlib and the varmotion package: installed,
 ``PYTHONPATH=bindings/python`` or found next to this script)::
@@ -52,7 +53,7 @@ Mesh = Tuple[np.ndarray, np.ndarray]
 
 LIGHT = np.array([0.35, -0.45, 0.82]) / np.linalg.norm([0.35, -0.45, 0.82])
 SWEEP_RGBA = (0.30, 0.50, 0.80, 0.16)
-COLLIDING_RGBA = (0.90, 0.20, 0.15, 0.30)
+COLLIDING_RGBA = (0.90, 0.20, 0.15, 0.55)
 KEY_RGB = (0.95, 0.55, 0.15)
 OBSTACLE_RGBA = (0.55, 0.55, 0.55, 0.55)
 PATH_RGB = (0.10, 0.10, 0.20)
@@ -314,12 +315,22 @@ def render_pillars(
             failures[method] = error.status_name
 
     verdict = "runs through the pillars" if closest < 0 else "keeps off the pillars"
-    panels = [(f"unconstrained VMD: {verdict} (min. distance {closest:.2f})", free)]
+    panels = [
+        (
+            f"unconstrained VMD, E2 {free.report.energy_final:.3g}:\n{verdict} "
+            f"(min. distance {closest:.2f})",
+            free,
+        )
+    ]
     if avoiding is not None:
         r = avoiding.report
-        certified = "certified" if r.certified else "not certified"
+        if r.certified:
+            certified = f"certified >= {r.certified_clearance:.2f}"
+        else:
+            certified = "not certified"
         title = (
-            f"{r.method}, clearance {clearance:g}: min. distance {r.min_clearance:.2f}, {certified}"
+            f"{r.method}, E2 {r.energy_final:.3g}, clearance {clearance:g}:\n"
+            f"min. distance {r.min_clearance:.2f}, {certified}"
         )
         panels.append((title, avoiding))
     fig = plt.figure(figsize=(11 if avoiding is not None else 6.5, 4.6))
@@ -350,9 +361,12 @@ def render_pillars(
             0.5, 0.02, "\n".join(textwrap.wrap(note, 90)), ha="center", fontsize=9, color="tab:red"
         )
     else:
-        note = f"avoiding motion by {avoiding.report.method}"
+        note = (
+            f"avoiding motion by {avoiding.report.method} (E2 {avoiding.report.energy_final:.3g}"
+            f" vs {free.report.energy_final:.3g} unconstrained)"
+        )
         fig.suptitle("Box past two pillars (grey); red: closer than the clearance", fontsize=11)
-    fig.subplots_adjust(left=0.02, right=0.98, bottom=0.1, top=0.88, wspace=0)
+    fig.subplots_adjust(left=0.02, right=0.98, bottom=0.1, top=0.84, wspace=0)
     size = save(fig, out / "pillars.png", dpi)
     return (
         f"{out / 'pillars.png'} ({size} bytes): unconstrained min. distance {closest:.3f}; {note}"

@@ -5,7 +5,8 @@ Checks, for each PNG: it opens, is at least 600 x 400 pixels, and is not blank (
 the pixels are not white); the key poses' orange is drawn in both pictures, the obstacles'
 grey and the red of colliding sweep poses in pillars.png; and the pillars scene does what its
 picture claims: the unconstrained motion runs into a pillar (negative signed distance at some
-output pose) while the key poses keep the clearance.
+output pose) while the key poses keep the clearance, and the enclosing-ball motion keeps it
+at every output pose (certified).
 
     python tests/render/check.py          (needs numpy, matplotlib, Pillow and varmotion)
 """
@@ -62,7 +63,7 @@ def main() -> int:
                 red = fraction_near(pixels, render.COLLIDING_RGBA[:3], tolerance=60)
                 assert grey > 0.005, f"{name}: obstacle grey on {grey:.2%} of the pixels"
                 assert red > 0.002, f"{name}: colliding red on {red:.2%} of the pixels"
-                line += f", obstacle grey {grey:.1%}, colliding red {red:.1%}"
+                line += f", obstacle grey {grey:.1%}, colliding red {red:.2%}"
             print(line)
 
     obstacles, mesh, quaternions, translations = render.pillars_scene()
@@ -75,8 +76,17 @@ def main() -> int:
     free = vm.solve(body, quaternions, translations, method="vmd", energy="e2")
     closest = min(scene.distance(body, q, t) for q, t in zip(free.quaternions, free.translations))
     assert closest < 0, f"pillars: the unconstrained motion misses the pillars ({closest})"
+    # The avoiding panel: the enclosing-ball motion keeps the clearance at its output poses.
+    avoiding = vm.solve(
+        body, quaternions, translations, scene=scene, method="enclosing_ball", clearance=0.05
+    )
+    kept = min(
+        scene.distance(body, q, t) for q, t in zip(avoiding.quaternions, avoiding.translations)
+    )
+    assert kept >= 0.05 and avoiding.report.certified, f"pillars: avoiding motion at {kept}"
     print(
         f"pillars scene: keys {min(keys):.3f} from the pillars, unconstrained motion {closest:.3f}"
+        f", enclosing ball {kept:.3f}"
     )
     print("render check passed")
     return 0
