@@ -10,6 +10,7 @@ independently computed natural cubic spline through them.
 
 from __future__ import annotations
 
+import ctypes
 import math
 from typing import List, Tuple
 
@@ -72,8 +73,11 @@ def pillars() -> vm.Scene:
 
 
 def substep_times(motion: vm.Motion) -> np.ndarray:
-    """The SUBSTEPS − 1 interior points between consecutive output poses."""
+    """The SUBSTEPS − 1 interior points between consecutive output poses (cyclic motions: also
+    from the last pose to the end of the period)."""
     t = motion.times
+    if motion.cyclic:
+        t = np.append(t, motion.time_range[1])
     u = np.arange(1, SUBSTEPS) / SUBSTEPS
     return (t[:-1, None] + (t[1:] - t[:-1])[:, None] * u[None, :]).reshape(-1)
 
@@ -215,6 +219,49 @@ def test_auto_runs_the_enclosing_ball_only_when_needed(pillar_body, pillars, bal
     report = vm.solve(pillar_body, q, t, method="enclosing_ball").report
     assert report.method == "vmd" and report.certified
     assert report.certified_clearance == math.inf and report.min_clearance == math.inf
+
+
+def test_enclosing_ball_cyclic(pillar_body, pillars) -> None:
+    q, t = pillar_keys()
+    motion = vm.solve(
+        pillar_body, q, t, scene=pillars, method="enclosing_ball", clearance=CLEARANCE, cyclic=True
+    )
+    r = motion.report
+    assert motion.cyclic and r.method == "enclosing_ball" and r.certified
+    qs, ts = poses_and_substeps(motion)
+    assert qs.shape[0] == len(motion) * SUBSTEPS  # the closing interval is sampled too
+    distances = np.array([pillars.distance(pillar_body, a, b) for a, b in zip(qs, ts)])
+    assert distances.min() >= CLEARANCE - 1e-9
+    assert r.min_clearance == pytest.approx(distances.min(), abs=1e-9)
+    radius = r.enclosing_radius
+    assert box_distance(PILLARS, world_barycenters(pillar_body, qs, ts)).min() >= (
+        radius + CLEARANCE - 1e-9
+    )
+    np.testing.assert_allclose(motion.translations[motion.key_indices], t, atol=1e-12)
+    assert r.energy_final >= r.energy_unconstrained
+
+
+def test_reports_from_older_libraries() -> None:
+    """Fields appended to the growing structs read as None (0 for the blend radius) when the
+    library did not write them."""
+    from varmotion import _lib
+
+    r = _lib.vm_report()
+    r.struct_size = _lib.field_end(_lib.vm_report, "reserved")  # before the obstacle fields
+    r.certified_clearance = 3.0
+    old = vm.Report._from_c(r)
+    assert old.energy_unconstrained is None and old.certified_clearance is None
+    assert old.blend_radius is None and old.geodesic_intervals is None
+    r.struct_size = ctypes.sizeof(r)
+    assert vm.Report._from_c(r).certified_clearance == 3.0
+    p = _lib.vm_progress()
+    p.struct_size = _lib.field_end(_lib.vm_progress, "residual")
+    p.blend_radius = 2.0
+    assert not _lib.field_written(p, "blend_radius")
+    _lib.check_written(p, "vm_progress")  # an ABI-1 library without blend_radius is fine
+    p.struct_size = 16
+    with pytest.raises(vm.UnsupportedError):
+        _lib.check_written(p, "vm_progress")
 
 
 def test_solve_error_types(pillar_body, pillars) -> None:
