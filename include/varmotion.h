@@ -17,9 +17,9 @@
  * - Enums are passed as int32_t constants (VM_ENERGY_*, VM_METHOD_*, VM_SCHEME_*, VM_STEP_*);
  *   an unknown value is VM_ERR_INVALID_ARGUMENT.
  * - Growing structs (vm_mass_properties, vm_report, vm_progress, vm_plan_report,
- *   vm_distance_result, vm_point_distance) begin with struct_size: set it to sizeof(struct) before a call; the
- *   library writes only the fields that fit and sets struct_size to the number of bytes
- *   written. Appending fields never changes VM_ABI_VERSION.
+ *   vm_distance_result, vm_point_distance) begin with struct_size: set it to sizeof(struct)
+ *   before a call; the library writes only the fields that fit and sets struct_size to the
+ *   number of bytes written. Appending fields never changes VM_ABI_VERSION.
  * - Poses (vm_pose) map body coordinates to world coordinates; rotations are unit quaternions
  *   (w, x, y, z). Energies are per unit mass.
  *
@@ -148,9 +148,9 @@
  * VMDPO I (Alg. 7), the enclosing-ball method: the barycenter path is a VCDPO path (Alg. 6)
  * keeping the body's `bounding_radius` plus the clearance from the obstacles, so the body
  * keeps the clearance whatever its rotation; the rotations are VMD's. Certified between the
- * output poses (`vm_report.certified`). Conservative: it cannot pass openings narrower than
- * the ball, nor interpolate a key whose ball comes closer than the clearance
- * (`VM_ERR_INFEASIBLE`). Without obstacles it is VMD.
+ * output poses (`vm_report.certified`, `certified_clearance`). Conservative: it cannot pass
+ * openings narrower than the ball, nor interpolate a key whose ball comes closer than the
+ * clearance (`VM_ERR_INFEASIBLE`). Without obstacles it is VMD.
  */
 #define VM_METHOD_ENCLOSING_BALL 3
 
@@ -1059,11 +1059,13 @@ vm_status vm_config_set_progress(struct vm_config *config,
  *   - Auto: the unconstrained VMD motion when it keeps the clearance at those poses (as
  *     above), otherwise the enclosing-ball method (`energy_unconstrained` then holds the
  *     VMD motion's energy).
- *   - Enclosing ball: always that method (with obstacles), certified (`certified = 1`,
- *     `certified_clearance`); `VM_ERR_INFEASIBLE` when a key's ball comes closer than the
- *     clearance, no path joins two keys, or no path with the configured number of poses
- *     could be certified (more poses may help). The smoothing energy is
- *     `VM_ERR_UNSUPPORTED` (its keys are soft).
+ *   - Enclosing ball: always that method (with obstacles). Its barycenter path is certified
+ *     on its nodes before the rotations are computed, and the returned motion's barycenter
+ *     interpolant is certified again: `certified` says whether that second certificate
+ *     holds (it is built to) and `certified_clearance` gives its bound.
+ *     `VM_ERR_INFEASIBLE` when a key's ball comes closer than the clearance, no path joins
+ *     two keys, or no path with the configured number of poses could be certified (more
+ *     poses may help). The smoothing energy is `VM_ERR_UNSUPPORTED` (its keys are soft).
  *
  *   Every returned motion keeps the clearance at the checked poses (`min_clearance`).
  * - `keys`: `key_count ≥ 2` poses (body → world). Quaternions must have norm 1 within 1e-6.

@@ -32,9 +32,9 @@ pub const VM_METHOD_VMD: i32 = 2;
 /// VMDPO I (Alg. 7), the enclosing-ball method: the barycenter path is a VCDPO path (Alg. 6)
 /// keeping the body's `bounding_radius` plus the clearance from the obstacles, so the body
 /// keeps the clearance whatever its rotation; the rotations are VMD's. Certified between the
-/// output poses (`vm_report.certified`). Conservative: it cannot pass openings narrower than
-/// the ball, nor interpolate a key whose ball comes closer than the clearance
-/// (`VM_ERR_INFEASIBLE`). Without obstacles it is VMD.
+/// output poses (`vm_report.certified`, `certified_clearance`). Conservative: it cannot pass
+/// openings narrower than the ball, nor interpolate a key whose ball comes closer than the
+/// clearance (`VM_ERR_INFEASIBLE`). Without obstacles it is VMD.
 pub const VM_METHOD_ENCLOSING_BALL: i32 = 3;
 /// VMDPO II, the full-shape barrier manifold: not built yet (`VM_ERR_UNSUPPORTED`).
 pub const VM_METHOD_FULL_SHAPE: i32 = 4;

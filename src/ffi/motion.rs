@@ -213,11 +213,13 @@ pub(crate) fn energy_id(kind: EnergyKind) -> i32 {
 ///   - Auto: the unconstrained VMD motion when it keeps the clearance at those poses (as
 ///     above), otherwise the enclosing-ball method (`energy_unconstrained` then holds the
 ///     VMD motion's energy).
-///   - Enclosing ball: always that method (with obstacles), certified (`certified = 1`,
-///     `certified_clearance`); `VM_ERR_INFEASIBLE` when a key's ball comes closer than the
-///     clearance, no path joins two keys, or no path with the configured number of poses
-///     could be certified (more poses may help). The smoothing energy is
-///     `VM_ERR_UNSUPPORTED` (its keys are soft).
+///   - Enclosing ball: always that method (with obstacles). Its barycenter path is certified
+///     on its nodes before the rotations are computed, and the returned motion's barycenter
+///     interpolant is certified again: `certified` says whether that second certificate
+///     holds (it is built to) and `certified_clearance` gives its bound.
+///     `VM_ERR_INFEASIBLE` when a key's ball comes closer than the clearance, no path joins
+///     two keys, or no path with the configured number of poses could be certified (more
+///     poses may help). The smoothing energy is `VM_ERR_UNSUPPORTED` (its keys are soft).
 ///
 ///   Every returned motion keeps the clearance at the checked poses (`min_clearance`).
 /// - `keys`: `key_count ≥ 2` poses (body → world). Quaternions must have norm 1 within 1e-6.
