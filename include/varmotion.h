@@ -6,19 +6,20 @@
  * - Status: every fallible call returns a vm_status (VM_OK = 0 on success) and writes its
  *   results through out-pointers. vm_last_error_message() then gives a human-readable message
  *   for the last failed call on the calling thread (which argument, index and value).
- * - Handles: vm_body, vm_scene, vm_config and vm_motion are opaque. Each is created by a
- *   vm_<thing>_new / _from_ function, owned by the caller, and released with vm_<thing>_free
- *   (NULL is a no-op). On any error every out-handle is set to NULL and nothing is allocated.
+ * - Handles: vm_body, vm_scene, vm_config, vm_motion and vm_path are opaque. Each is created
+ *   by a library function (vm_<thing>_new / _from_, vm_solve / vm_smooth_motion for motions,
+ *   vm_plan_path for paths), owned by the caller, and released with vm_<thing>_free (NULL is
+ *   a no-op). On any error every out-handle is set to NULL and nothing is allocated.
  * - Arrays passed in are read during the call only and never retained; array lengths are
  *   element counts (a mesh of n vertices passes 3*n doubles).
  * - Output buffers are (buffer, capacity) pairs: query the count first; a capacity smaller
  *   than the count is VM_ERR_BUFFER_TOO_SMALL and nothing is written.
  * - Enums are passed as int32_t constants (VM_ENERGY_*, VM_METHOD_*, VM_SCHEME_*, VM_STEP_*);
  *   an unknown value is VM_ERR_INVALID_ARGUMENT.
- * - Growing structs (vm_mass_properties, vm_report, vm_progress, vm_distance_result,
- *   vm_point_distance) begin with struct_size: set it to sizeof(struct) before a call; the
- *   library writes only the fields that fit and sets struct_size to the number of bytes
- *   written. Appending fields never changes VM_ABI_VERSION.
+ * - Growing structs (vm_mass_properties, vm_report, vm_progress, vm_plan_report,
+ *   vm_distance_result, vm_point_distance) begin with struct_size: set it to sizeof(struct)
+ *   before a call; the library writes only the fields that fit and sets struct_size to the
+ *   number of bytes written. Appending fields never changes VM_ABI_VERSION.
  * - Curves on surfaces: vm_surface and vm_curve are opaque handles and vm_surface_report is a
  *   growing struct, with the same rules; points are 3 doubles (x, y, z) each, and the start
  *   polygon of vm_surface_curve is an int32_t VM_INITIAL_* constant.
@@ -131,7 +132,7 @@
 /**
  * Auto: VMD when there are no obstacles or the unconstrained VMD motion keeps the clearance
  * at the checked poses and is certified between them; otherwise the enclosing-ball method
- * (see `vm_solve`).
+ * (see `vm_solve`). Auto does not run the full-shape method (yet): it costs seconds.
  */
 #define VM_METHOD_AUTO 0
 
@@ -153,7 +154,9 @@
 #define VM_METHOD_ENCLOSING_BALL 3
 
 /**
- * VMDPO II, the full-shape barrier manifold: not built yet (`VM_ERR_UNSUPPORTED`).
+ * VMDPO II (Alg. 8), the full-shape barrier manifold: the enclosing-ball motion optimised
+ * with the body's exact distance to the obstacles (gliding motions along the contact), all
+ * six degrees of freedom; certified between poses. Much slower than the enclosing ball.
  */
 #define VM_METHOD_FULL_SHAPE 4
 
@@ -457,7 +460,8 @@ typedef struct vm_report {
    */
   uint32_t struct_size;
   /**
-   * The method that ran (`VM_METHOD_CMD` or `VM_METHOD_VMD`; never `VM_METHOD_AUTO`).
+   * The method that ran (`VM_METHOD_CMD`, `VM_METHOD_VMD` or `VM_METHOD_ENCLOSING_BALL`;
+   * never `VM_METHOD_AUTO`: with auto, the method auto chose).
    */
   int32_t method;
   /**
@@ -564,7 +568,10 @@ typedef struct vm_report {
    * `vm_motion_sample` evaluates, between the output poses too: `INFINITY` without
    * obstacles, `-INFINITY` when not certified (`certified = 0`). The enclosing-ball
    * method certifies its ball (radius `enclosing_radius` about the barycenter) and reports
-   * the ball's bound, which is below the body's true distance.
+   * the ball's bound, which is below the body's true distance (so at most
+   * `min_clearance`). It is typically the clearance itself (the certificate's distance
+   * queries stop once the clearance is proven) and, being computed as the barycenter's
+   * bound minus the radius, may fall below the clearance by rounding.
    */
   double certified_clearance;
   /**
@@ -593,11 +600,11 @@ typedef struct vm_report {
 } vm_report;
 
 /**
- * What `vm_plan_path` did (a growing struct: set `struct_size = sizeof(vm_path_report)`
+ * What `vm_plan_path` did (a growing struct: set `struct_size = sizeof(vm_plan_report)`
  * before the call; the library writes the fields that fit and sets `struct_size` to the
  * bytes written).
  */
-typedef struct vm_path_report {
+typedef struct vm_plan_report {
   /**
    * Size of this struct in bytes, set by the caller; on return the bytes written.
    */
@@ -648,7 +655,9 @@ typedef struct vm_path_report {
   double min_distance;
   /**
    * Certified lower bound of the distance along the spline through the points
-   * (`INFINITY` without obstacles).
+   * (`INFINITY` without obstacles): at least the clearance and typically equal to it (the
+   * certificate's distance queries stop once the clearance is proven, so this is not the
+   * spline's distance; `min_distance` bounds that from above).
    */
   double certified_clearance;
   /**
@@ -668,7 +677,7 @@ typedef struct vm_path_report {
    * Of which distance work (queries, grid, geodesics).
    */
   double distance_seconds;
-} vm_path_report;
+} vm_plan_report;
 
 /**
  * Result of `vm_scene_distance_ex` (a growing struct: set `struct_size =
@@ -1035,12 +1044,12 @@ vm_status vm_config_set_cyclic(struct vm_config *config,
                                int32_t cyclic);
 
 /**
- * Sets the method: `VM_METHOD_AUTO` (default), `VM_METHOD_CMD`, `VM_METHOD_VMD` or
- * `VM_METHOD_ENCLOSING_BALL` (what each does in a scene: `vm_solve`). Without obstacles the
- * enclosing-ball method is VMD. `VM_METHOD_FULL_SHAPE` is not built yet.
+ * Sets the method: `VM_METHOD_AUTO` (default), `VM_METHOD_CMD`, `VM_METHOD_VMD`,
+ * `VM_METHOD_ENCLOSING_BALL` or `VM_METHOD_FULL_SHAPE` (what each does in a scene:
+ * `vm_solve`). Without obstacles the obstacle methods are VMD. On an error the configuration
+ * keeps its method.
  *
- * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (unknown value),
- * `VM_ERR_UNSUPPORTED` (full shape).
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (unknown value).
  */
 vm_status vm_config_set_method(struct vm_config *config,
                                int32_t method);
@@ -1177,7 +1186,12 @@ vm_status vm_config_set_progress(struct vm_config *config,
  *     computed on a barrier surface from geodesic starts (Alg. 6) — and the rotations are
  *     VMD's. Conservative: openings narrower than the ball cannot be passed
  *     (`VM_ERR_INFEASIBLE`, as for a key whose ball comes closer than the clearance to an
- *     obstacle).
+ *     obstacle);
+ *   - `VM_METHOD_FULL_SHAPE` (thesis Alg. 8): the enclosing-ball motion optimised on the
+ *     barrier manifold over the rigid poses (the body's exact distance, gliding motions
+ *     along the contact), then certified between poses; the enclosing-ball motion is
+ *     returned (and named in the report) when the result is not lower in energy or cannot
+ *     be certified.
  *
  *   The report gives the method that ran, `min_clearance` over the checked poses, the
  *   certificate (`certified`, `certified_clearance`), the unconstrained energy and the time
@@ -1395,7 +1409,8 @@ vm_status vm_path_points(const struct vm_path *path,
 
 /**
  * Copies the points' times into `out` (room for `capacity` doubles; cyclic paths exclude
- * the closing time, when the path is back at its first point).
+ * the closing time, when the path is back at its first point). The key points sit at the
+ * key times exactly (as given, or the chord-length times), in order.
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
  */
@@ -1404,12 +1419,32 @@ vm_status vm_path_times(const struct vm_path *path,
                         size_t capacity);
 
 /**
+ * Copies the index of every key point among the path's points into `out` (room for
+ * `capacity` indices; there are as many as `point_count` given to `vm_plan_path`).
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
+ */
+vm_status vm_path_key_indices(const struct vm_path *path,
+                              size_t *out,
+                              size_t capacity);
+
+/**
+ * Writes the path's time range: the first point's time and, for open paths, the last one;
+ * for cyclic paths the time at which the path is back at its first point.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`.
+ */
+vm_status vm_path_time_range(const struct vm_path *path,
+                             double *out_start,
+                             double *out_end);
+
+/**
  * Writes the path's report into `*report` (set `report->struct_size` first).
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (`struct_size` < 4).
  */
 vm_status vm_path_report(const struct vm_path *path,
-                         struct vm_path_report *report);
+                         struct vm_plan_report *report);
 
 /**
  * Releases a path from `vm_plan_path`. NULL is a no-op.

@@ -22,7 +22,7 @@ pub const VM_ENERGY_SMOOTHING: i32 = 5;
 
 /// Auto: VMD when there are no obstacles or the unconstrained VMD motion keeps the clearance
 /// at the checked poses and is certified between them; otherwise the enclosing-ball method
-/// (see `vm_solve`).
+/// (see `vm_solve`). Auto does not run the full-shape method (yet): it costs seconds.
 pub const VM_METHOD_AUTO: i32 = 0;
 /// CMD (Alg. 2): the cubic spline of the keys' affine maps projected onto rigid poses.
 pub const VM_METHOD_CMD: i32 = 1;
@@ -32,7 +32,9 @@ pub const VM_METHOD_VMD: i32 = 2;
 /// body keeps the clearance along an obstacle-avoiding barycenter path (Alg. 6); rotations by
 /// VMD. Conservative: cannot pass openings narrower than the ball.
 pub const VM_METHOD_ENCLOSING_BALL: i32 = 3;
-/// VMDPO II, the full-shape barrier manifold: not built yet (`VM_ERR_UNSUPPORTED`).
+/// VMDPO II (Alg. 8), the full-shape barrier manifold: the enclosing-ball motion optimised
+/// with the body's exact distance to the obstacles (gliding motions along the contact), all
+/// six degrees of freedom; certified between poses. Much slower than the enclosing ball.
 pub const VM_METHOD_FULL_SHAPE: i32 = 4;
 
 /// CMD curve scheme: C² interpolating cubic splines (natural open, periodic cyclic), knots at
@@ -278,12 +280,12 @@ pub unsafe extern "C" fn vm_config_set_cyclic(config: *mut vm_config, cyclic: i3
     })
 }
 
-/// Sets the method: `VM_METHOD_AUTO` (default), `VM_METHOD_CMD`, `VM_METHOD_VMD` or
-/// `VM_METHOD_ENCLOSING_BALL` (what each does in a scene: `vm_solve`). Without obstacles the
-/// enclosing-ball method is VMD. `VM_METHOD_FULL_SHAPE` is not built yet.
+/// Sets the method: `VM_METHOD_AUTO` (default), `VM_METHOD_CMD`, `VM_METHOD_VMD`,
+/// `VM_METHOD_ENCLOSING_BALL` or `VM_METHOD_FULL_SHAPE` (what each does in a scene:
+/// `vm_solve`). Without obstacles the obstacle methods are VMD. On an error the configuration
+/// keeps its method.
 ///
-/// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (unknown value),
-/// `VM_ERR_UNSUPPORTED` (full shape).
+/// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (unknown value).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_config_set_method(config: *mut vm_config, method: i32) -> vm_status {
     with_config(config, |c| {

@@ -71,7 +71,8 @@ impl ObstacleInfo {
 pub struct vm_report {
     /// Size of this struct in bytes, set by the caller; on return the bytes written.
     pub struct_size: u32,
-    /// The method that ran (`VM_METHOD_CMD` or `VM_METHOD_VMD`; never `VM_METHOD_AUTO`).
+    /// The method that ran (`VM_METHOD_CMD`, `VM_METHOD_VMD` or `VM_METHOD_ENCLOSING_BALL`;
+    /// never `VM_METHOD_AUTO`: with auto, the method auto chose).
     pub method: i32,
     /// The energy (`VM_ENERGY_*`) minimised and in which the energies below are measured.
     pub energy: i32,
@@ -140,7 +141,10 @@ pub struct vm_report {
     /// `vm_motion_sample` evaluates, between the output poses too: `INFINITY` without
     /// obstacles, `-INFINITY` when not certified (`certified = 0`). The enclosing-ball
     /// method certifies its ball (radius `enclosing_radius` about the barycenter) and reports
-    /// the ball's bound, which is below the body's true distance.
+    /// the ball's bound, which is below the body's true distance (so at most
+    /// `min_clearance`). It is typically the clearance itself (the certificate's distance
+    /// queries stop once the clearance is proven) and, being computed as the barycenter's
+    /// bound minus the radius, may fall below the clearance by rounding.
     pub certified_clearance: f64,
     /// Seconds of `seconds` spent in distance work: key and clearance checks, the obstacle
     /// method's distance queries, its grid and geodesic initial curve.
@@ -214,7 +218,12 @@ pub(crate) fn energy_id(kind: EnergyKind) -> i32 {
 ///     computed on a barrier surface from geodesic starts (Alg. 6) — and the rotations are
 ///     VMD's. Conservative: openings narrower than the ball cannot be passed
 ///     (`VM_ERR_INFEASIBLE`, as for a key whose ball comes closer than the clearance to an
-///     obstacle).
+///     obstacle);
+///   - `VM_METHOD_FULL_SHAPE` (thesis Alg. 8): the enclosing-ball motion optimised on the
+///     barrier manifold over the rigid poses (the body's exact distance, gliding motions
+///     along the contact), then certified between poses; the enclosing-ball motion is
+///     returned (and named in the report) when the result is not lower in energy or cannot
+///     be certified.
 ///
 ///   The report gives the method that ran, `min_clearance` over the checked poses, the
 ///   certificate (`certified`, `certified_clearance`), the unconstrained energy and the time

@@ -196,8 +196,10 @@ pub fn enclosing_ball_motion(
             path,
             energy_unconstrained,
             certified: cert.certified,
+            // lower_bound ≥ radius + clearance is what was proven; the subtraction may round
+            // below the clearance.
             certified_distance: if cert.certified {
-                cert.lower_bound - radius
+                (cert.lower_bound - radius).max(clearance)
             } else {
                 f64::NEG_INFINITY
             },

@@ -21,7 +21,7 @@
 //! **Projection** of `(y, z)`: the closest point `(s*, z*)` of `Γ_ρ` to `(s(y), z)` in the
 //! half-plane, then `y` moved along `n` until its offset distance is `s*` (Newton steps on the
 //! exact distance, since level sets of `d` are only locally parallel). The result always has
-//! `s ≥ 0` up to rounding (`≥ −1e-12` of the scene scale, see [`BarrierPoints::project`]);
+//! `s ≥ 0` (it aims a rounding slack above the target, see [`BarrierPoints::project`]);
 //! a point that cannot be placed is refused and the optimiser shortens its step.
 //!
 //! As `ρ → 0` the surface tends to the free space with the obstacles' offset as a wall, and
@@ -257,11 +257,13 @@ impl Manifold for BarrierPoints<'_> {
         let (target, z_new) = closest_on_profile(self.rho, o.s, z);
         let mut s = o.s;
         // Newton steps along the gradient until the offset distance is the target.
+        // Aim a rounding slack above the target, so that the result keeps s ≥ 0 exactly.
+        let aim = target + self.slack;
         for _ in 0..8 {
-            if (s - target).abs() <= self.slack && s >= -self.slack {
+            if (s - aim).abs() <= self.slack {
                 break;
             }
-            p += n * (target - s);
+            p += n * (aim - s);
             let q = self.offset(&p, target + self.rho);
             s = q.s;
             match q.n {
@@ -269,7 +271,7 @@ impl Manifold for BarrierPoints<'_> {
                 None => break,
             }
         }
-        if !(s >= -self.slack) || !p.iter().all(|v| v.is_finite()) {
+        if !(s >= 0.0) || !p.iter().all(|v| v.is_finite()) {
             return Err(ProjectionFailure { margin: s });
         }
         // On the graph part keep the point exactly on it; on the cylinder keep the height.

@@ -399,7 +399,18 @@ pub fn solve_in_scene(
             let t = Instant::now();
             let cert = certify_motion(scene, &m, clearance, &CertifyBudget::default())?;
             distance_seconds += t.elapsed().as_secs_f64();
-            report.certified = ball.certified || cert.certified;
+            if !(ball.certified || cert.certified) {
+                return Err(Error::new(
+                    ErrorKind::Infeasible,
+                    format!(
+                        "the enclosing-ball motion keeps the clearance {clearance} at the checked \
+                         poses (smallest distance {}) but could not be certified between them; \
+                         more output poses may help",
+                        c.min_distance
+                    ),
+                ));
+            }
+            report.certified = true;
             report.certified_distance = if cert.certified {
                 cert.min_distance_lower_bound.max(ball.certified_distance)
             } else {
@@ -408,11 +419,9 @@ pub fn solve_in_scene(
             report.certificate = Some(cert);
             report.energy_unconstrained = ball.energy_unconstrained;
             report.ball = Some(ball);
-            // VMDPO II from VMDPO I: asked for, or (auto) when the ball left energy on the
-            // table (more than 1% above the unconstrained motion's).
-            let wants_full = scene_opts.method == SceneMethod::FullShape
-                || (scene_opts.method == SceneMethod::Auto
-                    && m.report().energy_final > 1.01 * report.energy_unconstrained);
+            // VMDPO II from VMDPO I when asked for. Auto does not run it yet: it costs
+            // seconds where the enclosing ball costs a fraction of one (README, limitations).
+            let wants_full = scene_opts.method == SceneMethod::FullShape;
             if wants_full {
                 match super::full_shape::full_shape_motion(
                     body,

@@ -291,11 +291,13 @@ impl Manifold for BarrierPoses<'_> {
         };
         let (target, z_new) = closest_on_profile(self.rho, c.s, z);
         let mut s = c.s;
+        // Aim a rounding slack above the target, so that the result keeps s ≥ 0 exactly.
+        let aim = target + self.slack;
         for _ in 0..8 {
-            if (s - target).abs() <= self.slack && s >= -self.slack {
+            if (s - aim).abs() <= self.slack {
                 break;
             }
-            pose.translation += n * (target - s);
+            pose.translation += n * (aim - s);
             let q = self.contact(&pose, target + self.rho);
             s = q.s;
             match q.frame {
@@ -303,7 +305,7 @@ impl Manifold for BarrierPoses<'_> {
                 None => break,
             }
         }
-        if !(s >= -self.slack) || !pose.translation.iter().all(|v| v.is_finite()) {
+        if !(s >= 0.0) || !pose.translation.iter().all(|v| v.is_finite()) {
             return Err(ProjectionFailure { margin: s });
         }
         let v = pose.to_vec12();

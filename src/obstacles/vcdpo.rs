@@ -22,8 +22,8 @@
 //!    Taylor coefficients; where it fails, the last round is repeated with the clearance
 //!    padded by twice the deficit (at most [`PAD_ROUNDS`] times).
 //!
-//! The result's nodes keep `distance ≥ clearance − 1e-12·scale` (the projection's rounding
-//! slack) and, when `certified`, so does the whole interpolant.
+//! The result's nodes keep `distance ≥ clearance` (the projection aims 1e-12 of the scale
+//! above it) and, when `certified`, so does the whole interpolant.
 
 use std::time::Instant;
 
@@ -49,7 +49,8 @@ pub const RHO_END: f64 = 1e-9;
 pub const RHO_START: f64 = 0.1;
 /// How many times the clearance is padded when the interpolant is not certified.
 pub const PAD_ROUNDS: usize = 3;
-/// Largest deficit (relative to the clearance, or 1e-3 of the scale) repaired by padding.
+/// Largest deficit repaired by padding, relative to the clearance or the mean node spacing
+/// (whichever is larger).
 pub const MAX_PAD: f64 = 0.1;
 /// Default cells along the longest axis of the grid for geodesic initial curves.
 pub const DEFAULT_FIELD_RESOLUTION: usize = 64;
@@ -507,9 +508,17 @@ pub(crate) fn optimize_path(
         report.certified_distance = cert.lower_bound;
         // Padding helps where the interpolant sags a little below the clearance between
         // nodes on the offset; a large deficit means the curve passes an obstacle.
+        let spacing = x
+            .chunks_exact(3)
+            .zip(x.chunks_exact(3).skip(1))
+            .map(|(a, b)| {
+                ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+            })
+            .sum::<f64>()
+            / (n.max(2) - 1) as f64;
         if cert.certified
             || pad_rounds >= PAD_ROUNDS
-            || cert.deficit > MAX_PAD * c.max(scale * 1e-3)
+            || cert.deficit > MAX_PAD * c.max(spacing).max(scale * 1e-3)
         {
             break;
         }

@@ -51,3 +51,9 @@ add_executable(surface surface.c)
 target_link_libraries(surface PRIVATE varmotion::varmotion)
 varmotion_strict_target(surface)
 varmotion_add_test(surface surface)
+# Obstacle avoidance: vm_solve with the enclosing-ball and automatic methods among pillars,
+# vm_plan_path and its accessors, the obstacle error statuses.
+add_executable(obstacles obstacles.c)
+target_link_libraries(obstacles PRIVATE varmotion::varmotion)
+varmotion_strict_target(obstacles)
+varmotion_add_test(obstacles obstacles)

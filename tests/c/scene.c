@@ -142,7 +142,9 @@ int main(void) {
     CHECK_OK(vm_motion_report(m, &rep));
     /* The wall's face is y = 3.5; the body reaches y = 1 + 0.5 at key 1: 2.0 away there. */
     CHECK_NEAR(rep.min_clearance, 2.0, 1e-9);
-    CHECK(rep.certified == 0);
+    /* Certified between the poses too, with a bound between the clearance and the minimum. */
+    CHECK(rep.certified == 1);
+    CHECK(rep.certified_clearance >= 1.0 && rep.certified_clearance <= rep.min_clearance);
     CHECK(rep.method == VM_METHOD_VMD);
     vm_motion_free(m);
     /* A clearance of 2.25 is violated by key 1 (2.0 away), not by keys 0 and 2 (2.5). */
