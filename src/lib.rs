@@ -12,6 +12,8 @@
 //! - [`motion`]: CMD (Alg. 2), VMD (Alg. 5) and the resulting [`motion::Motion`].
 //! - [`obstacles`]: the obstacle scene and the distance engine (ch. 6): exact signed
 //!   body–scene and point–scene distances, key validation and motion clearance checks.
+//! - [`io`]: mesh files (OBJ, STL, PLY) read into bodies and obstacles.
+//! - [`export`]: glTF 2.0 (`.glb`) export of a motion with its scene.
 //! - [`ffi`]: the C ABI (`include/varmotion.h`); the only module with `unsafe`.
 
 #![deny(unsafe_op_in_unsafe_fn)]
@@ -24,7 +26,9 @@
 
 pub mod curves;
 pub mod error;
+pub mod export;
 pub mod ffi;
+pub mod io;
 pub mod kinematics;
 pub mod motion;
 pub mod obstacles;

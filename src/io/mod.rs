@@ -1,0 +1,411 @@
+//! Mesh files: Wavefront OBJ, STL (ASCII and binary) and PLY (ASCII and binary) read into
+//! bodies and obstacles.
+//!
+//! The format is chosen by the file's extension (case-insensitive): `.obj`, `.stl`, `.ply`.
+//! Every error message starts with the file's path; parse errors add the line (OBJ, ASCII
+//! PLY), the facet or byte offset (STL) where the reader stopped.
+//!
+//! - **Polygons** with more than 3 corners (OBJ `f` lines, PLY face lists) are split into a
+//!   fan of triangles from their first corner. That is exact for convex planar polygons (what
+//!   exporters write); non-convex polygons may come out wrong: triangulate them in the
+//!   modelling tool. Faces with fewer than 3 corners are an error; OBJ points and lines (`p`,
+//!   `l`) are ignored.
+//! - **Vertices.** OBJ and PLY vertices are used as written, in f64 (PLY `float` properties are
+//!   widened from f32). OBJ files with several objects or groups are merged into one mesh,
+//!   vertices with identical coordinates welded (each group gets its own copy of the vertices
+//!   it uses otherwise). STL files store a triangle soup of f32 corners: corners with identical
+//!   coordinates are welded into one vertex (`-0` and `0` count as equal), so a closed STL
+//!   surface becomes a closed indexed mesh; coordinates are the file's f32 values.
+//! - The result is validated like any mesh handed to [`Body::from_mesh`] or
+//!   [`Scene::add_obstacle`]: open or inconsistently oriented surfaces are rejected with the
+//!   validator's message, prefixed with the file name.
+
+use std::collections::HashMap;
+use std::io::{BufRead, Read};
+use std::path::Path;
+
+use crate::error::{Error, ErrorKind, Result};
+use crate::kinematics::Body;
+use crate::obstacles::Scene;
+
+/// A mesh file format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MeshFormat {
+    /// Wavefront OBJ (`.obj`).
+    Obj,
+    /// STL, ASCII or binary (`.stl`).
+    Stl,
+    /// PLY, ASCII or binary little/big endian (`.ply`).
+    Ply,
+}
+
+impl MeshFormat {
+    /// The format of `path` by its extension (case-insensitive), or
+    /// [`ErrorKind::InvalidArgument`] naming the file for any other extension.
+    pub fn from_path(path: &Path) -> Result<MeshFormat> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase());
+        match ext.as_deref() {
+            Some("obj") => Ok(MeshFormat::Obj),
+            Some("stl") => Ok(MeshFormat::Stl),
+            Some("ply") => Ok(MeshFormat::Ply),
+            _ => Err(Error::invalid(format!(
+                "{}: unknown mesh file extension {}; expected .obj, .stl or .ply",
+                path.display(),
+                ext.map_or("(none)".to_string(), |e| format!("\".{e}\""))
+            ))),
+        }
+    }
+}
+
+/// A triangle mesh read from a file (not yet validated as closed).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MeshData {
+    /// Vertex coordinates.
+    pub vertices: Vec<[f64; 3]>,
+    /// Zero-based vertex indices of the triangles.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// Reads a mesh file (format by extension). A missing or unreadable file is
+/// [`ErrorKind::InvalidArgument`]; malformed content is [`ErrorKind::InvalidMesh`]; both
+/// messages name the file.
+pub fn read_mesh(path: &Path) -> Result<MeshData> {
+    let format = MeshFormat::from_path(path)?;
+    let bytes = std::fs::read(path)
+        .map_err(|e| Error::invalid(format!("{}: cannot read the file: {e}", path.display())))?;
+    read_mesh_bytes(&bytes, format, &path.display().to_string())
+}
+
+/// Parses mesh file contents in `format`; `name` is used in error messages.
+pub fn read_mesh_bytes(bytes: &[u8], format: MeshFormat, name: &str) -> Result<MeshData> {
+    let mesh = match format {
+        MeshFormat::Obj => read_obj(bytes, name)?,
+        MeshFormat::Stl => read_stl(bytes, name)?,
+        MeshFormat::Ply => read_ply(bytes, name)?,
+    };
+    if mesh.vertices.is_empty() || mesh.triangles.is_empty() {
+        return Err(Error::mesh(format!(
+            "{name}: no triangles found ({} vertices, {} triangles)",
+            mesh.vertices.len(),
+            mesh.triangles.len()
+        )));
+    }
+    Ok(mesh)
+}
+
+fn prefixed(e: Error, name: &str) -> Error {
+    Error::new(e.kind, format!("{name}: {}", e.message))
+}
+
+impl Body {
+    /// A body of uniform density bounded by the closed triangle mesh in an OBJ, STL or PLY file
+    /// (see the [`io`](crate::io) module for how each format is read). Errors name the file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Body> {
+        let path = path.as_ref();
+        let m = read_mesh(path)?;
+        Body::from_mesh(&m.vertices, &m.triangles)
+            .map_err(|e| prefixed(e, &path.display().to_string()))
+    }
+}
+
+impl Scene {
+    /// Adds the closed triangle mesh in an OBJ, STL or PLY file (world coordinates) as an
+    /// obstacle and returns its id. Errors name the file (and the obstacle id).
+    pub fn add_obstacle_file(&mut self, path: impl AsRef<Path>) -> Result<u32> {
+        let path = path.as_ref();
+        let m = read_mesh(path)?;
+        self.add_obstacle(&m.vertices, &m.triangles)
+            .map_err(|e| prefixed(e, &path.display().to_string()))
+    }
+}
+
+/// Welds vertices with identical coordinates (`-0 == 0`), keeping first-seen order.
+struct Welder {
+    index: HashMap<[u64; 3], u32>,
+    vertices: Vec<[f64; 3]>,
+}
+
+impl Welder {
+    fn new() -> Self {
+        Welder {
+            index: HashMap::new(),
+            vertices: Vec::new(),
+        }
+    }
+    fn add(&mut self, v: [f64; 3], name: &str) -> Result<u32> {
+        // `+ 0.0` maps -0 to +0; NaN payloads stay distinct (rejected later anyway).
+        let key = [
+            (v[0] + 0.0).to_bits(),
+            (v[1] + 0.0).to_bits(),
+            (v[2] + 0.0).to_bits(),
+        ];
+        if let Some(&i) = self.index.get(&key) {
+            return Ok(i);
+        }
+        let i = u32::try_from(self.vertices.len()).map_err(|_| {
+            Error::new(
+                ErrorKind::Limit,
+                format!("{name}: more vertices than 32-bit indices can address"),
+            )
+        })?;
+        self.vertices.push(v);
+        self.index.insert(key, i);
+        Ok(i)
+    }
+}
+
+/// A `BufRead` adapter counting the lines consumed, to locate tobj's errors.
+struct LineCounter<'a> {
+    inner: &'a [u8],
+    consumed: usize,
+}
+
+impl Read for LineCounter<'_> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = buf.len().min(self.inner.len() - self.consumed);
+        buf[..n].copy_from_slice(&self.inner[self.consumed..self.consumed + n]);
+        self.consumed += n;
+        Ok(n)
+    }
+}
+
+impl BufRead for LineCounter<'_> {
+    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
+        Ok(&self.inner[self.consumed..])
+    }
+    fn consume(&mut self, amt: usize) {
+        self.consumed = (self.consumed + amt).min(self.inner.len());
+    }
+}
+
+impl LineCounter<'_> {
+    /// 1-based number of the last line consumed.
+    fn line(&self) -> usize {
+        let done = &self.inner[..self.consumed];
+        let newlines = done.iter().filter(|&&b| b == b'\n').count();
+        if done.last() == Some(&b'\n') {
+            newlines.max(1)
+        } else {
+            newlines + 1
+        }
+    }
+}
+
+fn read_obj(bytes: &[u8], name: &str) -> Result<MeshData> {
+    let options = tobj::LoadOptions {
+        single_index: false,
+        triangulate: true,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    let mut reader = LineCounter {
+        inner: bytes,
+        consumed: 0,
+    };
+    // Materials are irrelevant to the geometry: never open .mtl files.
+    let loaded = tobj::load_obj_buf(&mut reader, &options, |_| {
+        Ok((Vec::new(), Default::default()))
+    });
+    let (models, _) = loaded.map_err(|e| {
+        Error::mesh(format!(
+            "{name}: line {}: OBJ {e} (reading stopped there)",
+            reader.line()
+        ))
+    })?;
+    let mut out = MeshData::default();
+    if models.len() == 1 {
+        let m = &models[0].mesh;
+        out.vertices = m
+            .positions
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
+        out.triangles = m
+            .indices
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
+    } else {
+        let mut weld = Welder::new();
+        for model in &models {
+            let m = &model.mesh;
+            let pos: Vec<[f64; 3]> = m
+                .positions
+                .chunks_exact(3)
+                .map(|c| [c[0], c[1], c[2]])
+                .collect();
+            for c in m.indices.chunks_exact(3) {
+                let mut t = [0u32; 3];
+                for k in 0..3 {
+                    let p = pos.get(c[k] as usize).ok_or_else(|| {
+                        Error::mesh(format!(
+                            "{name}: object \"{}\": vertex index {} out of range",
+                            model.name, c[k]
+                        ))
+                    })?;
+                    t[k] = weld.add(*p, name)?;
+                }
+                out.triangles.push(t);
+            }
+        }
+        out.vertices = weld.vertices;
+    }
+    Ok(out)
+}
+
+fn read_stl(bytes: &[u8], name: &str) -> Result<MeshData> {
+    let trimmed = bytes
+        .iter()
+        .position(|b| !b.is_ascii_whitespace())
+        .unwrap_or(0);
+    let binary_size = (bytes.len() >= 84).then(|| {
+        let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64;
+        84 + 50 * n
+    });
+    let looks_ascii =
+        bytes[trimmed..].starts_with(b"solid") && binary_size != Some(bytes.len() as u64);
+    if !looks_ascii {
+        match binary_size {
+            None => {
+                return Err(Error::mesh(format!(
+                    "{name}: {} bytes: too short for a binary STL (84-byte header) and not an \
+                     ASCII STL (which starts with \"solid\")",
+                    bytes.len()
+                )));
+            }
+            Some(size) if size != bytes.len() as u64 => {
+                return Err(Error::mesh(format!(
+                    "{name}: binary STL: the header (bytes 80..84) announces {} triangles, \
+                     which need {size} bytes, but the file has {} bytes",
+                    (size - 84) / 50,
+                    bytes.len()
+                )));
+            }
+            _ => {}
+        }
+    }
+    let mut cursor = std::io::Cursor::new(bytes);
+    let reader = stl_io::create_stl_reader(&mut cursor)
+        .map_err(|e| Error::mesh(format!("{name}: STL: {e}")))?;
+    let mut weld = Welder::new();
+    let mut triangles = Vec::new();
+    for (k, t) in reader.enumerate() {
+        let t = t.map_err(|e| {
+            if looks_ascii {
+                Error::mesh(format!("{name}: ASCII STL, facet {k} (0-based): {e}"))
+            } else {
+                Error::mesh(format!(
+                    "{name}: binary STL, triangle {k} at byte offset {}: {e}",
+                    84 + 50 * k
+                ))
+            }
+        })?;
+        let mut tri = [0u32; 3];
+        for (c, v) in t.vertices.iter().enumerate() {
+            tri[c] = weld.add([v[0] as f64, v[1] as f64, v[2] as f64], name)?;
+        }
+        if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
+            return Err(Error::mesh(format!(
+                "{name}: STL facet {k} has two identical corners (a degenerate triangle)"
+            )));
+        }
+        triangles.push(tri);
+    }
+    Ok(MeshData {
+        vertices: weld.vertices,
+        triangles,
+    })
+}
+
+fn read_ply(bytes: &[u8], name: &str) -> Result<MeshData> {
+    use ply_rs_bw::ply::Property as P;
+    let parser = ply_rs_bw::parser::Parser::<ply_rs_bw::ply::DefaultElement>::new();
+    let mut src = bytes;
+    let ply = parser
+        .read_ply(&mut src)
+        .map_err(|e| Error::mesh(format!("{name}: PLY: {e}")))?;
+    let scalar = |p: &P| -> Option<f64> {
+        Some(match *p {
+            P::Char(v) => v as f64,
+            P::UChar(v) => v as f64,
+            P::Short(v) => v as f64,
+            P::UShort(v) => v as f64,
+            P::Int(v) => v as f64,
+            P::UInt(v) => v as f64,
+            P::Float(v) => v as f64,
+            P::Double(v) => v,
+            _ => return None,
+        })
+    };
+    let vertex_elems = ply
+        .payload
+        .get("vertex")
+        .ok_or_else(|| Error::mesh(format!("{name}: PLY has no \"vertex\" element")))?;
+    let mut vertices = Vec::with_capacity(vertex_elems.len());
+    for (i, e) in vertex_elems.iter().enumerate() {
+        let mut v = [0.0; 3];
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            v[k] = e.get(*axis).and_then(scalar).ok_or_else(|| {
+                Error::mesh(format!(
+                    "{name}: PLY vertex {i} has no scalar property \"{axis}\""
+                ))
+            })?;
+        }
+        vertices.push(v);
+    }
+    let faces = ply
+        .payload
+        .get("face")
+        .ok_or_else(|| Error::mesh(format!("{name}: PLY has no \"face\" element")))?;
+    let mut triangles = Vec::with_capacity(faces.len());
+    for (i, e) in faces.iter().enumerate() {
+        let list = e
+            .get("vertex_indices")
+            .or_else(|| e.get("vertex_index"))
+            .ok_or_else(|| {
+                Error::mesh(format!(
+                    "{name}: PLY face {i} has no \"vertex_indices\" list"
+                ))
+            })?;
+        let idx: Vec<i64> = match list {
+            P::ListChar(v) => v.iter().map(|&x| x as i64).collect(),
+            P::ListUChar(v) => v.iter().map(|&x| x as i64).collect(),
+            P::ListShort(v) => v.iter().map(|&x| x as i64).collect(),
+            P::ListUShort(v) => v.iter().map(|&x| x as i64).collect(),
+            P::ListInt(v) => v.iter().map(|&x| x as i64).collect(),
+            P::ListUInt(v) => v.iter().map(|&x| x as i64).collect(),
+            _ => {
+                return Err(Error::mesh(format!(
+                    "{name}: PLY face {i}: vertex_indices is not an integer list"
+                )));
+            }
+        };
+        if idx.len() < 3 {
+            return Err(Error::mesh(format!(
+                "{name}: PLY face {i} has {} corners; a face needs at least 3",
+                idx.len()
+            )));
+        }
+        let to_u32 = |x: i64| -> Result<u32> {
+            if x < 0 || x as u64 >= vertices.len() as u64 {
+                Err(Error::mesh(format!(
+                    "{name}: PLY face {i} has vertex index {x}, out of range for {} vertices",
+                    vertices.len()
+                )))
+            } else {
+                Ok(x as u32)
+            }
+        };
+        let a = to_u32(idx[0])?;
+        for w in idx[1..].windows(2) {
+            triangles.push([a, to_u32(w[0])?, to_u32(w[1])?]);
+        }
+    }
+    Ok(MeshData {
+        vertices,
+        triangles,
+    })
+}
