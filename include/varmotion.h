@@ -249,6 +249,12 @@
 #define VM_DEFAULT_SAMPLES_PER_INTERVAL 50
 
 /**
+ * `vm_motion_write_gltf` flag: add a semi-transparent static copy of the body at every key
+ * pose.
+ */
+#define VM_GLTF_GHOST_KEYS 1
+
+/**
  * `obstacle` value of a distance result that names no obstacle (empty scene, or a query that
  * stopped at its `max_distance`).
  */
@@ -898,6 +904,75 @@ vm_status vm_config_set_step_rule(struct vm_config *config,
 vm_status vm_config_set_progress(struct vm_config *config,
                                  vm_progress_fn callback,
                                  void *user_data);
+
+/**
+ * Creates a body of uniform density (mass = volume) bounded by the closed triangle mesh in
+ * a mesh file. The format is chosen by the extension (case-insensitive):
+ *
+ * - `.obj` Wavefront OBJ: `v` and `f` lines (negative indices, `v/vt/vn` corners allowed);
+ *   several objects or groups are merged into one mesh, with vertices of identical
+ *   coordinates welded; `p` and `l` elements and materials are ignored.
+ * - `.stl` ASCII or binary STL: a triangle soup of float32 corners; corners with identical
+ *   coordinates are welded into one vertex. Coordinates are the file's float32 values.
+ * - `.ply` ASCII or binary PLY: element `vertex` with scalar properties `x`, `y`, `z` (any
+ *   numeric type), element `face` with an integer list `vertex_indices` (or `vertex_index`).
+ *
+ * Polygons with more than 3 corners are split into a triangle fan from their first corner
+ * (exact for convex planar polygons); faces with fewer than 3 corners are an error. The mesh
+ * must then pass the same validation as `vm_body_from_mesh` (closed, consistently oriented,
+ * positive volume).
+ *
+ * - `path`: NUL-terminated UTF-8 file path.
+ * - `out_body`: receives a new handle owned by the caller; NULL on failure.
+ *
+ * Every error message starts with the path; parse errors name the line (OBJ, ASCII PLY),
+ * the facet (ASCII STL) or the byte offset (binary STL) where reading stopped.
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (path not UTF-8, unknown
+ * extension, file missing or unreadable), `VM_ERR_INVALID_MESH` (malformed file, face with
+ * fewer than 3 corners, index out of range, open or inconsistently oriented surface, zero
+ * volume), `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+ */
+vm_status vm_body_from_file(const char *path,
+                            struct vm_body **out_body);
+
+/**
+ * Adds the closed triangle mesh in a mesh file (world coordinates) as an obstacle: the file
+ * is read as in `vm_body_from_file` and the mesh validated as in `vm_scene_add_obstacle`.
+ * `out_id` (may be NULL) receives the obstacle's id.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL` (`scene` or `path`), `VM_ERR_INVALID_ARGUMENT` (path not
+ * UTF-8, unknown extension, file missing or unreadable), `VM_ERR_INVALID_MESH` (message
+ * names the file and the obstacle id), `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`. On failure the
+ * scene is unchanged.
+ */
+vm_status vm_scene_add_obstacle_file(struct vm_scene *scene,
+                                     const char *path,
+                                     uint32_t *out_id);
+
+/**
+ * Writes the motion as a glTF 2.0 binary file (`.glb`, created or replaced):
+ *
+ * - node 0 `"body"`: the body's mesh, animated by the animation `"motion"` with
+ *   `translation` and `rotation` channels at the motion's output times (seconds; shifted to
+ *   start at 0 only when the first time is negative), `LINEAR` interpolation, rotations as
+ *   normalised, sign-continuous (x, y, z, w) quaternions. A cyclic motion gets a last
+ *   keyframe at the period's end, back at the first pose. A body made from points is drawn
+ *   as one small octahedron (radius 2 % of the bounding radius) per point.
+ * - with `VM_GLTF_GHOST_KEYS` in `flags`: a static, semi-transparent copy of the body at
+ *   every key pose (nodes `"key 0"`, `"key 1"`, ...).
+ * - `scene` (may be NULL): its obstacles as static meshes (nodes `"obstacle <id>"`).
+ *
+ * glTF stores float32: positions, translations and times keep about 7 significant digits.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL` (`motion` or `path`), `VM_ERR_INVALID_ARGUMENT` (unknown
+ * flag bit, path not UTF-8, file not writable, a value beyond float32 range, output times
+ * that coincide in float32), `VM_ERR_LIMIT` (a file over 4 GiB, more than 10^6 points),
+ * `VM_ERR_INTERNAL`.
+ */
+vm_status vm_motion_write_gltf(const struct vm_motion *motion,
+                               const struct vm_scene *scene,
+                               const char *path,
+                               uint32_t flags);
 
 /**
  * Designs a motion through `key_count` key poses.

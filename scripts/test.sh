@@ -2,8 +2,8 @@
 # The one test command: formatting, lints, Rust tests, the release library, the C/C++ tests
 # (plain with valgrind memcheck twins, then with AddressSanitizer + UBSan) and the Python
 # binding's tests. Runs from any directory; needs the Rust toolchain (with rustfmt and
-# clippy), python3 (>= 3.8, with venv and pip), gcc/g++ and valgrind. CMake, numpy and pytest
-# are installed into .venv on first use.
+# clippy), python3 (>= 3.8, with venv and pip), gcc/g++, valgrind and node + npm. CMake, numpy
+# and pytest are installed into .venv on first use, the Khronos glTF-Validator into .tools.
 #
 #   bash scripts/test.sh
 #
@@ -84,6 +84,20 @@ cargo fmt --all -- --check
 
 stage "cargo clippy --all-targets -- -D warnings"
 cargo clippy --all-targets -- -D warnings
+
+stage "gltf-validator (.tools/node_modules, for tests/gltf_export.rs)"
+# The Khronos glTF-Validator from npm, installed once into the git-ignored .tools/; the glTF
+# tests then must find it (they only skip when VARMOTION_REQUIRE_GLTF_VALIDATOR is unset).
+need node "install Node.js >= 18 with npm (the glTF export tests run the Khronos validator)"
+GLTF_VALIDATOR_VERSION="2.0.0-dev.3.10"
+if [[ "$(node -p "require('$ROOT/.tools/node_modules/gltf-validator/package.json').version" 2>/dev/null)" != "$GLTF_VALIDATOR_VERSION" ]]; then
+  need npm "install npm (it comes with Node.js)"
+  npm install --prefix "$ROOT/.tools" --no-audit --no-fund --no-save \
+    "gltf-validator@$GLTF_VALIDATOR_VERSION"
+fi
+export VARMOTION_GLTF_VALIDATOR="$ROOT/.tools/node_modules/gltf-validator"
+export VARMOTION_REQUIRE_GLTF_VALIDATOR=1
+echo "gltf-validator $GLTF_VALIDATOR_VERSION at $VARMOTION_GLTF_VALIDATOR"
 
 stage "cargo test"
 cargo test

@@ -165,6 +165,9 @@ fn write_stl_ascii(path: &Path, v: &[[f64; 3]], t: &[[u32; 3]]) {
     std::fs::write(path, s).unwrap();
 }
 
+/// Writes a mesh file.
+type Writer = fn(&Path, &[[f64; 3]], &[[u32; 3]]);
+
 fn rel(a: f64, b: f64, scale: f64) -> f64 {
     (a - b).abs() / scale
 }
@@ -197,7 +200,7 @@ fn every_format_of_the_known_mesh_gives_the_same_body() {
     let r = *reference.mass_properties();
     assert!(r.mass > 1.0, "a solid of some volume: {}", r.mass);
     let dir = temp_dir("formats");
-    let cases: [(&str, fn(&Path, &[[f64; 3]], &[[u32; 3]]), f64); 5] = [
+    let cases: [(&str, Writer, f64); 5] = [
         ("known.obj", write_obj, 1e-9),
         ("known.ply", write_ply_ascii, 1e-9),
         ("known_binary.PLY", write_ply_binary, 1e-9),

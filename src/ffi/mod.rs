@@ -14,6 +14,7 @@
 
 mod body;
 mod config;
+mod files;
 mod motion;
 mod scene;
 
@@ -26,6 +27,7 @@ use crate::error::{Error, ErrorKind};
 
 pub use body::*;
 pub use config::*;
+pub use files::*;
 pub use motion::*;
 pub use scene::*;
 
