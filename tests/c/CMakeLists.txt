@@ -45,3 +45,9 @@ add_executable(cmd_medial_axis cmd_medial_axis.c)
 target_link_libraries(cmd_medial_axis PRIVATE varmotion::varmotion)
 varmotion_strict_target(cmd_medial_axis)
 varmotion_add_test(cmd_medial_axis cmd_medial_axis)
+
+# Mesh files (OBJ, binary STL) into a body and an obstacle, and a motion written as .glb.
+add_executable(files files.c)
+target_link_libraries(files PRIVATE varmotion::varmotion)
+varmotion_strict_target(files)
+varmotion_add_test(files files "${CMAKE_CURRENT_BINARY_DIR}")
