@@ -7,11 +7,13 @@ motions of a rigid body through given key poses::
     import varmotion as vm
 
     body = vm.Body.from_mesh(vertices, triangles)      # or vm.Body.from_points(points)
+    body = vm.Body.from_file("part.stl")               # OBJ, STL or PLY
     motion = vm.solve(body, quaternions, translations, method="vmd")
     smooth = vm.smooth_motion(body, noisy_q, noisy_t, fixed=mask)   # Remark 4.7
     motion.quaternions, motion.translations, motion.times   # the output poses
     q, t = motion.sample(0.5)                               # the C² interpolant
     print(motion.report.summary())
+    motion.write_gltf("motion.glb", scene=scene, ghost_keys=True)   # glTF 2.0 animation
 
 Poses map body coordinates to world coordinates, ``x_world = R(q) x_body + t``; quaternions
 are unit and w-first (w, x, y, z). Energies are per unit mass. Failures raise

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ctypes
+import os
 from dataclasses import dataclass
 from typing import Any, NoReturn, Optional
 
@@ -14,6 +15,7 @@ from ._lib import make_error
 from ._arrays import float_array, optional_float_vector, readonly, triangle_array
 from ._errors import VM_ERR_INVALID_ARGUMENT
 from ._handle import OwnedHandle
+from ._paths import PathLike, path_bytes
 
 __all__ = ["Body", "MassProperties"]
 
@@ -113,6 +115,31 @@ class Body(OwnedHandle):
             _lib.as_double_p(v), v.shape[0], _lib.as_uint32_p(f), f.shape[0], ctypes.byref(out)
         )
         return cls._wrap(out, f"mesh with {v.shape[0]} vertices and {f.shape[0]} triangles")
+
+    @classmethod
+    def from_file(cls, path: PathLike) -> "Body":
+        """A body of uniform unit density (mass = volume) bounded by the closed triangle mesh
+        in a mesh file (``vm_body_from_file``).
+
+        The format is chosen by the extension (case-insensitive): ``.obj`` (Wavefront OBJ;
+        groups merged, shared vertices welded), ``.stl`` (ASCII or binary; float32 corners
+        welded by identical coordinates) or ``.ply`` (ASCII or binary; ``vertex`` x/y/z and
+        ``face`` ``vertex_indices``). Polygons are split into triangle fans from their first
+        corner. The mesh is then validated like :meth:`from_mesh`.
+
+        Args:
+            path: the file (``str`` or :class:`os.PathLike`).
+
+        Raises:
+            InvalidArgumentError: unknown extension, missing or unreadable file (the message
+                names the file).
+            InvalidMeshError: malformed content (the message names the file and the line,
+                facet or byte offset), a face with fewer than 3 corners, an open or
+                inconsistently oriented surface, zero volume.
+        """
+        out = ctypes.POINTER(_lib.vm_body)()
+        _lib.LIB.vm_body_from_file(path_bytes(path), ctypes.byref(out))
+        return cls._wrap(out, f"mesh file {os.fspath(path)!r}")
 
     @classmethod
     def from_points(

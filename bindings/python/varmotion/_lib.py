@@ -81,6 +81,9 @@ VM_STEP_ARMIJO = 1
 #: ``obstacle`` of a distance result that names no obstacle (``UINT32_MAX``).
 VM_NO_OBSTACLE = 0xFFFFFFFF
 
+#: ``vm_motion_write_gltf`` flag: ghost copies of the body at the key poses.
+VM_GLTF_GHOST_KEYS = 1
+
 
 # --------------------------------------------------------------------------------------------
 # Types
@@ -403,6 +406,7 @@ def _declare_all(lib: ctypes.CDLL) -> None:
         errcheck=status,
     )
     _declare(lib, "vm_body_free", None, [body_p])
+    _declare(lib, "vm_body_from_file", vm_status, [c_char_p, POINTER(body_p)], errcheck=status)
 
     # Configurations.
     _declare(lib, "vm_config_new", vm_status, [POINTER(config_p)], errcheck=status)
@@ -470,6 +474,10 @@ def _declare_all(lib: ctypes.CDLL) -> None:
     )
     _declare(lib, "vm_motion_report", vm_status, [motion_p, POINTER(vm_report)], errcheck=status)
     _declare(lib, "vm_motion_free", None, [motion_p])
+    _declare(
+        lib, "vm_motion_write_gltf", vm_status, [motion_p, scene_p, c_char_p, c_uint32],
+        errcheck=status,
+    )
 
     # Scenes.
     _declare(lib, "vm_scene_new", vm_status, [POINTER(scene_p)], errcheck=status)
@@ -503,6 +511,9 @@ def _declare_all(lib: ctypes.CDLL) -> None:
         errcheck=status,
     )
     _declare(lib, "vm_scene_free", None, [scene_p])
+    _declare(
+        lib, "vm_scene_add_obstacle_file", vm_status, [scene_p, c_char_p, u32_p], errcheck=status
+    )
 
 
 def _open() -> Tuple[ctypes.CDLL, str]:

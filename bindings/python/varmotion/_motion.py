@@ -12,6 +12,7 @@ import numpy.typing as npt
 from . import _lib
 from ._arrays import readonly
 from ._handle import OwnedHandle
+from ._paths import PathLike, path_bytes
 
 __all__ = ["Motion", "Report"]
 
@@ -279,6 +280,36 @@ class Motion(OwnedHandle):
             out[i, :4] = pose.rotation[:]
             out[i, 4:] = pose.translation[:]
         return np.ascontiguousarray(out[:, :4]), np.ascontiguousarray(out[:, 4:])
+
+    def write_gltf(
+        self, path: PathLike, scene: Optional[Any] = None, ghost_keys: bool = False
+    ) -> None:
+        """Writes the motion as a glTF 2.0 binary file (``.glb``; ``vm_motion_write_gltf``).
+
+        Node 0 (``"body"``) draws the body's mesh (a point body as small octahedra) and is
+        animated by the animation ``"motion"``: translation and rotation keyframes at the
+        output times, ``LINEAR`` interpolation, rotations as normalised sign-continuous
+        (x, y, z, w) quaternions; a cyclic motion gets a last keyframe at the period's end
+        back at the first pose. Times are shifted to start at 0 only when the first one is
+        negative. glTF stores float32.
+
+        Args:
+            path: the file to create or replace.
+            scene: a :class:`~varmotion.Scene` whose obstacles are added as static meshes.
+            ghost_keys: add a semi-transparent static copy of the body at every key pose.
+
+        Raises:
+            InvalidArgumentError: the file cannot be written, values beyond float32 range.
+            LimitError: the file would exceed 4 GiB.
+        """
+        from ._scene import Scene
+
+        handle = self._live()
+        if scene is not None and not isinstance(scene, Scene):
+            raise TypeError(f"scene must be a varmotion.Scene or None, got {type(scene).__name__}")
+        scene_handle = scene._live() if scene is not None else None
+        flags = _lib.VM_GLTF_GHOST_KEYS if ghost_keys else 0
+        _lib.LIB.vm_motion_write_gltf(handle, scene_handle, path_bytes(path), flags)
 
     def __len__(self) -> int:
         return int(self._times.shape[0])

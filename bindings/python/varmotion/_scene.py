@@ -15,6 +15,7 @@ from ._arrays import float_array, readonly, triangle_array
 from ._errors import VM_ERR_INVALID_ARGUMENT
 from ._handle import OwnedHandle
 from ._lib import make_error
+from ._paths import PathLike, path_bytes
 
 __all__ = ["BodyDistance", "PointDistance", "Scene"]
 
@@ -138,6 +139,21 @@ class Scene(OwnedHandle):
             f.shape[0],
             ctypes.byref(out_id),
         )
+        return int(out_id.value)
+
+    def add_obstacle_file(self, path: PathLike) -> int:
+        """Adds the closed triangle mesh in an OBJ, STL or PLY file (world coordinates) as an
+        obstacle and returns its id (``vm_scene_add_obstacle_file``; the file is read as in
+        :meth:`varmotion.Body.from_file`).
+
+        Raises:
+            InvalidArgumentError: unknown extension, missing or unreadable file.
+            InvalidMeshError: malformed or invalid mesh (the message names the file and the
+                obstacle id). The scene is unchanged on failure.
+        """
+        handle = self._live()
+        out_id = ctypes.c_uint32()
+        _lib.LIB.vm_scene_add_obstacle_file(handle, path_bytes(path), ctypes.byref(out_id))
         return int(out_id.value)
 
     def _pose(self, body: Any, quaternion: npt.ArrayLike, translation: npt.ArrayLike) -> Any:
