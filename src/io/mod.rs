@@ -3,7 +3,8 @@
 //!
 //! The format is chosen by the file's extension (case-insensitive): `.obj`, `.stl`, `.ply`.
 //! Every error message starts with the file's path; parse errors add the line (OBJ, ASCII
-//! PLY), the facet or byte offset (STL) where the reader stopped.
+//! PLY), the facet or byte offset (STL) where the reader stopped. [`scene_file`] reads JSON
+//! scene files (body, obstacles, keys, solve settings).
 //!
 //! - **Polygons** with more than 3 corners (OBJ `f` lines, PLY face lists) are split into a
 //!   fan of triangles from their first corner. That is exact for convex planar polygons (what
@@ -19,6 +20,8 @@
 //! - The result is validated like any mesh handed to [`Body::from_mesh`] or
 //!   [`Scene::add_obstacle`]: open or inconsistently oriented surfaces are rejected with the
 //!   validator's message, prefixed with the file name.
+
+pub mod scene_file;
 
 use std::collections::HashMap;
 use std::io::{BufRead, Read};

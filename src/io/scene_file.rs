@@ -1,0 +1,562 @@
+//! JSON scene files: a body, obstacles, key poses and solve settings in one document, read
+//! by [`SceneFile::load`] and solved by [`SceneFile::solve`] (the `solve` example is its
+//! command-line front). The format is documented in `docs/scene-format.md`.
+//!
+//! ```json
+//! {
+//!   "version": 1,
+//!   "body": {"box": {"size": [2.0, 0.4, 0.3]}},
+//!   "obstacles": [{"box": {"size": [0.5, 0.5, 4], "center": [0, 0, 0]}}, {"mesh": "wall.stl"}],
+//!   "keys": [
+//!     {"translation": [-4, 0, 0], "rotation": [1, 0, 0, 0], "time": 0},
+//!     {"translation": [4, 0, 0], "rotation": {"axis": [0, 0, 1], "degrees": 90}, "time": 2}
+//!   ],
+//!   "cyclic": false, "energy": "e2", "method": "auto", "clearance": 0.05, "samples": 201
+//! }
+//! ```
+//!
+//! Unknown keys are errors (a misspelt option must not be silently ignored). Mesh paths are
+//! relative to the scene file's directory. Every error names the file and the JSON path of
+//! the offending value (`keys[2].rotation`).
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Unit, UnitQuaternion, Vector3};
+use serde_json::{Map, Value};
+
+use crate::error::{Error, ErrorKind, Result};
+use crate::kinematics::Body;
+use crate::motion::{Method, Motion, SolveOptions};
+use crate::obstacles::{SceneReport, solve_in_scene};
+use crate::optimize::{EnergyKind, IterationInfo};
+
+use super::read_mesh;
+
+/// The scene format version this library reads (`"version": 1`).
+const SCENE_FORMAT_VERSION: u64 = 1;
+
+/// A method named in a scene file (or on a command line).
+///
+/// Parsed by [`parse_method`]; [`method_options`] turns it into the solver's [`Method`] or
+/// reports that it is not built yet.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MethodName {
+    /// `"auto"`: the library's choice (VMD without obstacles).
+    Auto,
+    /// `"cmd"`: the curve scheme applied to the keys (Alg. 2).
+    Cmd,
+    /// `"vmd"`: variational motion design (Alg. 5).
+    Vmd,
+    /// `"enclosing-ball"`: obstacle avoidance with the body's enclosing ball (ch. 6).
+    EnclosingBall,
+    /// `"full-shape"`: obstacle avoidance with the full body shape (ch. 6).
+    FullShape,
+}
+
+/// Parses a method name: `"auto"`, `"cmd"`, `"vmd"`, `"enclosing-ball"`, `"full-shape"`
+/// (case-insensitive; `_` may replace `-`). Anything else is [`ErrorKind::InvalidArgument`]
+/// listing the names.
+pub fn parse_method(name: &str) -> Result<MethodName> {
+    match name.to_ascii_lowercase().replace('_', "-").as_str() {
+        "auto" => Ok(MethodName::Auto),
+        "cmd" => Ok(MethodName::Cmd),
+        "vmd" => Ok(MethodName::Vmd),
+        "enclosing-ball" => Ok(MethodName::EnclosingBall),
+        "full-shape" => Ok(MethodName::FullShape),
+        _ => Err(Error::invalid(format!(
+            "method \"{name}\" is not one of \"auto\", \"cmd\", \"vmd\", \"enclosing-ball\", \
+             \"full-shape\""
+        ))),
+    }
+}
+
+/// The solver method for a [`MethodName`]: `Auto` and `Vmd` are [`Method::Vmd`], `Cmd` is
+/// [`Method::Cmd`]; the obstacle methods are [`ErrorKind::Unsupported`] until they are built.
+pub fn method_options(name: MethodName) -> Result<Method> {
+    match name {
+        MethodName::Auto | MethodName::Vmd => Ok(Method::Vmd),
+        MethodName::Cmd => Ok(Method::Cmd),
+        MethodName::EnclosingBall | MethodName::FullShape => Err(Error::new(
+            ErrorKind::Unsupported,
+            format!(
+                "method {name:?} (obstacle avoidance) is not built yet in this version of \
+                 varmotion"
+            ),
+        )),
+    }
+}
+
+/// A box given inline: edge lengths, center and rotation (unit quaternion w, x, y, z).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoxSpec {
+    /// Edge lengths along the box's own axes.
+    pub size: [f64; 3],
+    /// Center (for a body: in body coordinates; for an obstacle: in world coordinates).
+    pub center: [f64; 3],
+    /// Rotation of the box's axes (w, x, y, z).
+    pub rotation: [f64; 4],
+}
+
+impl BoxSpec {
+    /// The closed, outward-oriented triangle mesh of the box (8 vertices, 12 triangles).
+    pub fn mesh(&self) -> MeshArrays {
+        let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            self.rotation[0],
+            self.rotation[1],
+            self.rotation[2],
+            self.rotation[3],
+        ));
+        let h = Vector3::from(self.size) / 2.0;
+        let c = Vector3::from(self.center);
+        let v = (0..8)
+            .map(|i| {
+                let p = Vector3::new(
+                    if i & 1 == 0 { -h.x } else { h.x },
+                    if i & 2 == 0 { -h.y } else { h.y },
+                    if i & 4 == 0 { -h.z } else { h.z },
+                );
+                (q * p + c).into()
+            })
+            .collect();
+        let t = vec![
+            [0, 4, 6],
+            [0, 6, 2],
+            [1, 3, 7],
+            [1, 7, 5],
+            [0, 1, 5],
+            [0, 5, 4],
+            [2, 6, 7],
+            [2, 7, 3],
+            [0, 2, 3],
+            [0, 3, 1],
+            [4, 5, 7],
+            [4, 7, 6],
+        ];
+        (v, t)
+    }
+}
+
+/// Vertices and triangles.
+type MeshArrays = (Vec<[f64; 3]>, Vec<[u32; 3]>);
+
+/// Where a body's or an obstacle's geometry comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ShapeSpec {
+    /// A mesh file (OBJ, STL, PLY), as an absolute path or relative to the scene file.
+    Mesh(PathBuf),
+    /// An inline box.
+    Box(BoxSpec),
+}
+
+impl ShapeSpec {
+    fn mesh(&self) -> Result<MeshArrays> {
+        match self {
+            ShapeSpec::Mesh(p) => {
+                let m = read_mesh(p)?;
+                Ok((m.vertices, m.triangles))
+            }
+            ShapeSpec::Box(b) => Ok(b.mesh()),
+        }
+    }
+}
+
+/// A parsed scene file.
+#[derive(Debug, Clone)]
+pub struct SceneFile {
+    /// The file it was read from (for messages).
+    pub path: PathBuf,
+    /// The body's geometry.
+    pub body: ShapeSpec,
+    /// The obstacles' geometry, in order (ids 0, 1, ...).
+    pub obstacles: Vec<ShapeSpec>,
+    /// Key rotations (w, x, y, z, unit).
+    pub quaternions: Vec<[f64; 4]>,
+    /// Key translations.
+    pub translations: Vec<[f64; 3]>,
+    /// Key times (with the period's end appended for cyclic motions), or `None`.
+    pub times: Option<Vec<f64>>,
+    /// The method as named in the file.
+    pub method: MethodName,
+    /// Solver options (energy, cyclic flag, sample count; the method is set by
+    /// [`SceneFile::solve`] from [`SceneFile::method`]).
+    pub options: SolveOptions,
+    /// Clearance margin against the obstacles.
+    pub clearance: f64,
+}
+
+/// Everything [`SceneFile::solve`] built and computed.
+#[derive(Debug, Clone)]
+pub struct SolvedScene {
+    /// The body.
+    pub body: Body,
+    /// The obstacles.
+    pub scene: crate::obstacles::Scene,
+    /// The motion.
+    pub motion: Motion,
+    /// What the scene solve measured.
+    pub report: SceneReport,
+}
+
+struct Ctx<'a> {
+    file: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err(&self, at: &str, msg: impl std::fmt::Display) -> Error {
+        Error::invalid(format!("{}: {at}: {msg}", self.file))
+    }
+    fn object<'v>(
+        &self,
+        v: &'v Value,
+        at: &str,
+        allowed: &[&str],
+    ) -> Result<&'v Map<String, Value>> {
+        let m = v
+            .as_object()
+            .ok_or_else(|| self.err(at, "expected an object"))?;
+        if let Some(k) = m.keys().find(|k| !allowed.contains(&k.as_str())) {
+            return Err(self.err(
+                at,
+                format!("unknown key \"{k}\" (allowed: {})", allowed.join(", ")),
+            ));
+        }
+        Ok(m)
+    }
+    fn number(&self, v: &Value, at: &str) -> Result<f64> {
+        let x = v
+            .as_f64()
+            .ok_or_else(|| self.err(at, format!("expected a number, got {v}")))?;
+        if !x.is_finite() {
+            return Err(self.err(at, "not finite"));
+        }
+        Ok(x)
+    }
+    fn vec<const N: usize>(&self, v: &Value, at: &str) -> Result<[f64; N]> {
+        let a = v
+            .as_array()
+            .filter(|a| a.len() == N)
+            .ok_or_else(|| self.err(at, format!("expected an array of {N} numbers, got {v}")))?;
+        let mut out = [0.0; N];
+        for (i, x) in a.iter().enumerate() {
+            out[i] = self.number(x, &format!("{at}[{i}]"))?;
+        }
+        Ok(out)
+    }
+    fn rotation(&self, v: &Value, at: &str) -> Result<[f64; 4]> {
+        if v.is_array() {
+            return self.vec::<4>(v, at);
+        }
+        let m = self.object(v, at, &["axis", "degrees", "radians"])?;
+        let axis = self.vec::<3>(
+            m.get("axis")
+                .ok_or_else(|| self.err(at, "an axis-angle rotation needs \"axis\""))?,
+            &format!("{at}.axis"),
+        )?;
+        let angle = match (m.get("degrees"), m.get("radians")) {
+            (Some(d), None) => self.number(d, &format!("{at}.degrees"))?.to_radians(),
+            (None, Some(r)) => self.number(r, &format!("{at}.radians"))?,
+            _ => {
+                return Err(self.err(at, "give exactly one of \"degrees\" and \"radians\""));
+            }
+        };
+        let a = Vector3::from(axis);
+        if !(a.norm() > 0.0) {
+            return Err(self.err(&format!("{at}.axis"), "the axis is zero"));
+        }
+        let q = UnitQuaternion::from_axis_angle(&Unit::new_normalize(a), angle);
+        Ok([q.w, q.i, q.j, q.k])
+    }
+    fn shape(&self, v: &Value, at: &str, dir: &Path) -> Result<ShapeSpec> {
+        let m = self.object(v, at, &["mesh", "box"])?;
+        match (m.get("mesh"), m.get("box")) {
+            (Some(p), None) => {
+                let p = p
+                    .as_str()
+                    .ok_or_else(|| self.err(&format!("{at}.mesh"), "expected a file path"))?;
+                Ok(ShapeSpec::Mesh(dir.join(p)))
+            }
+            (None, Some(b)) => {
+                let at = format!("{at}.box");
+                let bm = self.object(b, &at, &["size", "center", "rotation"])?;
+                let size = self.vec::<3>(
+                    bm.get("size")
+                        .ok_or_else(|| self.err(&at, "a box needs \"size\""))?,
+                    &format!("{at}.size"),
+                )?;
+                if let Some(i) = size.iter().position(|&s| !(s > 0.0)) {
+                    return Err(self.err(&format!("{at}.size[{i}]"), "must be positive"));
+                }
+                let center = match bm.get("center") {
+                    Some(c) => self.vec::<3>(c, &format!("{at}.center"))?,
+                    None => [0.0; 3],
+                };
+                let rotation = match bm.get("rotation") {
+                    Some(r) => self.rotation(r, &format!("{at}.rotation"))?,
+                    None => [1.0, 0.0, 0.0, 0.0],
+                };
+                Ok(ShapeSpec::Box(BoxSpec {
+                    size,
+                    center,
+                    rotation,
+                }))
+            }
+            _ => Err(self.err(at, "give exactly one of \"mesh\" and \"box\"")),
+        }
+    }
+}
+
+fn parse_energy(ctx: &Ctx, name: &str, weight: Option<f64>) -> Result<EnergyKind> {
+    let e = match name.to_ascii_lowercase().as_str() {
+        "e1" => EnergyKind::E1,
+        "e2" => EnergyKind::E2,
+        "e3" => EnergyKind::E3,
+        "tension" => EnergyKind::Tension(
+            weight.ok_or_else(|| ctx.err("energy", "\"tension\" needs \"tension_weight\""))?,
+        ),
+        _ => {
+            return Err(ctx.err(
+                "energy",
+                format!("\"{name}\" is not one of \"e1\", \"e2\", \"e3\", \"tension\""),
+            ));
+        }
+    };
+    if weight.is_some() && !matches!(e, EnergyKind::Tension(_)) {
+        return Err(ctx.err("tension_weight", "only used with \"energy\": \"tension\""));
+    }
+    Ok(e)
+}
+
+impl SceneFile {
+    /// Reads and checks a scene file (not the meshes it names: [`SceneFile::solve`] reads
+    /// them). Errors are [`ErrorKind::InvalidArgument`] naming the file and the JSON path.
+    pub fn load(path: impl AsRef<Path>) -> Result<SceneFile> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            Error::invalid(format!("{}: cannot read the file: {e}", path.display()))
+        })?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses scene JSON; `path` names it in messages and anchors relative mesh paths.
+    pub fn parse(text: &str, path: &Path) -> Result<SceneFile> {
+        let file = path.display().to_string();
+        let ctx = Ctx { file: &file };
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let doc: Value = serde_json::from_str(text).map_err(|e| {
+            Error::invalid(format!(
+                "{file}: line {}, column {}: invalid JSON: {e}",
+                e.line(),
+                e.column()
+            ))
+        })?;
+        let top = ctx.object(
+            &doc,
+            "(top level)",
+            &[
+                "version",
+                "description",
+                "body",
+                "obstacles",
+                "keys",
+                "period_end",
+                "cyclic",
+                "energy",
+                "tension_weight",
+                "method",
+                "clearance",
+                "samples",
+            ],
+        )?;
+        if let Some(v) = top.get("version")
+            && v.as_u64() != Some(SCENE_FORMAT_VERSION)
+        {
+            return Err(ctx.err(
+                "version",
+                format!("{v} is not supported (this library reads version {SCENE_FORMAT_VERSION})"),
+            ));
+        }
+        if let Some(d) = top.get("description")
+            && !d.is_string()
+        {
+            return Err(ctx.err("description", "expected a string"));
+        }
+        let body = ctx.shape(
+            top.get("body")
+                .ok_or_else(|| ctx.err("(top level)", "\"body\" is missing"))?,
+            "body",
+            dir,
+        )?;
+        let mut obstacles = Vec::new();
+        if let Some(o) = top.get("obstacles") {
+            let list = o
+                .as_array()
+                .ok_or_else(|| ctx.err("obstacles", "expected an array"))?;
+            for (i, v) in list.iter().enumerate() {
+                obstacles.push(ctx.shape(v, &format!("obstacles[{i}]"), dir)?);
+            }
+        }
+        let cyclic = match top.get("cyclic") {
+            None => false,
+            Some(v) => v
+                .as_bool()
+                .ok_or_else(|| ctx.err("cyclic", "expected true or false"))?,
+        };
+        let keys = top
+            .get("keys")
+            .and_then(|k| k.as_array())
+            .ok_or_else(|| ctx.err("keys", "expected an array of key poses"))?;
+        if keys.len() < 2 {
+            return Err(ctx.err(
+                "keys",
+                format!("{} given, a motion needs at least 2", keys.len()),
+            ));
+        }
+        let mut quaternions = Vec::new();
+        let mut translations = Vec::new();
+        let mut times = Vec::new();
+        for (i, k) in keys.iter().enumerate() {
+            let at = format!("keys[{i}]");
+            let m = ctx.object(k, &at, &["translation", "rotation", "time"])?;
+            translations.push(match m.get("translation") {
+                Some(t) => ctx.vec::<3>(t, &format!("{at}.translation"))?,
+                None => [0.0; 3],
+            });
+            quaternions.push(match m.get("rotation") {
+                Some(r) => ctx.rotation(r, &format!("{at}.rotation"))?,
+                None => [1.0, 0.0, 0.0, 0.0],
+            });
+            if let Some(t) = m.get("time") {
+                times.push(ctx.number(t, &format!("{at}.time"))?);
+            }
+        }
+        let period_end = top
+            .get("period_end")
+            .map(|v| ctx.number(v, "period_end"))
+            .transpose()?;
+        let times = if times.is_empty() {
+            if period_end.is_some() {
+                return Err(ctx.err("period_end", "only used when the keys have times"));
+            }
+            None
+        } else if times.len() != keys.len() {
+            return Err(ctx.err(
+                "keys",
+                format!(
+                    "{} of {} keys have a \"time\": give all or none",
+                    times.len(),
+                    keys.len()
+                ),
+            ));
+        } else {
+            match (cyclic, period_end) {
+                (true, Some(end)) => times.push(end),
+                (true, None) => {
+                    return Err(ctx.err(
+                        "period_end",
+                        "a cyclic motion with key times needs \"period_end\" (when it is back \
+                         at key 0)",
+                    ));
+                }
+                (false, Some(_)) => {
+                    return Err(ctx.err("period_end", "only used with \"cyclic\": true"));
+                }
+                (false, None) => {}
+            }
+            Some(times)
+        };
+        let weight = top
+            .get("tension_weight")
+            .map(|v| ctx.number(v, "tension_weight"))
+            .transpose()?;
+        let energy = match top.get("energy") {
+            None => {
+                if weight.is_some() {
+                    return Err(ctx.err("tension_weight", "only used with \"energy\": \"tension\""));
+                }
+                EnergyKind::E2
+            }
+            Some(v) => parse_energy(
+                &ctx,
+                v.as_str()
+                    .ok_or_else(|| ctx.err("energy", "expected a string"))?,
+                weight,
+            )?,
+        };
+        let method = match top.get("method") {
+            None => MethodName::Auto,
+            Some(v) => parse_method(
+                v.as_str()
+                    .ok_or_else(|| ctx.err("method", "expected a string"))?,
+            )
+            .map_err(|e| ctx.err("method", e.message))?,
+        };
+        let clearance = match top.get("clearance") {
+            None => 0.0,
+            Some(v) => {
+                let c = ctx.number(v, "clearance")?;
+                if c < 0.0 {
+                    return Err(ctx.err("clearance", "must be non-negative"));
+                }
+                c
+            }
+        };
+        let sample_count =
+            match top.get("samples") {
+                None => None,
+                Some(v) => Some(v.as_u64().filter(|&n| n >= 2).ok_or_else(|| {
+                    ctx.err("samples", format!("expected an integer ≥ 2, got {v}"))
+                })? as usize),
+            };
+        let options = SolveOptions {
+            energy,
+            cyclic,
+            sample_count,
+            ..SolveOptions::default()
+        };
+        Ok(SceneFile {
+            path: path.to_path_buf(),
+            body,
+            obstacles,
+            quaternions,
+            translations,
+            times,
+            method,
+            options,
+            clearance,
+        })
+    }
+
+    /// Builds the body and the obstacles (reading mesh files) and solves with
+    /// [`solve_in_scene`]. `progress` is the optimiser's callback (`false` cancels).
+    pub fn solve(&self, progress: &mut dyn FnMut(&IterationInfo) -> bool) -> Result<SolvedScene> {
+        let file = self.path.display().to_string();
+        let (bv, bt) = self.body.mesh()?;
+        let body = Body::from_mesh(&bv, &bt)
+            .map_err(|e| Error::new(e.kind, format!("{file}: body: {}", e.message)))?;
+        let mut scene = crate::obstacles::Scene::new();
+        for (i, o) in self.obstacles.iter().enumerate() {
+            let (v, t) = o.mesh()?;
+            scene.add_obstacle(&v, &t).map_err(|e| {
+                Error::new(e.kind, format!("{file}: obstacles[{i}]: {}", e.message))
+            })?;
+        }
+        let mut options = self.options.clone();
+        options.method = method_options(self.method)?;
+        let (motion, report) = solve_in_scene(
+            &body,
+            &scene,
+            &self.quaternions,
+            &self.translations,
+            self.times.as_deref(),
+            &options,
+            self.clearance,
+            progress,
+        )?;
+        Ok(SolvedScene {
+            body,
+            scene,
+            motion,
+            report,
+        })
+    }
+}
