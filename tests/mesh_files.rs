@@ -377,6 +377,12 @@ fn errors_name_the_file_and_the_place() {
         e.message
     );
 
+    // A face index beyond the vertices: the face's line (tobj notices only at the end).
+    let oob = dir.join("oob.obj");
+    std::fs::write(&oob, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\nv 0 0 1\n# end\n").unwrap();
+    let e = err_of(Body::from_file(&oob));
+    assert!(e.message.contains("oob.obj: line 4"), "{}", e.message);
+
     // Open mesh: the cube without its top: the validator's message, prefixed by the file.
     let mut open = String::new();
     for p in CUBE_VERTS {

@@ -213,10 +213,17 @@ fn read_obj(bytes: &[u8], name: &str) -> Result<MeshData> {
         Ok((Vec::new(), Default::default()))
     });
     let (models, _) = loaded.map_err(|e| {
-        Error::mesh(format!(
-            "{name}: line {}: OBJ {e} (reading stopped there)",
-            reader.line()
-        ))
+        // tobj checks face indices when a model ends: find the face line itself.
+        let line = (e == tobj::LoadError::FaceVertexOutOfBounds)
+            .then(|| obj_bad_face_line(bytes))
+            .flatten();
+        match line {
+            Some(l) => Error::mesh(format!("{name}: line {l}: OBJ {e}")),
+            None => Error::mesh(format!(
+                "{name}: line {}: OBJ {e} (reading stopped there)",
+                reader.line()
+            )),
+        }
     })?;
     let mut out = MeshData::default();
     if models.len() == 1 {
@@ -257,6 +264,35 @@ fn read_obj(bytes: &[u8], name: &str) -> Result<MeshData> {
         out.vertices = weld.vertices;
     }
     Ok(out)
+}
+
+/// The 1-based line of the first OBJ face corner whose vertex index is out of range (0,
+/// beyond the vertices of the file, or a relative index before the first vertex).
+fn obj_bad_face_line(bytes: &[u8]) -> Option<usize> {
+    let text = String::from_utf8_lossy(bytes);
+    let total = text
+        .lines()
+        .filter(|l| l.trim_start().starts_with("v "))
+        .count() as i64;
+    let mut seen = 0i64;
+    for (i, l) in text.lines().enumerate() {
+        let mut tokens = l.split_whitespace();
+        match tokens.next() {
+            Some("v") => seen += 1,
+            Some("f") => {
+                for t in tokens {
+                    let Ok(k) = t.split('/').next().unwrap_or("").parse::<i64>() else {
+                        continue;
+                    };
+                    if k == 0 || k > total || (k < 0 && -k > seen) {
+                        return Some(i + 1);
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    None
 }
 
 fn read_stl(bytes: &[u8], name: &str) -> Result<MeshData> {
