@@ -393,6 +393,7 @@ fn khronos_validator_reports_no_errors() {
     assert_eq!(reports.len(), files.len());
     for r in &reports[..reports.len() - 1] {
         assert_eq!(r["errors"], 0, "{r}");
+        assert_eq!(r["warnings"], 0, "{r}");
         eprintln!("{r}");
     }
     assert!(reports[reports.len() - 1]["errors"].as_u64().unwrap() > 0);
