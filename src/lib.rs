@@ -14,6 +14,8 @@
 //!   body–scene and point–scene distances, key validation and motion clearance checks.
 //! - [`surfaces`]: energy-minimizing curves on surfaces in R³ (sphere, triangle meshes,
 //!   implicit surfaces) through the same optimiser (sect. 4.2.5, Figs. 4.10–4.13).
+//! - [`io`]: mesh files (OBJ, STL, PLY) read into bodies and obstacles.
+//! - [`export`]: glTF 2.0 (`.glb`) export of a motion with its scene.
 //! - [`ffi`]: the C ABI (`include/varmotion.h`); the only module with `unsafe`.
 
 #![deny(unsafe_op_in_unsafe_fn)]
@@ -26,7 +28,9 @@
 
 pub mod curves;
 pub mod error;
+pub mod export;
 pub mod ffi;
+pub mod io;
 pub mod kinematics;
 pub mod motion;
 pub mod obstacles;

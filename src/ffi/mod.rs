@@ -14,6 +14,7 @@
 
 mod body;
 mod config;
+mod files;
 mod motion;
 mod path;
 mod scene;
@@ -28,6 +29,7 @@ use crate::error::{Error, ErrorKind};
 
 pub use body::*;
 pub use config::*;
+pub use files::*;
 pub use motion::*;
 pub use path::*;
 pub use scene::*;

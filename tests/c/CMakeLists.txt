@@ -57,3 +57,8 @@ add_executable(obstacles obstacles.c)
 target_link_libraries(obstacles PRIVATE varmotion::varmotion)
 varmotion_strict_target(obstacles)
 varmotion_add_test(obstacles obstacles)
+# Mesh files (OBJ, binary STL) into a body and an obstacle, and a motion written as .glb.
+add_executable(files files.c)
+target_link_libraries(files PRIVATE varmotion::varmotion)
+varmotion_strict_target(files)
+varmotion_add_test(files files "${CMAKE_CURRENT_BINARY_DIR}")
