@@ -234,11 +234,14 @@ fn shipped_scenes_parse_and_obstacle_scenes_collide_without_avoidance() {
             );
             assert!(!json.exists(), "{name}: nothing written on failure");
         }
-        if name == "cyclic" {
-            assert!(
-                out.status.success(),
-                "the cyclic scene is solvable now: {stderr}"
-            );
+        if name == "cyclic" || name == "pillars" {
+            assert!(out.status.success(), "{name} is solvable: {stderr}");
+        }
+        if name == "pillars" {
+            let doc: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+            assert_eq!(doc["report"]["method"], "enclosing-ball", "{doc}");
+            assert_eq!(doc["report"]["certified"], true);
         }
     }
     // The unconstrained motion really does collide in the pillar and window scenes.

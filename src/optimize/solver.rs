@@ -299,6 +299,17 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
                 report.residual = best_residual;
                 report.converged = best_residual <= opts.tolerance
                     || best_residual * xnorm <= FLOOR_FACTOR * floor;
+                // Stalled within the energy's noise: converged in energy when asked for.
+                let ne = report.energies.len();
+                if !report.converged
+                    && opts.energy_tolerance > 0.0
+                    && ne > ENERGY_WINDOW
+                    && report.energies[ne - 1 - ENERGY_WINDOW] - f_c
+                        <= opts.energy_tolerance * f_c.abs()
+                {
+                    report.converged = true;
+                    report.energy_converged = true;
+                }
                 report.stalled = true;
                 break;
             }
