@@ -441,3 +441,39 @@ fn full_shape_lowers_the_enclosing_ball_energy() {
         assert!(path_radii.len() > 10);
     }
 }
+
+/// The progress callback sees the blend radius and the energy of every iteration of the
+/// obstacle methods, and cancelling stops at once (no further call, no motion).
+#[test]
+fn obstacle_methods_report_progress_and_cancel_within_an_iteration() {
+    let s = pillars();
+    let opts = SolveOptions {
+        sample_count: Some(120),
+        ..Default::default()
+    };
+    for (method, stop_at) in [
+        (SceneMethod::EnclosingBall, 3usize),
+        (SceneMethod::EnclosingBall, 40),
+        (SceneMethod::FullShape, 200),
+    ] {
+        let mut calls = Vec::new();
+        let r = solve_in_scene(
+            &s.body,
+            &s.scene,
+            &s.q,
+            &s.t,
+            None,
+            &opts,
+            &options(method, 0.05),
+            &mut |info| {
+                calls.push((info.energy, info.blend_radius));
+                calls.len() < stop_at
+            },
+        );
+        let e = r.map(|_| ()).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::Cancelled, "{method:?}: {}", e.message);
+        assert_eq!(calls.len(), stop_at, "{method:?}: called after cancelling");
+        assert!(calls.iter().all(|(e, r)| e.is_finite() && *r >= 0.0));
+        assert!(calls.iter().any(|(_, r)| *r > 0.0));
+    }
+}
