@@ -431,7 +431,7 @@ pub fn solve_in_scene(
                     times,
                     &vmd,
                     clearance,
-                    &m,
+                    super::full_shape::FullShapeStart::Motion(&m),
                     progress,
                 ) {
                     Ok((fm, fr)) if fm.report().energy_final <= m.report().energy_final => {

@@ -340,6 +340,63 @@ const RHO_END_BODY: f64 = 1e-9;
 /// Blend-radius factor per round.
 const RHO_STEP: f64 = 0.1;
 
+/// Where VMDPO II starts.
+#[derive(Debug, Clone, Copy)]
+pub enum FullShapeStart<'a> {
+    /// A motion through the same keys with the same options (VMDPO I's).
+    Motion(&'a crate::motion::Motion),
+    /// One collision-free path of user poses (body → world) per key interval, from key `i`
+    /// to key `i + 1` inclusive (e.g. from a sampling planner), resampled onto the nodes
+    /// evenly in the body metric.
+    Paths(&'a [Vec<(UnitQuaternion<f64>, nalgebra::Vector3<f64>)>]),
+}
+
+/// `count` principal-frame poses evenly spaced in the body metric along the piecewise
+/// geodesic (barycenter linear, rotation by slerp) through the user poses of `path`.
+fn resample_path(
+    body: &Body,
+    path: &[(UnitQuaternion<f64>, nalgebra::Vector3<f64>)],
+    count: usize,
+) -> crate::error::Result<Vec<Pose>> {
+    if path.len() < 2 || count < 2 {
+        return Err(crate::error::Error::internal(
+            "full shape: a start path needs two poses",
+        ));
+    }
+    let w = body.weights();
+    let pr: Vec<Pose> = path
+        .iter()
+        .map(|(q, t)| Pose::from_user(body, q, t))
+        .collect();
+    let mut cum = vec![0.0];
+    for win in pr.windows(2) {
+        let d =
+            crate::kinematics::pose::dist2_vec12(&win[0].to_vec12(), &win[1].to_vec12(), &w).sqrt();
+        cum.push(cum[cum.len() - 1] + d);
+    }
+    let total = cum[cum.len() - 1];
+    let mut out = Vec::with_capacity(count);
+    let mut seg = 0;
+    for k in 0..count {
+        let s = total * k as f64 / (count - 1) as f64;
+        while seg + 2 < cum.len() && cum[seg + 1] < s {
+            seg += 1;
+        }
+        let len = cum[seg + 1] - cum[seg];
+        let u = if len > 0.0 {
+            ((s - cum[seg]) / len).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let (q0, t0) = &path[seg];
+        let (q1, t1) = &path[seg + 1];
+        let q = q0.slerp(q1, u);
+        let t = t0 + (t1 - t0) * u;
+        out.push(Pose::from_user(body, &q, &t));
+    }
+    Ok(out)
+}
+
 /// What VMDPO II did.
 #[derive(Debug, Clone, Default)]
 pub struct FullShapeReport {
@@ -379,7 +436,7 @@ pub fn full_shape_motion(
     times: Option<&[f64]>,
     opts: &crate::motion::SolveOptions,
     clearance: f64,
-    start_motion: &crate::motion::Motion,
+    start: FullShapeStart,
     progress: &mut dyn FnMut(&crate::optimize::IterationInfo) -> bool,
 ) -> crate::error::Result<(crate::motion::Motion, FullShapeReport)> {
     use crate::error::{Error, ErrorKind, try_vec};
@@ -394,14 +451,39 @@ pub fn full_shape_motion(
     }
     prep.fix_keys();
     let n = prep.lay.count;
-    if start_motion.pose_count() != n {
-        return Err(Error::internal(
-            "full shape: the start motion has another node layout",
-        ));
-    }
-    for (i, p) in start_motion.principal_poses().iter().enumerate() {
-        if !prep.fixed[i] {
-            prep.x[12 * i..12 * i + 12].copy_from_slice(&p.to_vec12());
+    match start {
+        FullShapeStart::Motion(start_motion) => {
+            if start_motion.pose_count() != n {
+                return Err(Error::internal(
+                    "full shape: the start motion has another node layout",
+                ));
+            }
+            for (i, p) in start_motion.principal_poses().iter().enumerate() {
+                if !prep.fixed[i] {
+                    prep.x[12 * i..12 * i + 12].copy_from_slice(&p.to_vec12());
+                }
+            }
+        }
+        FullShapeStart::Paths(paths) => {
+            let nkeys = prep.lay.key_nodes.len();
+            let intervals = if opts.cyclic { nkeys } else { nkeys - 1 };
+            if paths.len() != intervals {
+                return Err(Error::internal(
+                    "full shape: one start path per key interval",
+                ));
+            }
+            for (iv, path) in paths.iter().enumerate() {
+                let a = prep.lay.key_nodes[iv];
+                let b = if iv + 1 < nkeys {
+                    prep.lay.key_nodes[iv + 1]
+                } else {
+                    n
+                };
+                let poses = resample_path(body, path, b - a + 1)?;
+                for (k, node) in (a + 1..b).enumerate() {
+                    prep.x[12 * node..12 * node + 12].copy_from_slice(&poses[k + 1].to_vec12());
+                }
+            }
         }
     }
     let scale = prep.energy_scale;
