@@ -24,11 +24,12 @@
 //!
 //! **Admissible steps.** A node may not jump through an obstacle and consecutive nodes may
 //! not straddle one: between two poses `A, B` (barycenter interpolated linearly, rotation by
-//! the geodesic) every body point moves at most `|b₀ − a₀| + 2 sin(θ/2)·r` (`θ` the relative
-//! rotation angle, `r` the body's bounding radius about its barycenter), and the signed
-//! distance is 1-Lipschitz under such displacements; the segment is accepted when
-//! conservative advancement along it keeps the distance above `δ − η`,
-//! `η = max(δ/2, 0.02 r)`.
+//! the geodesic) every body point at the fraction `u` is at most `u·L` from its place at `A`
+//! and `(1 − u)·L` from its place at `B`, `L = |b₀ − a₀| + θ·r` (`θ` the relative rotation
+//! angle, `r` the body's bounding radius about its barycenter: the arc of the rotation), and
+//! the signed distance is 1-Lipschitz under such displacements, so on a piece with end
+//! distances `d₀, d₁` it is at least `(d₀ + d₁ − piece length)/2`; the segment is accepted
+//! when bisection proves it above `δ − η`, `η = max(δ/2, 0.02 r)`.
 //!
 //! **Fast path.** Every distance first asks the grid field ([`DistanceField::body_bound`],
 //! about 1 µs a pose); the exact engine runs only for poses the field cannot decide.
@@ -188,11 +189,9 @@ impl<'a> BarrierPoses<'a> {
         let qa = UnitQuaternion::from_matrix(&pa.rotation);
         let qb = UnitQuaternion::from_matrix(&pb.rotation);
         let floor = self.clearance - self.tunnel;
-        let disp = |u0: f64, u1: f64| -> f64 {
-            let dt = (pb.translation - pa.translation).norm() * (u1 - u0);
-            let theta = qa.angle_to(&qb) * (u1 - u0);
-            dt + 2.0 * (0.5 * theta.min(std::f64::consts::PI)).sin() * self.radius
-        };
+        // Every body point moves at most `u·len` from its place at `a` (and `(1 − u)·len` from
+        // its place at `b`) at the fraction `u`: translation plus the arc of the rotation.
+        let len = (pb.translation - pa.translation).norm() + qa.angle_to(&qb) * self.radius;
         let at = |u: f64| -> Pose {
             let q = qa.slerp(&qb, u);
             Pose {
@@ -200,25 +199,28 @@ impl<'a> BarrierPoses<'a> {
                 translation: pa.translation + (pb.translation - pa.translation) * u,
             }
         };
-        // Both ends keep the base clearance δ (they are nodes of a polygon on the manifold),
-        // and every point of the segment is within half its displacement of one end: short
-        // segments need no query.
-        if 0.5 * disp(0.0, 1.0) <= self.base_clearance - floor {
+        // So on a piece with end distances d0, d1 the distance is at least
+        // (d0 + d1 − piece length) / 2. Both ends of the whole segment keep the base clearance
+        // δ (they are nodes of a polygon on the manifold): short segments need no query.
+        if self.base_clearance - 0.5 * len >= floor {
             return true;
         }
-        let mut stack = vec![(0.0f64, 1.0f64, 0u32)];
-        while let Some((u0, u1, depth)) = stack.pop() {
-            let need = disp(u0, u1);
-            let (d, _) = self.distance(&at(u0), floor + need);
-            if d >= floor + need {
+        let dist = |u: f64, reach: f64| self.distance(&at(u), reach).0;
+        let d0 = dist(0.0, floor + len);
+        let d1 = dist(1.0, floor + len);
+        let mut stack = vec![(0.0f64, d0, 1.0f64, d1, 0u32)];
+        while let Some((u0, d0, u1, d1, depth)) = stack.pop() {
+            let piece = len * (u1 - u0);
+            if 0.5 * (d0 + d1 - piece) >= floor {
                 continue;
             }
-            if d < floor || depth >= 12 {
+            if d0 < floor || d1 < floor || depth >= 12 {
                 return false;
             }
             let mid = 0.5 * (u0 + u1);
-            stack.push((mid, u1, depth + 1));
-            stack.push((u0, mid, depth + 1));
+            let dm = dist(mid, floor + 0.5 * piece);
+            stack.push((mid, dm, u1, d1, depth + 1));
+            stack.push((u0, d0, mid, dm, depth + 1));
         }
         true
     }
