@@ -501,10 +501,12 @@ static void test_solve(const vm_body *body, vm_config *cfg) {
     r.struct_size = sizeof r;
     EXPECT(VM_OK, NULL, vm_motion_report(m, &r));
     ++cases;
-    if (!(r.min_clearance > 30.0 && r.min_clearance < 50.0) || r.certified != 0) {
+    /* Certified between the poses too, with a bound below the measured minimum. */
+    if (!(r.min_clearance > 30.0 && r.min_clearance < 50.0) || r.certified != 1 ||
+        !(r.certified_clearance >= 0.0 && r.certified_clearance <= r.min_clearance)) {
       ++failed_cases;
-      printf("FAIL min_clearance %g (expected 30..50), certified %d (expected 0)\n",
-             r.min_clearance, (int)r.certified);
+      printf("FAIL min_clearance %g (expected 30..50), certified %d (expected 1), bound %g\n",
+             r.min_clearance, (int)r.certified, r.certified_clearance);
     }
   }
   vm_motion_free(m);

@@ -176,7 +176,8 @@ int main() {
     report.struct_size = sizeof report;
     CHECK_OK(vm_motion_report(m.get(), &report));
     CHECK(report.min_clearance > 10.0 && std::isfinite(report.min_clearance));
-    CHECK(report.certified == 0);
+    CHECK(report.certified == 1);
+    CHECK(report.certified_clearance >= 0.0 && report.certified_clearance <= report.min_clearance);
 
     std::vector<double> reference_d(VM_TEST_KEYS);
     for (int k = 0; k < VM_TEST_KEYS; ++k) {
