@@ -19,6 +19,8 @@ Among obstacles (a :class:`Scene` of closed meshes), ``solve(..., scene=scene,
 clearance=0.05)`` returns the unconstrained motion when it keeps the clearance and otherwise
 runs the enclosing-ball method (``method="enclosing_ball"`` asks for it); ``plan_path(points,
 scene=scene, clearance=0.05)`` designs a certified point path around the obstacles.
+``load_scene("examples/scenes/pillars.json")`` reads a JSON scene file (body, obstacles, keys,
+settings; ``docs/scene-format.md``) and its ``solve()`` solves it as the ``solve`` example does.
 
 Poses map body coordinates to world coordinates, ``x_world = R(q) x_body + t``; quaternions
 are unit and w-first (w, x, y, z). Energies are per unit mass. Failures raise
@@ -52,6 +54,7 @@ from ._geometry import quaternion_to_matrix, transform_points
 from ._motion import Motion, Report
 from ._path import Path, PathReport, plan_path
 from ._scene import BodyDistance, PointDistance, Scene
+from ._scenefile import BoxShape, MeshShape, SceneFile, load_scene, parse_scene
 from ._surface import (
     INITIAL_CURVES,
     ON_SURFACE_TOLERANCE,
@@ -103,6 +106,7 @@ __all__ = [
     "ABI_VERSION",
     "Body",
     "BodyDistance",
+    "BoxShape",
     "BufferTooSmallError",
     "CURVE_SCHEMES",
     "CancelledError",
@@ -119,6 +123,7 @@ __all__ = [
     "KeyCollisionError",
     "LimitError",
     "METHODS",
+    "MeshShape",
     "MassProperties",
     "Motion",
     "NullPointerError",
@@ -131,6 +136,7 @@ __all__ = [
     "Report",
     "STEP_RULES",
     "Scene",
+    "SceneFile",
     "Surface",
     "SurfaceCurve",
     "SurfaceReport",
@@ -140,6 +146,8 @@ __all__ = [
     "abi_version",
     "curve_on_surface",
     "library_path",
+    "load_scene",
+    "parse_scene",
     "plan_path",
     "quaternion_to_matrix",
     "smooth_curve_on_surface",
