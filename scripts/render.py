@@ -10,19 +10,22 @@ Pictures (``--only`` picks some):
 
 - ``cmd_vs_vmd.png``: the built-in five-key example of ``examples/python/quickstart.py``
   (an L-shaped block, energy E2) designed with CMD next to VMD.
-- ``pillars.png``: a box moving past two pillars, the unconstrained VMD motion (which runs
-  through them) next to an obstacle-avoiding one, each titled with its energy E2. The
-  avoiding solve tries the methods of ``--avoid-methods`` in order (default
-  ``enclosing_ball,full_shape,auto``) in a scene with ``--clearance``; when none succeeds
-  (e.g. a library without obstacle methods answers ``VM_ERR_UNSUPPORTED``), the picture
-  shows the unconstrained motion with the obstacles only, and the title and the script's
-  output say so.
+- ``pillars.png``: the shipped scene ``examples/scenes/pillars.json`` (a plank through a row
+  of pillars) seen from above (the motions are planar): the unconstrained VMD motion, which
+  hits the middle pillar, next to the scene's own solve (method ``auto``: the enclosing-ball
+  method, certified), each titled with its energy E2 and closest distance.
+- ``cyclic.png``: the shipped scene ``examples/scenes/cyclic.json`` (a closed motion with
+  key times around a pillar), in perspective and from above, with the body's distance to
+  the pillar over the period.
+
+The scenes are read with :func:`varmotion.load_scene` and solved as the ``solve`` example
+solves them (the same motion). ``examples/scenes/window.json`` is not drawn.
 
 Usage (from anywhere; needs numpy, matplotlib and the varmotion package: installed,
 ``PYTHONPATH=bindings/python`` or found next to this script)::
 
     python scripts/render.py                      # writes docs/images/*.png
-    python scripts/render.py --out /tmp/pictures --only pillars
+    python scripts/render.py --out /tmp/pictures --only pillars --only cyclic
 """
 
 from __future__ import annotations
@@ -31,9 +34,8 @@ import argparse
 import importlib.util
 import io
 import sys
-import textwrap
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, List, Optional, Sequence, Tuple
 
 import matplotlib
 import numpy as np
@@ -43,6 +45,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
+SCENES = ROOT / "examples" / "scenes"
 try:
     import varmotion as vm
 except ImportError:
@@ -57,6 +60,9 @@ COLLIDING_RGBA = (0.90, 0.20, 0.15, 0.55)
 KEY_RGB = (0.95, 0.55, 0.15)
 OBSTACLE_RGBA = (0.55, 0.55, 0.55, 0.55)
 PATH_RGB = (0.10, 0.10, 0.20)
+# Seen from above (2D), footprints overlap less than sweeps in 3D: stronger colours.
+PLAN_SWEEP_RGBA = (0.30, 0.50, 0.80, 0.22)
+PLAN_COLLIDING_RGBA = (0.90, 0.20, 0.15, 0.8)
 
 
 def load_quickstart() -> Any:
@@ -68,39 +74,6 @@ def load_quickstart() -> Any:
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
-
-
-def box(center: Sequence[float], size: Sequence[float]) -> Mesh:
-    """A closed, outward-oriented box mesh: (vertices (8, 3), triangles (12, 3))."""
-    c = np.asarray(center, dtype=float)
-    h = np.asarray(size, dtype=float) / 2
-    vertices = np.array(
-        [
-            [
-                c[0] + (h[0] if i & 1 else -h[0]),
-                c[1] + (h[1] if i & 2 else -h[1]),
-                c[2] + (h[2] if i & 4 else -h[2]),
-            ]
-            for i in range(8)
-        ]
-    )
-    triangles = np.array(
-        [
-            [0, 2, 1],
-            [1, 2, 3],
-            [4, 5, 6],
-            [5, 7, 6],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ]
-    )
-    return vertices, triangles
 
 
 def shaded(rgba: Sequence[float], triangles: np.ndarray) -> np.ndarray:
@@ -274,103 +247,246 @@ def render_cmd_vs_vmd(out: Path, dpi: int, sweep: int) -> str:
     return f"{out / 'cmd_vs_vmd.png'} ({size} bytes): " + "; ".join(parts)
 
 
-def pillars_scene() -> Tuple[List[Mesh], Mesh, List[np.ndarray], List[List[float]]]:
-    """Two pillars in the way of a box's unconstrained motion: obstacles, body, keys."""
-    obstacles = [box([-2.0, 1.0, 0.0], [0.6, 0.6, 2.4]), box([2.0, 1.0, 0.0], [0.6, 0.6, 2.4])]
-    body_mesh = box([0.0, 0.0, 0.0], [1.2, 0.4, 0.25])
-    half_turn_z = np.array([np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4)])
-    quaternions = [np.array([1.0, 0.0, 0.0, 0.0]), half_turn_z, np.array([0.0, 0.0, 0.0, 1.0])]
-    translations = [[-4.0, 0.0, 0.0], [0.0, 1.6, 0.0], [4.0, 0.0, 0.0]]
-    return obstacles, body_mesh, quaternions, translations
+def scene_meshes(scene_file: Any) -> Tuple[Mesh, List[Mesh]]:
+    """The body mesh (body coordinates) and the obstacle meshes of a scene file; the shipped
+    scenes use inline boxes (a mesh file would need a mesh reader here)."""
+
+    def mesh(shape: Any, what: str) -> Mesh:
+        if not isinstance(shape, vm.BoxShape):
+            raise SystemExit(f"render.py: {scene_file.path}: {what}: only boxes are drawn")
+        return shape.mesh()
+
+    obstacles = [mesh(o, f"obstacles[{i}]") for i, o in enumerate(scene_file.obstacle_shapes)]
+    return mesh(scene_file.body_shape, "body"), obstacles
 
 
-def render_pillars(
-    out: Path, dpi: int, sweep: int, clearance: float, methods: Sequence[str]
-) -> str:
-    obstacles, (vertices, triangles), quaternions, translations = pillars_scene()
-    body = vm.Body.from_mesh(vertices, triangles)
-    barycenter = body.mass_properties().barycenter
-    scene = vm.Scene()
-    for obstacle in obstacles:
-        scene.add_obstacle(*obstacle)
+def closest_distance(scene_file: Any, motion: Any) -> float:
+    """The smallest signed distance between the body and the obstacles at the output poses."""
+    return min(
+        scene_file.scene.distance(scene_file.body, q, t)
+        for q, t in zip(motion.quaternions, motion.translations)
+    )
 
-    free = vm.solve(body, quaternions, translations, method="vmd", energy="e2")
-    closest = min(scene.distance(body, q, t) for q, t in zip(free.quaternions, free.translations))
 
-    avoiding = None
-    failures: Dict[str, str] = {}
-    for method in methods:
-        try:
-            avoiding = vm.solve(
-                body,
-                quaternions,
-                translations,
-                scene=scene,
-                method=method,
-                energy="e2",
-                clearance=clearance,
+def energy_text(energy: float) -> str:
+    """An energy for a title; round-off of a motion that is exactly zero prints as 0."""
+    return "0" if abs(energy) < 1e-12 else f"{energy:.3g}"
+
+
+def obstacle_title(motion: Any, clearance: float) -> str:
+    r = motion.report
+    certified = (
+        f"certified >= {r.certified_clearance:.3f}"
+        if r.certified and r.certified_clearance is not None
+        else ("certified" if r.certified else "not certified")
+    )
+    return (
+        f"{r.method}, E2 {energy_text(r.energy_final)}, clearance {clearance:g}:\n"
+        f"min. distance {r.min_clearance:.3f}, {certified}"
+    )
+
+
+def hull(points: np.ndarray) -> np.ndarray:
+    """The convex hull (counter-clockwise) of 2D points (Andrew's monotone chain)."""
+    pts = sorted(set(map(tuple, np.round(points, 12))))
+    if len(pts) < 3:
+        return np.array(pts)
+
+    def half(sequence: Sequence[Tuple[float, float]]) -> List[Tuple[float, float]]:
+        chain: List[Tuple[float, float]] = []
+        for p in sequence:
+            while len(chain) >= 2:
+                (ax, ay), (bx, by) = chain[-2], chain[-1]
+                if (bx - ax) * (p[1] - ay) - (by - ay) * (p[0] - ax) > 0:
+                    break
+                chain.pop()
+            chain.append(p)
+        return chain
+
+    lower, upper = half(pts), half(pts[::-1])
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def draw_plan(
+    ax: Any,
+    mesh: Mesh,
+    barycenter: np.ndarray,
+    motion: Any,
+    obstacles: Sequence[Mesh],
+    scene: Any,
+    body: Any,
+    clearance: float,
+    sweep: int,
+) -> None:
+    """Draws one motion seen from above (its footprints in the xy plane) into 2D axes."""
+    from matplotlib.patches import Polygon
+
+    vertices = mesh[0]
+    quaternions, translations = motion.quaternions, motion.translations
+
+    def footprint(i: int) -> np.ndarray:
+        world = vm.transform_points(quaternions[i : i + 1], translations[i : i + 1], vertices)[0]
+        return hull(world[:, :2])
+
+    for obstacle_vertices, _ in obstacles:
+        # Above the body's footprints: a pillar inside a red footprint stays visible.
+        ax.add_patch(
+            Polygon(hull(obstacle_vertices[:, :2]), facecolor=OBSTACLE_RGBA[:3], zorder=3.5)
+        )
+    for i in sweep_indices(motion, sweep):
+        near = scene.distance(body, quaternions[i], translations[i]) < clearance
+        ax.add_patch(
+            Polygon(
+                footprint(i),
+                facecolor=PLAN_COLLIDING_RGBA if near else PLAN_SWEEP_RGBA,
+                edgecolor=(0.2, 0.35, 0.6, 0.35) if not near else (0.6, 0.1, 0.1, 0.6),
+                linewidth=0.6,
+                zorder=3 if near else 2,
             )
-            break
-        except vm.VarmotionError as error:
-            failures[method] = error.status_name
+        )
+    for i in motion.key_indices:
+        ax.add_patch(Polygon(footprint(int(i)), facecolor=KEY_RGB, edgecolor="0.25", zorder=4))
+    path = vm.transform_points(quaternions, translations, barycenter)
+    ax.plot(path[:, 0], path[:, 1], color=PATH_RGB, linewidth=1.4, zorder=5)
 
-    verdict = "runs through the pillars" if closest < 0 else "keeps off the pillars"
+
+def render_pillars(out: Path, dpi: int, sweep: int) -> str:
+    """``examples/scenes/pillars.json`` seen from above: the unconstrained VMD motion next to
+    the solve of the file (method auto: the enclosing-ball method, certified)."""
+    from matplotlib.patches import Patch
+
+    path = SCENES / "pillars.json"
+    s = vm.load_scene(path)
+    mesh, obstacles = scene_meshes(s)
+    barycenter = s.body.mass_properties().barycenter
+    free = s.solve(method="vmd", scene=None)
+    closest = closest_distance(s, free)
+    avoiding = s.solve()
+    verdict = "hits the middle pillar" if closest < 0 else "keeps off the pillars"
     panels = [
         (
-            f"unconstrained VMD, E2 {free.report.energy_final:.3g}:\n{verdict} "
-            f"(min. distance {closest:.2f})",
+            f"unconstrained VMD, E2 {energy_text(free.report.energy_final)} (straight, even "
+            f"speed):\n"
+            f"{verdict} (min. distance {closest:.2f})",
             free,
-        )
+        ),
+        (obstacle_title(avoiding, s.clearance), avoiding),
     ]
-    if avoiding is not None:
-        r = avoiding.report
-        if r.certified:
-            certified = f"certified >= {r.certified_clearance:.2f}"
-        else:
-            certified = "not certified"
-        title = (
-            f"{r.method}, E2 {r.energy_final:.3g}, clearance {clearance:g}:\n"
-            f"min. distance {r.min_clearance:.2f}, {certified}"
-        )
-        panels.append((title, avoiding))
-    fig = plt.figure(figsize=(11 if avoiding is not None else 6.5, 4.6))
-    axes, points = [], []
-    for column, (title, motion) in enumerate(panels):
-        ax = fig.add_subplot(1, len(panels), column + 1, projection="3d")
-        points.append(
-            draw_motion(
-                ax,
-                (vertices, triangles),
-                barycenter,
-                motion,
-                obstacles,
-                scene=scene,
-                body=body,
-                clearance=clearance,
-                sweep=sweep,
-            )
-        )
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), sharey=True)
+    for ax, (title, motion) in zip(axes, panels):
+        draw_plan(ax, mesh, barycenter, motion, obstacles, s.scene, s.body, s.clearance, sweep)
         ax.set_title(title, fontsize=10)
-        axes.append(ax)
-    frame(axes, np.concatenate(points), elev=50, azim=-78, zoom=1.45)
-    if avoiding is None:
-        tried = ", ".join(f"{m}: {s}" for m, s in failures.items())
-        note = f"no obstacle-avoiding method available ({tried})"
-        fig.suptitle("Box past two pillars (grey); red: closer than the clearance", fontsize=11)
-        fig.text(
-            0.5, 0.02, "\n".join(textwrap.wrap(note, 90)), ha="center", fontsize=9, color="tab:red"
-        )
-    else:
-        note = (
-            f"avoiding motion by {avoiding.report.method} (E2 {avoiding.report.energy_final:.3g}"
-            f" vs {free.report.energy_final:.3g} unconstrained)"
-        )
-        fig.suptitle("Box past two pillars (grey); red: closer than the clearance", fontsize=11)
-    fig.subplots_adjust(left=0.02, right=0.98, bottom=0.1, top=0.84, wspace=0)
-    size = save(fig, out / "pillars.png", dpi)
-    return (
-        f"{out / 'pillars.png'} ({size} bytes): unconstrained min. distance {closest:.3f}; {note}"
+        ax.set_aspect("equal")
+        ax.set_xlim(-5.4, 5.4)
+        ax.set_ylim(-3.7, 3.7)
+        ax.set_xlabel("x", fontsize=9)
+        ax.tick_params(labelsize=8)
+    axes[0].set_ylabel("y", fontsize=9)
+    legend = [
+        Patch(facecolor=KEY_RGB, edgecolor="0.25", label="key poses"),
+        Patch(facecolor=PLAN_SWEEP_RGBA, edgecolor=(0.2, 0.35, 0.6, 0.35), label="output poses"),
+        Patch(facecolor=PLAN_COLLIDING_RGBA, label=f"closer than {s.clearance:g}"),
+        Patch(facecolor=OBSTACLE_RGBA[:3], label="pillars"),
+        plt.Line2D([], [], color=PATH_RGB, linewidth=1.4, label="barycenter path"),
+    ]
+    fig.legend(handles=legend, loc="lower center", ncol=5, fontsize=9, frameon=False)
+    fig.suptitle(
+        "examples/scenes/pillars.json from above: a 2 x 0.5 x 0.25 plank past a row of pillars "
+        "3 m apart (the outer two, at y = ±6, are off the picture)",
+        fontsize=10.5,
     )
+    fig.subplots_adjust(left=0.05, right=0.99, bottom=0.2, top=0.83, wspace=0.06)
+    size = save(fig, out / "pillars.png", dpi)
+    r = avoiding.report
+    return (
+        f"{out / 'pillars.png'} ({size} bytes): unconstrained VMD E2 "
+        f"{free.report.energy_final:.4g}, min. distance {closest:.3f}; {r.method} E2 "
+        f"{r.energy_final:.4g}, min. distance {r.min_clearance:.4f}, certified {r.certified}"
+    )
+
+
+def render_cyclic(out: Path, dpi: int, sweep: int) -> str:
+    """``examples/scenes/cyclic.json``: the closed motion around the pillar, in perspective and
+    from above, with the body's distance to the pillar over the period."""
+    path = SCENES / "cyclic.json"
+    s = vm.load_scene(path)
+    (vertices, triangles), obstacles = scene_meshes(s)
+    barycenter = s.body.mass_properties().barycenter
+    motion = s.solve()
+    r = motion.report
+    fig = plt.figure(figsize=(11, 5.0))
+    grid = fig.add_gridspec(2, 2, height_ratios=[2.6, 1], hspace=0.05, wspace=0)
+    views = (("perspective", 28, -60, 1.3), ("from above", 90, -90, 0.95))
+    for column, (name, elev, azim, zoom) in enumerate(views):
+        ax = fig.add_subplot(grid[0, column], projection="3d")
+        points = draw_motion(
+            ax,
+            (vertices, triangles),
+            barycenter,
+            motion,
+            obstacles,
+            scene=s.scene,
+            body=s.body,
+            clearance=s.clearance,
+            sweep=sweep,
+        )
+        frame([ax], points, elev=elev, azim=azim, zoom=zoom)
+        if elev == 90:
+            # Label the keys with their times, outside the circle of the path.
+            centres = vm.transform_points(
+                motion.quaternions[motion.key_indices],
+                motion.translations[motion.key_indices],
+                barycenter,
+            )
+            end = motion.time_range[1]
+            for k, (centre, time) in enumerate(zip(centres, motion.key_times)):
+                label = f"key {k}\nt = {time:g}" + (f", {end:g}" if k == 0 else "")
+                if abs(centre[0]) >= abs(centre[1]):  # left or right: outside the circle
+                    position = centre[:2] * (1 + 1.25 / max(float(np.linalg.norm(centre[:2])), 1e-9))
+                    align = "center"
+                else:  # top or bottom: beside the plank
+                    position, align = centre[:2] + [0.9, 0.0], "left"
+                ax.text(
+                    position[0],
+                    position[1],
+                    0.0,
+                    label,
+                    fontsize=8,
+                    ha=align,
+                    va="center",
+                    zorder=12,
+                )
+        ax.text2D(0.5, 0.02, name, transform=ax.transAxes, ha="center", fontsize=10)
+    distances = [s.scene.distance(s.body, q, t) for q, t in zip(motion.quaternions, motion.translations)]
+    ax = fig.add_subplot(grid[1, :])
+    ax.plot(motion.times, distances, color=PATH_RGB, linewidth=1.3, label="distance to the pillar")
+    ax.axhline(s.clearance, color="tab:red", linewidth=1.0, label=f"clearance {s.clearance:g}")
+    for key_time in motion.key_times:
+        ax.axvline(key_time, color="0.8", linewidth=0.8, zorder=0)
+    ax.axvline(motion.time_range[1], color="0.8", linewidth=0.8, zorder=0)
+    ax.set_xlabel("time (grey lines: keys 0 to 3, and key 0 again at the period's end)", fontsize=9)
+    ax.set_ylabel("distance", fontsize=9)
+    ax.set_ylim(bottom=0)
+    ax.set_xlim(*motion.time_range)
+    ax.tick_params(labelsize=8)
+    ax.legend(fontsize=8, loc="lower right", frameon=False)
+    fig.suptitle(
+        f"examples/scenes/cyclic.json: a closed {r.method.upper()} motion through four keys "
+        f"(orange) around a pillar, E2 {r.energy_final:.3g}, min. distance "
+        f"{min(distances):.2f}",
+        fontsize=11,
+    )
+    fig.subplots_adjust(left=0.06, right=0.98, bottom=0.09, top=0.93)
+    size = save(fig, out / "cyclic.png", dpi)
+    return (
+        f"{out / 'cyclic.png'} ({size} bytes): {r.method} E2 {r.energy_final:.4g}, "
+        f"{len(motion)} poses, min. distance {min(distances):.4f} (report "
+        f"{r.min_clearance:.4f}), clearance {s.clearance:g}"
+    )
+
+
+#: The pictures, by name (``--only``); each is written as NAME.png.
+PICTURES = ("cmd_vs_vmd", "pillars", "cyclic")
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
@@ -384,25 +500,20 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument(
         "--only",
         action="append",
-        choices=("cmd_vs_vmd", "pillars"),
+        choices=PICTURES,
         help="render only this picture (repeatable)",
     )
     parser.add_argument("--dpi", type=int, default=110)
     parser.add_argument("--sweep", type=int, default=18, help="sweep poses per motion")
-    parser.add_argument("--clearance", type=float, default=0.05)
-    parser.add_argument(
-        "--avoid-methods",
-        default="enclosing_ball,full_shape,auto",
-        help="methods tried in order for the obstacle-avoiding motion",
-    )
     args = parser.parse_args(argv)
-    wanted = args.only or ["cmd_vs_vmd", "pillars"]
+    wanted = args.only or list(PICTURES)
     print(f"varmotion {vm.__version__} from {vm.library_path()}")
     if "cmd_vs_vmd" in wanted:
         print(render_cmd_vs_vmd(args.out, args.dpi, args.sweep))
     if "pillars" in wanted:
-        methods = [m for m in args.avoid_methods.split(",") if m]
-        print(render_pillars(args.out, args.dpi, args.sweep, args.clearance, methods))
+        print(render_pillars(args.out, args.dpi, args.sweep))
+    if "cyclic" in wanted:
+        print(render_cyclic(args.out, args.dpi, args.sweep))
     return 0
 
 
