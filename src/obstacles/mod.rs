@@ -50,6 +50,7 @@ pub mod check;
 mod distance;
 pub mod field;
 pub mod geom;
+pub mod sampling;
 mod scene;
 mod shape;
 pub mod vcdpo;

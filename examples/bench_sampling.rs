@@ -1,0 +1,163 @@
+//! Benchmarks of the narrow-passage initialiser (`obstacles::sampling::connect_keys`) printed
+//! as JSON (measurements, not tests). Run with
+//! `cargo run --release --example bench_sampling`.
+//!
+//! Scenes (as in `tests/sampling.rs`): a closed room `3 × 2 × 2 m` (one shell obstacle)
+//! divided by a wall 0.2 m thick with
+//!
+//! - `window`: a `0.5 × 0.5 m` opening,
+//! - `slot`: a `1.0 × 0.26 m` opening,
+//! - `closed`: no opening (infeasible: the whole budget is spent),
+//!
+//! and a box body `0.7 × 0.3 × 0.2 m` (enclosing-ball radius 0.394 m, so the ball cannot pass
+//! either opening) whose keys on both sides hold it across the opening. Each scene runs with
+//! 10 seeds, with the default options (bridge-test gates) and with uniform sampling only
+//! (`bridge_fraction = 0`, plain RRT-Connect), both with a budget of 20 000 samples (2 000 for
+//! `closed`). Reported per configuration: successes, and over the runs the median and
+//! largest time (ms), samples drawn, exact distance queries, and output poses.
+
+use std::time::Instant;
+
+use nalgebra::{Unit, UnitQuaternion, Vector3};
+use varmotion::kinematics::Body;
+use varmotion::obstacles::Scene;
+use varmotion::obstacles::sampling::{SamplingOptions, UserPose, connect_keys};
+
+type Mesh = (Vec<[f64; 3]>, Vec<[u32; 3]>);
+
+fn aabox(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
+    let mut v = Vec::new();
+    for i in 0..8 {
+        v.push([
+            if i & 1 == 0 { lo[0] } else { hi[0] },
+            if i & 2 == 0 { lo[1] } else { hi[1] },
+            if i & 4 == 0 { lo[2] } else { hi[2] },
+        ]);
+    }
+    let t = vec![
+        [0, 2, 1],
+        [1, 2, 3],
+        [4, 5, 6],
+        [5, 7, 6],
+        [0, 1, 4],
+        [1, 5, 4],
+        [2, 6, 3],
+        [3, 6, 7],
+        [0, 4, 2],
+        [2, 4, 6],
+        [1, 3, 5],
+        [3, 7, 5],
+    ];
+    (v, t)
+}
+
+fn room(walls: &[([f64; 3], [f64; 3])]) -> Scene {
+    let outer = aabox([-1.7, -1.2, -1.2], [1.7, 1.2, 1.2]);
+    let inner = aabox([-1.5, -1.0, -1.0], [1.5, 1.0, 1.0]);
+    let o = outer.0.len() as u32;
+    let mut v = outer.0;
+    v.extend(inner.0);
+    let mut f = outer.1;
+    f.extend(inner.1.iter().map(|t| [t[0] + o, t[2] + o, t[1] + o]));
+    let mut scene = Scene::new();
+    scene.add_obstacle(&v, &f).unwrap();
+    for &(l, h) in walls {
+        let m = aabox(l, h);
+        scene.add_obstacle(&m.0, &m.1).unwrap();
+    }
+    scene
+}
+
+fn opening(hy: f64, hz: f64) -> Vec<([f64; 3], [f64; 3])> {
+    let (x0, x1, e) = (-0.1, 0.1, 1.1);
+    vec![
+        ([x0, -e, hz], [x1, e, e]),
+        ([x0, -e, -e], [x1, e, -hz]),
+        ([x0, -e, -hz], [x1, -hy, hz]),
+        ([x0, hy, -hz], [x1, e, hz]),
+    ]
+}
+
+fn pose(axis: [f64; 3], deg: f64, c: [f64; 3], body: &Body) -> UserPose {
+    let q = UnitQuaternion::from_axis_angle(
+        &Unit::new_normalize(Vector3::from(axis)),
+        deg.to_radians(),
+    );
+    (q, Vector3::from(c) - q * body.mass_properties().barycenter)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v[v.len() / 2]
+    }
+}
+
+fn main() {
+    let (bv, bt) = aabox([-0.05, -0.35, -0.05], [0.65, -0.05, 0.15]);
+    let body = Body::from_mesh(&bv, &bt).unwrap();
+    let window_keys = (
+        pose([0.0, 0.0, 1.0], 90.0, [-0.9, 0.3, -0.2], &body),
+        pose([0.0, 1.0, 1.0], 90.0, [0.9, -0.3, 0.3], &body),
+    );
+    let slot_keys = (
+        pose([1.0, 0.0, 0.0], 90.0, [-0.9, 0.0, 0.4], &body),
+        pose([1.0, 1.0, 0.0], 120.0, [0.9, 0.2, -0.4], &body),
+    );
+    let cases = [
+        ("window", room(&opening(0.25, 0.25)), window_keys, 20_000),
+        ("slot", room(&opening(0.5, 0.13)), slot_keys, 20_000),
+        (
+            "closed",
+            room(&[([-0.1, -1.1, -1.1], [0.1, 1.1, 1.1])]),
+            window_keys,
+            2_000,
+        ),
+    ];
+    let mut out = Vec::new();
+    for (name, scene, (a, b), budget) in &cases {
+        for (sampler, bridge) in [("gates", 0.5), ("uniform", 0.0)] {
+            let mut ms = Vec::new();
+            let mut samples = Vec::new();
+            let mut exact = Vec::new();
+            let mut poses = Vec::new();
+            let mut ok = 0;
+            for seed in 0..10u64 {
+                let opts = SamplingOptions {
+                    max_samples: *budget,
+                    seed,
+                    bridge_fraction: bridge,
+                    ..SamplingOptions::default()
+                };
+                let t0 = Instant::now();
+                let r = connect_keys(scene, &body, a, b, &opts);
+                ms.push(t0.elapsed().as_secs_f64() * 1e3);
+                match r {
+                    Ok(p) => {
+                        ok += 1;
+                        samples.push(p.samples_used as f64);
+                        exact.push(p.exact_queries as f64);
+                        poses.push(p.poses.len() as f64);
+                    }
+                    Err(_) => samples.push(*budget as f64),
+                }
+            }
+            let max = |v: &[f64]| v.iter().copied().fold(f64::NAN, f64::max);
+            out.push(format!(
+                "  {{\"scene\": \"{name}\", \"sampler\": \"{sampler}\", \"budget\": {budget}, \
+                 \"runs\": 10, \"found\": {ok}, \"ms_median\": {:.1}, \"ms_max\": {:.1}, \
+                 \"samples_median\": {}, \"samples_max\": {}, \"exact_queries_median\": {}, \
+                 \"poses_median\": {}}}",
+                median(ms.clone()),
+                max(&ms),
+                median(samples.clone()),
+                max(&samples),
+                median(exact.clone()),
+                median(poses.clone()),
+            ));
+        }
+    }
+    println!("[\n{}\n]", out.join(",\n"));
+}

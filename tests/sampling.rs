@@ -1,0 +1,343 @@
+//! The shape-aware initial motion for narrow passages (`varmotion::obstacles::sampling`),
+//! checked independently: parry's GJK distance between the convex posed body box and convex
+//! boxes that make up every obstacle solid (the room's shell as six slabs), at 10 sub-steps
+//! of every interval between consecutive output poses (barycenter linear, rotation slerp).
+
+mod common;
+
+use common::{box_mesh, merge, reversed};
+use nalgebra::{Unit, UnitQuaternion, Vector3};
+use parry3d_f64::math::{Pose as PPose, Vector as PVec};
+use parry3d_f64::shape::ConvexPolyhedron;
+use varmotion::ErrorKind;
+use varmotion::kinematics::Body;
+use varmotion::obstacles::Scene;
+use varmotion::obstacles::sampling::{SampledPath, SamplingOptions, UserPose, connect_keys};
+
+type Mesh = (Vec<[f64; 3]>, Vec<[u32; 3]>);
+
+/// An axis-aligned box from its corners.
+fn aabox(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
+    box_mesh(
+        0.5 * (hi[0] - lo[0]),
+        0.5 * (hi[1] - lo[1]),
+        0.5 * (hi[2] - lo[2]),
+        [
+            0.5 * (lo[0] + hi[0]),
+            0.5 * (lo[1] + hi[1]),
+            0.5 * (lo[2] + hi[2]),
+        ],
+    )
+}
+
+fn hull(points: impl Iterator<Item = Vector3<f64>>) -> ConvexPolyhedron {
+    let p: Vec<PVec> = points.map(|v| PVec::new(v.x, v.y, v.z)).collect();
+    ConvexPolyhedron::from_convex_hull(&p).expect("hull")
+}
+
+/// The body: a long thin box `0.7 × 0.3 × 0.2`, off the body frame's origin so that the
+/// barycenter and the origin differ.
+const BODY_CENTER: [f64; 3] = [0.3, -0.2, 0.1];
+
+fn body_mesh() -> Mesh {
+    box_mesh(0.35, 0.15, 0.1, BODY_CENTER)
+}
+
+struct World {
+    body_mesh: Mesh,
+    body: Body,
+    scene: Scene,
+    /// Convex pieces whose union is the obstacles' solid (for the independent check).
+    pieces: Vec<ConvexPolyhedron>,
+}
+
+/// A closed room (inner `[-1.5, 1.5] × [-1, 1]²`, walls 0.2 thick) as one shell obstacle, plus
+/// `walls` (boxes, each one obstacle).
+fn world(walls: &[([f64; 3], [f64; 3])]) -> World {
+    let body_mesh = body_mesh();
+    let body = Body::from_mesh(&body_mesh.0, &body_mesh.1).unwrap();
+    let (lo, hi) = ([-1.5, -1.0, -1.0], [1.5, 1.0, 1.0]);
+    let w = 0.2;
+    let outer = aabox(
+        [lo[0] - w, lo[1] - w, lo[2] - w],
+        [hi[0] + w, hi[1] + w, hi[2] + w],
+    );
+    let inner = aabox(lo, hi);
+    let shell = merge(&[outer, reversed(&inner)]);
+    let mut scene = Scene::new();
+    scene.add_obstacle(&shell.0, &shell.1).unwrap();
+    let mut boxes = Vec::new();
+    for k in 0..3 {
+        let mut a_lo = [lo[0] - w, lo[1] - w, lo[2] - w];
+        let mut a_hi = [hi[0] + w, hi[1] + w, hi[2] + w];
+        a_hi[k] = lo[k];
+        boxes.push((a_lo, a_hi));
+        a_lo[k] = hi[k];
+        a_hi[k] = hi[k] + w;
+        boxes.push((a_lo, a_hi));
+    }
+    for &(l, h) in walls {
+        let m = aabox(l, h);
+        scene.add_obstacle(&m.0, &m.1).unwrap();
+        boxes.push((l, h));
+    }
+    let pieces = boxes
+        .iter()
+        .map(|(l, h)| hull(aabox(*l, *h).0.iter().map(|v| Vector3::from(*v))))
+        .collect();
+    World {
+        body_mesh,
+        body,
+        scene,
+        pieces,
+    }
+}
+
+/// A wall `x ∈ [-0.1, 0.1]` across the room with the opening `|y| < hy, |z| < hz`, as four
+/// boxes reaching into the room's walls.
+fn wall_with_opening(hy: f64, hz: f64) -> Vec<([f64; 3], [f64; 3])> {
+    let (x0, x1, e) = (-0.1, 0.1, 1.1);
+    vec![
+        ([x0, -e, hz], [x1, e, e]),
+        ([x0, -e, -e], [x1, e, -hz]),
+        ([x0, -e, -hz], [x1, -hy, hz]),
+        ([x0, hy, -hz], [x1, e, hz]),
+    ]
+}
+
+/// Independent body–obstacles distance (0 when overlapping) at a user pose.
+fn gjk_distance(w: &World, p: &UserPose) -> f64 {
+    let r = p.0.to_rotation_matrix();
+    let b = hull(w.body_mesh.0.iter().map(|v| r * Vector3::from(*v) + p.1));
+    let id = PPose::identity();
+    w.pieces
+        .iter()
+        .map(|o| {
+            parry3d_f64::query::distance(&id, &b, &id, o)
+                .unwrap()
+                .distance
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The edge interpolation, written out independently: barycenter linear, rotation slerp.
+fn between(body: &Body, a: &UserPose, b: &UserPose, s: f64) -> UserPose {
+    let bc = body.mass_properties().barycenter;
+    let ca = a.0 * bc + a.1;
+    let cb = b.0 * bc + b.1;
+    let qb = if a.0.coords.dot(&b.0.coords) < 0.0 {
+        UnitQuaternion::new_unchecked(-b.0.into_inner())
+    } else {
+        b.0
+    };
+    let q = if a.0.angle_to(&qb) < 1e-12 {
+        a.0
+    } else {
+        a.0.slerp(&qb, s)
+    };
+    (q, ca + (cb - ca) * s - q * bc)
+}
+
+/// Smallest independent distance over the path at 10 sub-steps per interval.
+fn min_distance(w: &World, path: &SampledPath) -> f64 {
+    let mut min = f64::INFINITY;
+    for e in path.poses.windows(2) {
+        for j in 0..=10 {
+            let p = between(&w.body, &e[0], &e[1], j as f64 / 10.0);
+            min = min.min(gjk_distance(w, &p));
+        }
+    }
+    min
+}
+
+fn pose(axis: [f64; 3], angle: f64, barycenter: [f64; 3], body: &Body) -> UserPose {
+    let q = UnitQuaternion::from_axis_angle(&Unit::new_normalize(Vector3::from(axis)), angle);
+    let bc = body.mass_properties().barycenter;
+    (q, Vector3::from(barycenter) - q * bc)
+}
+
+/// Window `0.5 × 0.5`; keys on both sides with the long axis across the window (along y).
+fn window_case() -> (World, UserPose, UserPose) {
+    let w = world(&wall_with_opening(0.25, 0.25));
+    let a = pose(
+        [0.0, 0.0, 1.0],
+        90f64.to_radians(),
+        [-0.9, 0.3, -0.2],
+        &w.body,
+    );
+    let b = pose(
+        [0.0, 1.0, 1.0],
+        90f64.to_radians(),
+        [0.9, -0.3, 0.3],
+        &w.body,
+    );
+    (w, a, b)
+}
+
+fn check_path(w: &World, path: &SampledPath, a: &UserPose, b: &UserPose, clearance: f64) {
+    assert!(path.certified);
+    assert!(path.min_clearance >= clearance, "{}", path.min_clearance);
+    assert_eq!(path.poses.first(), Some(a));
+    assert_eq!(path.poses.last(), Some(b));
+    let d = min_distance(w, path);
+    assert!(
+        d >= clearance - 1e-9,
+        "independent distance {d} below the clearance {clearance}"
+    );
+    // The certified bound is a lower bound on what GJK measures.
+    assert!(
+        path.min_clearance <= d + 1e-9,
+        "{} > {d}",
+        path.min_clearance
+    );
+}
+
+#[test]
+fn window_narrower_than_the_enclosing_ball_is_passed() {
+    let (w, a, b) = window_case();
+    let radius = w.body.mass_properties().bounding_radius;
+    // The enclosing ball cannot pass: its radius exceeds half the window's smaller side.
+    assert!(radius > 0.25, "{radius}");
+    // The keys do not fit through directly: the straight edge collides.
+    let direct = (0..=20)
+        .map(|j| gjk_distance(&w, &between(&w.body, &a, &b, j as f64 / 20.0)))
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(direct, 0.0);
+    let opts = SamplingOptions::default();
+    let path = connect_keys(&w.scene, &w.body, &a, &b, &opts).unwrap();
+    check_path(&w, &path, &a, &b, 0.0);
+    assert!(path.samples_used > 0 && path.samples_used <= opts.max_samples);
+    // The path goes through the window: some pose has its barycenter in the wall's slab.
+    let bc = w.body.mass_properties().barycenter;
+    assert!(path.poses.iter().any(|p| (p.0 * bc + p.1).x.abs() < 0.1));
+}
+
+#[test]
+fn window_with_clearance() {
+    let (w, a, b) = window_case();
+    let opts = SamplingOptions {
+        clearance: 0.03,
+        seed: 7,
+        ..SamplingOptions::default()
+    };
+    let path = connect_keys(&w.scene, &w.body, &a, &b, &opts).unwrap();
+    check_path(&w, &path, &a, &b, 0.03);
+}
+
+#[test]
+fn same_seed_same_path_other_seed_other_path() {
+    let (w, a, b) = window_case();
+    let opts = SamplingOptions {
+        seed: 11,
+        ..SamplingOptions::default()
+    };
+    let p1 = connect_keys(&w.scene, &w.body, &a, &b, &opts).unwrap();
+    let p2 = connect_keys(&w.scene, &w.body, &a, &b, &opts).unwrap();
+    assert_eq!(p1, p2);
+    let other = SamplingOptions { seed: 12, ..opts };
+    let p3 = connect_keys(&w.scene, &w.body, &a, &b, &other).unwrap();
+    assert_ne!(p1.poses, p3.poses);
+    check_path(&w, &p3, &a, &b, 0.0);
+}
+
+#[test]
+fn slot_is_passed() {
+    // A slot 1.0 wide and 0.26 high: only the body's 0.2 side fits across its height; the
+    // keys hold that side along y.
+    let w = world(&wall_with_opening(0.5, 0.13));
+    let radius = w.body.mass_properties().bounding_radius;
+    assert!(radius > 0.13);
+    let a = pose(
+        [1.0, 0.0, 0.0],
+        90f64.to_radians(),
+        [-0.9, 0.0, 0.4],
+        &w.body,
+    );
+    let b = pose(
+        [1.0, 1.0, 0.0],
+        120f64.to_radians(),
+        [0.9, 0.2, -0.4],
+        &w.body,
+    );
+    let path = connect_keys(&w.scene, &w.body, &a, &b, &SamplingOptions::default()).unwrap();
+    check_path(&w, &path, &a, &b, 0.0);
+}
+
+#[test]
+fn free_scene_takes_the_direct_edge() {
+    let w = world(&[]);
+    let a = pose([0.0, 0.0, 1.0], 0.3, [-0.8, 0.0, 0.0], &w.body);
+    let b = pose([1.0, 0.0, 0.0], 1.0, [0.8, 0.1, 0.0], &w.body);
+    let path = connect_keys(&w.scene, &w.body, &a, &b, &SamplingOptions::default()).unwrap();
+    assert_eq!(path.samples_used, 0);
+    assert_eq!(path.raw_poses, 2);
+    check_path(&w, &path, &a, &b, 0.0);
+}
+
+#[test]
+fn closed_wall_is_infeasible_within_the_budget() {
+    let w = world(&[([-0.1, -1.1, -1.1], [0.1, 1.1, 1.1])]);
+    let (_, a, b) = window_case();
+    let opts = SamplingOptions {
+        max_samples: 1500,
+        ..SamplingOptions::default()
+    };
+    let e = connect_keys(&w.scene, &w.body, &a, &b, &opts).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::Infeasible);
+    assert!(
+        e.message.contains("budget of 1500 samples"),
+        "{}",
+        e.message
+    );
+    assert!(e.message.contains("1500 used"), "{}", e.message);
+}
+
+#[test]
+fn key_enclosed_in_a_shell_is_infeasible() {
+    // A hollow box around the first key (cavity 1.0 × 0.8 × 0.8, walls 0.1).
+    let mut w = world(&[]);
+    let c = [-0.9, 0.3, -0.2];
+    let inner = box_mesh(0.5, 0.4, 0.4, c);
+    let outer = box_mesh(0.6, 0.5, 0.5, c);
+    let shell = merge(&[outer, reversed(&inner)]);
+    w.scene.add_obstacle(&shell.0, &shell.1).unwrap();
+    let (_, a, b) = window_case();
+    let opts = SamplingOptions {
+        max_samples: 1000,
+        ..SamplingOptions::default()
+    };
+    let e = connect_keys(&w.scene, &w.body, &a, &b, &opts).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::Infeasible, "{}", e.message);
+    assert!(
+        e.message.contains("budget of 1000 samples"),
+        "{}",
+        e.message
+    );
+}
+
+#[test]
+fn colliding_key_and_bad_options_are_rejected() {
+    let (w, a, _) = window_case();
+    let inside = pose([0.0, 0.0, 1.0], 0.0, [0.0, 0.8, 0.8], &w.body);
+    let e = connect_keys(&w.scene, &w.body, &inside, &a, &SamplingOptions::default()).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::KeyCollision);
+    // A key closer than the clearance.
+    let near = pose(
+        [0.0, 0.0, 1.0],
+        0.0,
+        [-0.1 - 0.35 - 0.01, 0.6, 0.6],
+        &w.body,
+    );
+    let opts = SamplingOptions {
+        clearance: 0.02,
+        ..SamplingOptions::default()
+    };
+    let e = connect_keys(&w.scene, &w.body, &near, &a, &opts).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::KeyCollision);
+    let bad = SamplingOptions {
+        clearance: -1.0,
+        ..SamplingOptions::default()
+    };
+    let e = connect_keys(&w.scene, &w.body, &a, &a, &bad).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::InvalidArgument);
+}
