@@ -5,16 +5,18 @@
 //! Scenes (as in `tests/sampling.rs`): a closed room `3 × 2 × 2 m` (one shell obstacle)
 //! divided by a wall 0.2 m thick with
 //!
-//! - `window`: a `0.5 × 0.5 m` opening,
+//! - `window`: a `0.5 × 0.5 m` opening (the wall as four boxes),
+//! - `window_one_mesh`: the same wall as one genus-1 mesh,
 //! - `slot`: a `1.0 × 0.26 m` opening,
 //! - `closed`: no opening (infeasible: the whole budget is spent),
 //!
 //! and a box body `0.7 × 0.3 × 0.2 m` (enclosing-ball radius 0.394 m, so the ball cannot pass
 //! either opening) whose keys on both sides hold it across the opening. Each scene runs with
-//! 10 seeds, with the default options (bridge-test gates) and with uniform sampling only
+//! 20 seeds, with the default options (bridge-test gates) and with uniform sampling only
 //! (`bridge_fraction = 0`, plain RRT-Connect), both with a budget of 20 000 samples (2 000 for
 //! `closed`). Reported per configuration: successes, and over the runs the median and
-//! largest time (ms), samples drawn, exact distance queries, and output poses.
+//! largest time (ms), samples drawn, exact distance queries, and output poses. Optional
+//! arguments `<scene> [<sampler>]` run one configuration.
 
 use std::time::Instant;
 
@@ -22,6 +24,9 @@ use nalgebra::{Unit, UnitQuaternion, Vector3};
 use varmotion::kinematics::Body;
 use varmotion::obstacles::Scene;
 use varmotion::obstacles::sampling::{SamplingOptions, UserPose, connect_keys};
+
+/// Seeds per configuration.
+const RUNS: u64 = 20;
 
 type Mesh = (Vec<[f64; 3]>, Vec<[u32; 3]>);
 
@@ -68,6 +73,34 @@ fn room(walls: &[([f64; 3], [f64; 3])]) -> Scene {
     scene
 }
 
+/// The window's wall as one closed genus-1 mesh (a slab with a square hole `|y|, |z| < h`).
+fn wall_mesh(h: f64) -> Mesh {
+    let (x0, x1, e) = (-0.1, 0.1, 1.1);
+    let ring = |s: f64| [[-s, -s], [s, -s], [s, s], [-s, s]];
+    let mut v = Vec::new();
+    for x in [x0, x1] {
+        for s in [e, h] {
+            for p in ring(s) {
+                v.push([x, p[0], p[1]]);
+            }
+        }
+    }
+    let (o, i, ob, ib) = (0u32, 4u32, 8u32, 12u32);
+    let mut t = Vec::new();
+    let mut quad = |a: u32, b: u32, c: u32, d: u32| {
+        t.push([a, b, c]);
+        t.push([a, c, d]);
+    };
+    for k in 0..4u32 {
+        let n = (k + 1) % 4;
+        quad(o + k, o + n, i + n, i + k);
+        quad(ob + k, ib + k, ib + n, ob + n);
+        quad(o + n, o + k, ob + k, ob + n);
+        quad(i + k, i + n, ib + n, ib + k);
+    }
+    (v, t)
+}
+
 fn opening(hy: f64, hz: f64) -> Vec<([f64; 3], [f64; 3])> {
     let (x0, x1, e) = (-0.1, 0.1, 1.1);
     vec![
@@ -108,6 +141,17 @@ fn main() {
     );
     let cases = [
         ("window", room(&opening(0.25, 0.25)), window_keys, 20_000),
+        (
+            "window_one_mesh",
+            {
+                let mut s = room(&[]);
+                let m = wall_mesh(0.25);
+                s.add_obstacle(&m.0, &m.1).unwrap();
+                s
+            },
+            window_keys,
+            20_000,
+        ),
         ("slot", room(&opening(0.5, 0.13)), slot_keys, 20_000),
         (
             "closed",
@@ -116,15 +160,24 @@ fn main() {
             2_000,
         ),
     ];
+    // Optional filters: `-- <scene> [<sampler>]`.
+    let args: Vec<String> = std::env::args().skip(1).collect();
     let mut out = Vec::new();
     for (name, scene, (a, b), budget) in &cases {
+        if args.first().is_some_and(|s| s != name) {
+            continue;
+        }
         for (sampler, bridge) in [("gates", 0.5), ("uniform", 0.0)] {
+            if args.get(1).is_some_and(|s| s != sampler) {
+                continue;
+            }
             let mut ms = Vec::new();
             let mut samples = Vec::new();
             let mut exact = Vec::new();
             let mut poses = Vec::new();
+            let mut gates = Vec::new();
             let mut ok = 0;
-            for seed in 0..10u64 {
+            for seed in 0..RUNS {
                 let opts = SamplingOptions {
                     max_samples: *budget,
                     seed,
@@ -140,6 +193,7 @@ fn main() {
                         samples.push(p.samples_used as f64);
                         exact.push(p.exact_queries as f64);
                         poses.push(p.poses.len() as f64);
+                        gates.push(p.gates as f64);
                     }
                     Err(_) => samples.push(*budget as f64),
                 }
@@ -147,14 +201,15 @@ fn main() {
             let max = |v: &[f64]| v.iter().copied().fold(f64::NAN, f64::max);
             out.push(format!(
                 "  {{\"scene\": \"{name}\", \"sampler\": \"{sampler}\", \"budget\": {budget}, \
-                 \"runs\": 10, \"found\": {ok}, \"ms_median\": {:.1}, \"ms_max\": {:.1}, \
+                 \"runs\": {RUNS}, \"found\": {ok}, \"ms_median\": {:.1}, \"ms_max\": {:.1}, \
                  \"samples_median\": {}, \"samples_max\": {}, \"exact_queries_median\": {}, \
-                 \"poses_median\": {}}}",
+                 \"gates_median\": {}, \"poses_median\": {}}}",
                 median(ms.clone()),
                 max(&ms),
                 median(samples.clone()),
                 max(&samples),
                 median(exact.clone()),
+                median(gates.clone()),
                 median(poses.clone()),
             ));
         }

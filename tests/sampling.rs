@@ -11,8 +11,10 @@ use parry3d_f64::math::{Pose as PPose, Vector as PVec};
 use parry3d_f64::shape::ConvexPolyhedron;
 use varmotion::ErrorKind;
 use varmotion::kinematics::Body;
-use varmotion::obstacles::Scene;
-use varmotion::obstacles::sampling::{SampledPath, SamplingOptions, UserPose, connect_keys};
+use varmotion::obstacles::sampling::{
+    SampledPath, SamplingOptions, UserPose, connect_keys, connect_keys_with_field,
+};
+use varmotion::obstacles::{DistanceField, Scene};
 
 type Mesh = (Vec<[f64; 3]>, Vec<[u32; 3]>);
 
@@ -103,6 +105,36 @@ fn wall_with_opening(hy: f64, hz: f64) -> Vec<([f64; 3], [f64; 3])> {
         ([x0, -e, -hz], [x1, -hy, hz]),
         ([x0, hy, -hz], [x1, e, hz]),
     ]
+}
+
+/// The same wall as [`wall_with_opening`] as one closed genus-1 mesh (a slab with a square
+/// hole `|y|, |z| < h`).
+fn wall_mesh(h: f64) -> Mesh {
+    let (x0, x1, e) = (-0.1, 0.1, 1.1);
+    let ring = |s: f64| [[-s, -s], [s, -s], [s, s], [-s, s]];
+    let mut v = Vec::new();
+    for x in [x0, x1] {
+        for s in [e, h] {
+            for p in ring(s) {
+                v.push([x, p[0], p[1]]);
+            }
+        }
+    }
+    // Outer front 0..4, inner front 4..8, outer back 8..12, inner back 12..16.
+    let (o, i, ob, ib) = (0u32, 4u32, 8u32, 12u32);
+    let mut t = Vec::new();
+    let mut quad = |a: u32, b: u32, c: u32, d: u32| {
+        t.push([a, b, c]);
+        t.push([a, c, d]);
+    };
+    for k in 0..4u32 {
+        let n = (k + 1) % 4;
+        quad(o + k, o + n, i + n, i + k);
+        quad(ob + k, ib + k, ib + n, ob + n);
+        quad(o + n, o + k, ob + k, ob + n);
+        quad(i + k, i + n, ib + n, ib + k);
+    }
+    (v, t)
 }
 
 /// Independent body–obstacles distance (0 when overlapping) at a user pose.
@@ -210,6 +242,37 @@ fn window_narrower_than_the_enclosing_ball_is_passed() {
     // The path goes through the window: some pose has its barycenter in the wall's slab.
     let bc = w.body.mass_properties().barycenter;
     assert!(path.poses.iter().any(|p| (p.0 * bc + p.1).x.abs() < 0.1));
+}
+
+#[test]
+fn window_in_a_one_mesh_wall() {
+    // The window's wall as a single genus-1 obstacle (the independent check still uses the
+    // four boxes, the same solid).
+    let mut w = world(&[]);
+    let m = wall_mesh(0.25);
+    w.scene.add_obstacle(&m.0, &m.1).unwrap();
+    for (l, h) in wall_with_opening(0.25, 0.25) {
+        w.pieces
+            .push(hull(aabox(l, h).0.iter().map(|v| Vector3::from(*v))));
+    }
+    let (_, a, b) = window_case();
+    let path = connect_keys(&w.scene, &w.body, &a, &b, &SamplingOptions::default()).unwrap();
+    check_path(&w, &path, &a, &b, 0.0);
+}
+
+#[test]
+fn window_with_the_field_bound() {
+    let (w, a, b) = window_case();
+    let bc = w.body.mass_properties().barycenter;
+    let keys = [a.0 * bc + a.1, b.0 * bc + b.1];
+    let field = DistanceField::build(&w.scene, 0.0, 0.0, 48, &keys).unwrap();
+    let opts = SamplingOptions::default();
+    let path = connect_keys_with_field(&w.scene, Some(&field), &w.body, &a, &b, &opts).unwrap();
+    // (For this 12-triangle box the field rarely decides: its bound subtracts the radius of
+    // the BVH leaf spheres, here up to 0.38. What matters is that the exact engine takes over
+    // wherever it cannot, and the path is still certified.)
+    check_path(&w, &path, &a, &b, 0.0);
+    assert!(path.exact_queries <= path.distance_queries);
 }
 
 #[test]

@@ -25,11 +25,15 @@
 //!      clearance, rotations uniform on SO(3) (Shoemake's subgroup algorithm). Uniform samples
 //!      almost never thread a passage that admits only a narrow cone of orientations, so the
 //!      rest are **passage gates**:
-//!      1. *Bridge test on the barycenter* (Hsu et al. 2003): `x₁` uniform and
-//!         `x₂ = x₁ + N(0, r²)` both inside obstacles, their midpoint `m` outside — a point
-//!         in a gap of obstacle material (a window, a slot).
+//!      1. *Bridge test on the barycenter* (Hsu et al. 2003): `x₁` uniform in the bounding
+//!         box of an obstacle chosen uniformly and `x₂ = x₁ + N(0, r²)`, both inside
+//!         obstacles, their midpoint `m` at least `clearance + slack + ρ` from them (`ρ` the
+//!         depth of the barycenter in the body's solid: no free pose has its barycenter
+//!         closer) — a point in a gap of obstacle material (a window, a slot). Choosing the
+//!         obstacle first makes a wall built of a few obstacles as likely as a large
+//!         enclosure; up to 64 tries per sample.
 //!      2. *Shape-aware orientation.* The passage axis `u₁` is the most open direction at `m`
-//!         (openness: the sum of the point distances, capped at `r`, at 8 points out to `2r`
+//!         (openness: the sum of the point distances, capped at `r`, at 4 points out to `2r`
 //!         on both sides of `m` along the line; the best of 24 directions of a randomly turned
 //!         hemisphere, refined by 4 rounds of 6 random tilts of halving spread); `u₂` the most
 //!         open direction orthogonal to it (12 candidates, refined likewise). The body's
@@ -44,9 +48,11 @@
 //!         gate as its branch, and the other tree tries to connect to the far end.
 //!
 //!      A bridge pose without a gate is used as an ordinary sample.
-//!    - The budget is [`SamplingOptions::max_samples`] samples (a gate counts as one); when it is spent without the
-//!      trees meeting the result is [`ErrorKind::Infeasible`], stating the budget and what
-//!      was used (a closed wall between the keys, a key enclosed in a shell).
+//!    - The budget is [`SamplingOptions::max_samples`] samples (a gate counts as one); when
+//!      it is spent without the trees meeting the result is [`ErrorKind::Infeasible`],
+//!      stating the budget and what was used (a closed wall between the keys, a key enclosed
+//!      in a shell). A sample costs at most 64 bridge tries (a few point queries each), one
+//!      alignment (about 700 point queries) and the tree steps.
 //! 3. **Shortcuts.** [`SamplingOptions::shortcut_rounds`] times two random path nodes are
 //!    joined directly when that edge certifies (the nodes between are dropped).
 //! 4. **Resampling.** Every edge is split into equal pieces no longer than
@@ -397,6 +403,9 @@ struct Planner<'a> {
     opts: &'a SamplingOptions,
     g: [f64; 12],
     radius: f64,
+    /// Depth of the barycenter inside the body's solid (0 when outside, and for point
+    /// bodies): a free pose needs the barycenter this far from the obstacles.
+    core: f64,
     slack: f64,
     step: f64,
     lo: V3,
@@ -447,6 +456,13 @@ impl<'a> Planner<'a> {
             opts,
             g: metric12(&body.weights()),
             radius,
+            core: match body.shape() {
+                super::shape::BodyShape::Mesh(m) => m
+                    .closest(&bc, f64::NEG_INFINITY, f64::INFINITY)
+                    .filter(|c| c.inside)
+                    .map_or(0.0, |c| c.distance),
+                super::shape::BodyShape::Points(_) => 0.0,
+            },
             slack: opts.slack * radius,
             step: opts.step * radius,
             lo: lo - pad,
@@ -607,8 +623,8 @@ impl<'a> Planner<'a> {
     fn openness(&self, p: &V3, u: &V3) -> f64 {
         let r = self.radius;
         let mut sum = 0.0;
-        for k in 1..=8 {
-            let t = k as f64 * 0.25 * r;
+        for k in 1..=4 {
+            let t = k as f64 * 0.5 * r;
             for x in [p + u * t, p - u * t] {
                 sum += self.scene.point_distance(&x, r).distance.min(r);
             }
@@ -717,9 +733,14 @@ impl<'a> Planner<'a> {
         let bc = self.body.mass_properties().barycenter;
         let c = self.opts.clearance;
         for _ in 0..64 {
+            // x₁: uniform in the box of an obstacle chosen uniformly (so thin walls made of
+            // several obstacles are hit as often as a large enclosure).
+            let id = self.rng.below(self.scene.len()) as u32;
+            let o = self.scene.obstacle(id)?;
+            let (lo, hi) = o.aabb();
             let mut x1 = V3::zeros();
             for k in 0..3 {
-                x1[k] = self.lo[k] + (self.hi[k] - self.lo[k]) * self.rng.uniform();
+                x1[k] = lo[k] + (hi[k] - lo[k]) * self.rng.uniform();
             }
             if !self.inside(&x1) {
                 continue;
@@ -730,7 +751,10 @@ impl<'a> Planner<'a> {
                 continue;
             }
             let m = 0.5 * (x1 + x2);
-            if self.scene.point_distance(&m, c).distance < c {
+            // A free pose with the barycenter at m needs m `core` clear (the barycenter lies
+            // that deep in the body).
+            let need = c + self.core + self.slack;
+            if self.scene.point_distance(&m, need).distance < need {
                 continue;
             }
             let (r, m, axis) = self.aligned(&m);
