@@ -6,17 +6,21 @@
 //! divided by a wall 0.2 m thick with
 //!
 //! - `window`: a `0.5 × 0.5 m` opening (the wall as four boxes),
-//! - `window_one_mesh`: the same wall as one genus-1 mesh,
+//! - `window_4800_triangle_body`: the same with the body's faces split into 20 × 20 quads,
+//! - `tight_window`: a `0.38 × 0.38 m` opening (0.04 m play on the body's 0.3 m side),
+//! - `tunnel`: the `0.5 × 0.5 m` opening in a wall 0.6 m thick,
+//! - `window_one_mesh`: the `0.5 × 0.5 m` window's wall as one genus-1 mesh,
 //! - `slot`: a `1.0 × 0.26 m` opening,
 //! - `closed`: no opening (infeasible: the whole budget is spent),
 //!
 //! and a box body `0.7 × 0.3 × 0.2 m` (enclosing-ball radius 0.394 m, so the ball cannot pass
-//! either opening) whose keys on both sides hold it across the opening. Each scene runs with
-//! 20 seeds, with the default options (bridge-test gates) and with uniform sampling only
-//! (`bridge_fraction = 0`, plain RRT-Connect), both with a budget of 20 000 samples (2 000 for
-//! `closed`). Reported per configuration: successes, and over the runs the median and
-//! largest time (ms), samples drawn, exact distance queries, and output poses. Optional
-//! arguments `<scene> [<sampler>]` run one configuration.
+//! any of the openings) whose keys on both sides hold it across the opening. Each scene runs
+//! with 20 seeds, with the default options (bridge-test gates) and — except the three window
+//! variants — with uniform sampling only (`bridge_fraction = 0`, plain RRT-Connect), with a
+//! budget of 20 000 samples (2 000 for `closed`). Reported per configuration: successes, and
+//! over the runs the median and largest time (ms), samples drawn (the budget for failed
+//! runs), exact distance queries, gates made and output poses (over the successful runs).
+//! Optional arguments `<scene> [<sampler>]` run one configuration.
 
 use std::time::Instant;
 
@@ -101,8 +105,9 @@ fn wall_mesh(h: f64) -> Mesh {
     (v, t)
 }
 
-fn opening(hy: f64, hz: f64) -> Vec<([f64; 3], [f64; 3])> {
-    let (x0, x1, e) = (-0.1, 0.1, 1.1);
+/// The wall `|x| ≤ th` with the opening `|y| < hy, |z| < hz`, as four boxes.
+fn opening(hy: f64, hz: f64, th: f64) -> Vec<([f64; 3], [f64; 3])> {
+    let (x0, x1, e) = (-th, th, 1.1);
     vec![
         ([x0, -e, hz], [x1, e, e]),
         ([x0, -e, -e], [x1, e, -hz]),
@@ -128,9 +133,53 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
+/// The box `[lo, hi]` with every face split into `n × n` quads (two triangles each).
+fn fine_box(lo: [f64; 3], hi: [f64; 3], n: usize) -> Mesh {
+    let mut v: Vec<[f64; 3]> = Vec::new();
+    let mut t: Vec<[u32; 3]> = Vec::new();
+    let mut idx = std::collections::HashMap::new();
+    let mut id = |p: [i64; 3], v: &mut Vec<[f64; 3]>| -> u32 {
+        *idx.entry(p).or_insert_with(|| {
+            v.push([
+                lo[0] + (hi[0] - lo[0]) * p[0] as f64 / n as f64,
+                lo[1] + (hi[1] - lo[1]) * p[1] as f64 / n as f64,
+                lo[2] + (hi[2] - lo[2]) * p[2] as f64 / n as f64,
+            ]);
+            (v.len() - 1) as u32
+        })
+    };
+    let n_ = n as i64;
+    for axis in 0..3 {
+        for side in [0, n_] {
+            let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+            for i in 0..n_ {
+                for j in 0..n_ {
+                    let mut q = [[0i64; 3]; 4];
+                    for (k, (di, dj)) in [(0, 0), (1, 0), (1, 1), (0, 1)].into_iter().enumerate() {
+                        q[k][axis] = side;
+                        q[k][a] = i + di;
+                        q[k][b] = j + dj;
+                    }
+                    let ids: Vec<u32> = q.iter().map(|p| id(*p, &mut v)).collect();
+                    if side == 0 {
+                        t.push([ids[0], ids[2], ids[1]]);
+                        t.push([ids[0], ids[3], ids[2]]);
+                    } else {
+                        t.push([ids[0], ids[1], ids[2]]);
+                        t.push([ids[0], ids[2], ids[3]]);
+                    }
+                }
+            }
+        }
+    }
+    (v, t)
+}
+
 fn main() {
     let (bv, bt) = aabox([-0.05, -0.35, -0.05], [0.65, -0.05, 0.15]);
     let body = Body::from_mesh(&bv, &bt).unwrap();
+    let (fv, ft) = fine_box([-0.05, -0.35, -0.05], [0.65, -0.05, 0.15], 20);
+    let fine = Body::from_mesh(&fv, &ft).unwrap();
     let window_keys = (
         pose([0.0, 0.0, 1.0], 90.0, [-0.9, 0.3, -0.2], &body),
         pose([0.0, 1.0, 1.0], 90.0, [0.9, -0.3, 0.3], &body),
@@ -140,7 +189,33 @@ fn main() {
         pose([1.0, 1.0, 0.0], 120.0, [0.9, 0.2, -0.4], &body),
     );
     let cases = [
-        ("window", room(&opening(0.25, 0.25)), window_keys, 20_000),
+        (
+            "window",
+            room(&opening(0.25, 0.25, 0.1)),
+            window_keys,
+            20_000,
+        ),
+        (
+            "window_4800_triangle_body",
+            room(&opening(0.25, 0.25, 0.1)),
+            window_keys,
+            20_000,
+        ),
+        (
+            "tight_window",
+            room(&opening(0.19, 0.19, 0.1)),
+            window_keys,
+            20_000,
+        ),
+        (
+            "tunnel",
+            room(&opening(0.25, 0.25, 0.3)),
+            (
+                pose([0.0, 0.0, 1.0], 90.0, [-1.0, 0.3, -0.2], &body),
+                pose([0.0, 1.0, 1.0], 90.0, [1.0, -0.3, 0.3], &body),
+            ),
+            20_000,
+        ),
         (
             "window_one_mesh",
             {
@@ -152,7 +227,7 @@ fn main() {
             window_keys,
             20_000,
         ),
-        ("slot", room(&opening(0.5, 0.13)), slot_keys, 20_000),
+        ("slot", room(&opening(0.5, 0.13, 0.1)), slot_keys, 20_000),
         (
             "closed",
             room(&[([-0.1, -1.1, -1.1], [0.1, 1.1, 1.1])]),
@@ -167,8 +242,17 @@ fn main() {
         if args.first().is_some_and(|s| s != name) {
             continue;
         }
+        let extra = matches!(
+            *name,
+            "window_4800_triangle_body" | "tight_window" | "tunnel"
+        );
+        let body = if *name == "window_4800_triangle_body" {
+            &fine
+        } else {
+            &body
+        };
         for (sampler, bridge) in [("gates", 0.5), ("uniform", 0.0)] {
-            if args.get(1).is_some_and(|s| s != sampler) {
+            if args.get(1).is_some_and(|s| s != sampler) || (extra && bridge == 0.0) {
                 continue;
             }
             let mut ms = Vec::new();
@@ -185,7 +269,7 @@ fn main() {
                     ..SamplingOptions::default()
                 };
                 let t0 = Instant::now();
-                let r = connect_keys(scene, &body, a, b, &opts);
+                let r = connect_keys(scene, body, a, b, &opts);
                 ms.push(t0.elapsed().as_secs_f64() * 1e3);
                 match r {
                     Ok(p) => {

@@ -103,10 +103,11 @@
 //! every checked point keeps `slack` more than needed, intervals of length `slack/L` are
 //! always covered and an edge costs at most about `2L/slack` distance queries.
 //!
-//! The distance lower bounds come from the exact engine [`Scene::body_distance`] (asked only
-//! up to the value that would settle the interval, so it stops early far from obstacles) or,
-//! with [`connect_keys_with_field`], first from the conservative [`DistanceField::body_bound`]
-//! where it decides.
+//! The distance lower bounds come, in this order, from the enclosing ball (the barycenter's
+//! point distance minus `r`, when that settles the query), with [`connect_keys_with_field`]
+//! from the conservative [`DistanceField::body_bound`] where it decides, and otherwise from
+//! the exact engine [`Scene::body_distance`], asked only up to the value that would settle the
+//! interval (so it stops early away from obstacles).
 
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
@@ -179,7 +180,7 @@ pub struct SampledPath {
     pub tree_nodes: usize,
     /// Poses of the path before shortcutting and resampling (keys included).
     pub raw_poses: usize,
-    /// Distance queries made (field bounds that decided and exact queries).
+    /// Distance queries made (settled by the enclosing ball, the field bound, or exactly).
     pub distance_queries: usize,
     /// Of those, exact [`Scene::body_distance`] queries.
     pub exact_queries: usize,
@@ -511,6 +512,14 @@ impl<'a> Planner<'a> {
     /// A lower bound on the signed distance at `n`, exact when below `want`.
     fn lower(&mut self, n: &Node, want: f64) -> f64 {
         self.queries += 1;
+        // The enclosing ball: every point of the body's solid is within r of the barycenter,
+        // so a barycenter at point distance p ≥ r from the obstacle surfaces (outside them)
+        // keeps the solids apart by at least p − r.
+        let c = V3::new(n.v[0], n.v[1], n.v[2]);
+        let p = self.scene.point_distance(&c, want + self.radius).distance;
+        if p - self.radius >= want {
+            return p - self.radius;
+        }
         let r = self.rotation(&n.q);
         if let Some(f) = self.field {
             let b = f.body_bound(self.scene, self.body, &r, &n.t, want);
