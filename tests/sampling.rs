@@ -13,6 +13,7 @@ use varmotion::ErrorKind;
 use varmotion::kinematics::Body;
 use varmotion::obstacles::sampling::{
     SampledPath, SamplingOptions, UserPose, connect_keys, connect_keys_with_field,
+    edge_displacement_bound, edge_pose,
 };
 use varmotion::obstacles::{DistanceField, Scene};
 
@@ -273,6 +274,105 @@ fn window_with_the_field_bound() {
     // wherever it cannot, and the path is still certified.)
     check_path(&w, &path, &a, &b, 0.0);
     assert!(path.exact_queries <= path.distance_queries);
+}
+
+#[test]
+fn edge_pose_and_displacement_bound() {
+    // The interpolation matches the independent one, and no body vertex moves more than
+    // L·|s' − s| between parameters (random pose pairs up to 180° apart, random parameters).
+    let body = Body::from_mesh(&body_mesh().0, &body_mesh().1).unwrap();
+    let verts = body_mesh().0;
+    let mut rng = common::Rng(3);
+    for _ in 0..200 {
+        let qa = common::rot(&rng.quaternion());
+        let qb = common::rot(&rng.quaternion());
+        let to_q = |m: nalgebra::Matrix3<f64>| {
+            UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(m))
+        };
+        let a = (to_q(qa), rng.direction() * rng.range(0.0, 2.0));
+        let b = (to_q(qb), rng.direction() * rng.range(0.0, 2.0));
+        let l = edge_displacement_bound(&body, &a, &b);
+        let (s0, s1) = (rng.uniform(), rng.uniform());
+        let (p0, p1) = (edge_pose(&body, &a, &b, s0), edge_pose(&body, &a, &b, s1));
+        let r0 = between(&body, &a, &b, s0);
+        assert!((p0.1 - r0.1).norm() < 1e-9 && p0.0.angle_to(&r0.0) < 1e-9);
+        for v in &verts {
+            let x = Vector3::from(*v);
+            let d = ((p1.0 * x + p1.1) - (p0.0 * x + p0.1)).norm();
+            assert!(
+                d <= l * (s1 - s0).abs() + 1e-12,
+                "{d} > {}",
+                l * (s1 - s0).abs()
+            );
+        }
+    }
+}
+
+/// Distance from a point to an axis-aligned box (0 inside).
+fn box_point_distance(l: &[f64; 3], h: &[f64; 3], p: &Vector3<f64>) -> f64 {
+    let mut s = 0.0;
+    for k in 0..3 {
+        let d = (l[k] - p[k]).max(p[k] - h[k]).max(0.0);
+        s += d * d;
+    }
+    s.sqrt()
+}
+
+#[test]
+fn point_body_passes_the_window() {
+    // A body of 7 × 3 × 3 sample points spanning the same box; checked independently by the
+    // points' distances to the boxes making up the obstacles.
+    let mut pts = Vec::new();
+    for i in 0..7 {
+        for j in 0..3 {
+            for k in 0..3 {
+                pts.push([
+                    BODY_CENTER[0] - 0.35 + 0.7 * i as f64 / 6.0,
+                    BODY_CENTER[1] - 0.15 + 0.15 * j as f64,
+                    BODY_CENTER[2] - 0.1 + 0.1 * k as f64,
+                ]);
+            }
+        }
+    }
+    let body = Body::from_points(&pts, None).unwrap();
+    let w = world(&wall_with_opening(0.25, 0.25));
+    let a = pose(
+        [0.0, 0.0, 1.0],
+        90f64.to_radians(),
+        [-0.9, 0.3, -0.2],
+        &body,
+    );
+    let b = pose([0.0, 1.0, 1.0], 90f64.to_radians(), [0.9, -0.3, 0.3], &body);
+    let opts = SamplingOptions {
+        clearance: 0.02,
+        ..SamplingOptions::default()
+    };
+    let path = connect_keys(&w.scene, &body, &a, &b, &opts).unwrap();
+    assert!(path.certified && path.min_clearance >= 0.02);
+    let mut boxes: Vec<([f64; 3], [f64; 3])> = wall_with_opening(0.25, 0.25);
+    let (lo, hi, t) = ([-1.5, -1.0, -1.0], [1.5, 1.0, 1.0], 0.2);
+    for k in 0..3 {
+        let mut l = [lo[0] - t, lo[1] - t, lo[2] - t];
+        let mut h = [hi[0] + t, hi[1] + t, hi[2] + t];
+        h[k] = lo[k];
+        boxes.push((l, h));
+        l[k] = hi[k];
+        h[k] = hi[k] + t;
+        boxes.push((l, h));
+    }
+    let mut min = f64::INFINITY;
+    for e in path.poses.windows(2) {
+        for j in 0..=10 {
+            let p = between(&body, &e[0], &e[1], j as f64 / 10.0);
+            for x in &pts {
+                let y = p.0 * Vector3::from(*x) + p.1;
+                for (l, h) in &boxes {
+                    min = min.min(box_point_distance(l, h, &y));
+                }
+            }
+        }
+    }
+    assert!(min >= 0.02 - 1e-9, "{min}");
 }
 
 #[test]

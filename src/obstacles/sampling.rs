@@ -216,7 +216,7 @@ pub fn edge_displacement_bound(body: &Body, a: &UserPose, b: &UserPose) -> f64 {
 }
 
 /// Finds a certified collision-free path from `from` to `to` (see the [module docs](self)),
-/// with exact distance queries only.
+/// without a distance field (enclosing-ball prefilter, then the exact engine).
 ///
 /// Errors: [`ErrorKind::InvalidArgument`] for bad options or non-finite poses;
 /// [`ErrorKind::KeyCollision`] when a key keeps no more than `clearance`;
