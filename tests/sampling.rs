@@ -376,6 +376,24 @@ fn point_body_passes_the_window() {
 }
 
 #[test]
+fn keys_closer_than_the_slack() {
+    // Both keys 0.002 from the wall, less than the slack (0.01·r ≈ 0.0039); then with the
+    // clearance 0.0015 (keys 0.0005 beyond it).
+    let (w, _, _) = window_case();
+    let x = 0.1 + 0.35 + 0.002;
+    let a = pose([0.0, 0.0, 1.0], 0.0, [-x, 0.6, 0.6], &w.body);
+    let b = pose([0.0, 0.0, 1.0], 0.0, [x, -0.6, -0.6], &w.body);
+    let path = connect_keys(&w.scene, &w.body, &a, &b, &SamplingOptions::default()).unwrap();
+    check_path(&w, &path, &a, &b, 0.0);
+    let opts = SamplingOptions {
+        clearance: 0.0015,
+        ..SamplingOptions::default()
+    };
+    let path = connect_keys(&w.scene, &w.body, &a, &b, &opts).unwrap();
+    check_path(&w, &path, &a, &b, 0.0015);
+}
+
+#[test]
 fn window_with_clearance() {
     let (w, a, b) = window_case();
     let opts = SamplingOptions {

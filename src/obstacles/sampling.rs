@@ -96,8 +96,9 @@
 //! least `(d₀ + d₁ − L(s₁ − s₀))/2` (or `max(d₀, d₁) − L(s₁ − s₀)` when
 //! `|d₀ − d₁| > L(s₁ − s₀)`), which is `≥ δ + μ`. An edge is certified by bisection:
 //! uncovered intervals are split at their midpoint (coarsest first, so a colliding edge is
-//! rejected after few queries); a midpoint keeping less than `clearance + slack` rejects the
-//! edge. The search uses the margin `μ = min(slack/2, (d₀ − δ)/2, (d₁ − δ)/2)`, so every point
+//! rejected after few queries); a midpoint keeping less than `clearance + slack` (or half of
+//! what an edge end keeps beyond the clearance, when that is less: keys may be closer than
+//! `slack`) rejects the edge. The search uses the margin `μ = min(slack/2, (d₀ − δ)/2, (d₁ − δ)/2)`, so every point
 //! of an accepted edge keeps more than `δ` and the resampled poses (step 4) are strictly
 //! clear; the final pass uses `μ = 0` and accepts any midpoint keeping more than `δ`. Since
 //! every checked point keeps `slack` more than needed, intervals of length `slack/L` are
@@ -581,6 +582,8 @@ impl<'a> Planner<'a> {
             let sm = 0.5 * (s0 + s1);
             let mid = self.interpolate(a, b, sm);
             let dm = self.lower(&mid, c + margin + 0.5 * len);
+            // Near a key closer than `need` the midpoints need only keep what the key keeps.
+            let need = need.min(0.5 * (a.d - c)).min(0.5 * (b.d - c));
             if !(dm >= c + need && dm > c) {
                 return None;
             }
