@@ -100,9 +100,10 @@
 //! what an edge end keeps beyond the clearance, when that is less: keys may be closer than
 //! `slack`) rejects the edge. The search uses the margin `μ = min(slack/2, (d₀ − δ)/2, (d₁ − δ)/2)`, so every point
 //! of an accepted edge keeps more than `δ` and the resampled poses (step 4) are strictly
-//! clear; the final pass uses `μ = 0` and accepts any midpoint keeping more than `δ`. Since
-//! every checked point keeps `slack` more than needed, intervals of length `slack/L` are
-//! always covered and an edge costs at most about `2L/slack` distance queries.
+//! clear; the final pass uses `μ = 0` and accepts any midpoint keeping more than `δ`. Between
+//! tree nodes every checked point keeps at least `slack/2` more than needed, so intervals of
+//! length `slack/(2L)` are always covered and an edge costs at most about `4L/slack` distance
+//! queries (next to a key closer than `slack`, proportionally more).
 //!
 //! The distance lower bounds come, in this order, from the enclosing ball (the barycenter's
 //! point distance minus `r`, when that settles the query), with [`connect_keys_with_field`]
