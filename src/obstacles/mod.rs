@@ -51,6 +51,7 @@ mod distance;
 pub mod field;
 pub mod full_shape;
 pub mod geom;
+pub mod sampling;
 mod scene;
 mod shape;
 pub mod vcdpo;
