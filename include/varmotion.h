@@ -263,6 +263,29 @@
 #define VM_GLTF_GHOST_KEYS 1
 
 /**
+ * `vm_report.start`: the optimisation started from the curve scheme's motion (CMD).
+ */
+#define VM_START_SCHEME 0
+
+/**
+ * `vm_report.start`: the enclosing-ball method's barycenter path started from geodesics in
+ * free space (thesis Alg. 6 step 2).
+ */
+#define VM_START_GEODESIC 1
+
+/**
+ * `vm_report.start`: the full-shape method started from the enclosing-ball motion (Alg. 8).
+ */
+#define VM_START_ENCLOSING_BALL 2
+
+/**
+ * `vm_report.start`: the full-shape method started from the narrow-passage planner: for each
+ * key interval a certified collision-free path found by bidirectional RRT-Connect in SE(3)
+ * with passage gates, because the enclosing ball could not pass.
+ */
+#define VM_START_SAMPLING 3
+
+/**
  * `obstacle` value of a distance result that names no obstacle (empty scene, or a query that
  * stopped at its `max_distance`).
  */
@@ -603,6 +626,16 @@ typedef struct vm_report {
    * Padding, always 0.
    */
   uint32_t reserved2;
+  /**
+   * Where the last optimisation started (`VM_START_*`): the curve scheme (CMD: VMD and the
+   * unconstrained motions), the enclosing-ball path's geodesic start, or for the full-shape
+   * method the enclosing-ball motion or the narrow-passage planner's paths.
+   */
+  int32_t start;
+  /**
+   * Samples the narrow-passage planner drew over all key intervals (0 when it did not run).
+   */
+  uint32_t planner_samples;
 } vm_report;
 
 /**
@@ -1251,9 +1284,10 @@ vm_status vm_motion_write_gltf(const struct vm_motion *motion,
  *   and the signed distance. Then the configured method runs:
  *   - `VM_METHOD_AUTO`: the unconstrained VMD motion when it keeps the clearance at every
  *     output pose and at `VM_CLEARANCE_SUBSTEPS − 1` points of `vm_motion_sample` between
- *     consecutive poses and is certified between them; otherwise the enclosing-ball method
- *     (and, if that is infeasible, the unconstrained motion when it was clear at the checked
- *     poses and not refuted, with `certified = 0`);
+ *     consecutive poses and is certified between them; otherwise the enclosing-ball method;
+ *     if that is infeasible (a passage narrower than the ball), the full-shape method from
+ *     the narrow-passage planner (below); if that fails too, the unconstrained motion when
+ *     it was clear at the checked poses and not refuted, with `certified = 0`;
  *   - `VM_METHOD_CMD` / `VM_METHOD_VMD`: that motion, or `VM_ERR_INFEASIBLE` when it comes
  *     closer than the clearance at a checked pose or provably between poses;
  *   - `VM_METHOD_ENCLOSING_BALL` (thesis Alg. 7): the barycenter path keeps the radius of the
@@ -1266,7 +1300,11 @@ vm_status vm_motion_write_gltf(const struct vm_motion *motion,
  *     barrier manifold over the rigid poses (the body's exact distance, gliding motions
  *     along the contact), then certified between poses; the enclosing-ball motion is
  *     returned (and named in the report) when the result is not lower in energy or cannot
- *     be certified.
+ *     be certified. Where the enclosing ball is infeasible it starts from the narrow-passage
+ *     planner instead: per key interval a certified collision-free path found by
+ *     bidirectional RRT-Connect in SE(3) with passage gates (at most 5000 samples per
+ *     interval, else `VM_ERR_INFEASIBLE` saying so); `start = VM_START_SAMPLING` and
+ *     `planner_samples` in the report.
  *
  *   The report gives the method that ran, `min_clearance` over the checked poses, the
  *   certificate (`certified`, `certified_clearance`), the unconstrained energy and the time

@@ -360,6 +360,14 @@ fn error_paths() {
     let e = run(&s3, &s3.t, options(SceneMethod::EnclosingBall, 0.0)).unwrap();
     assert_eq!(e.kind, ErrorKind::Infeasible, "{}", e.message);
     assert!(e.message.contains("no path"), "{}", e.message);
+    // Auto then tries the narrow-passage planner, which gives up within its stated budget.
+    let e = run(&s3, &s3.t, options(SceneMethod::Auto, 0.0)).unwrap();
+    assert_eq!(e.kind, ErrorKind::Infeasible, "{}", e.message);
+    assert!(
+        e.message.contains("budget") && e.message.contains("5000"),
+        "{}",
+        e.message
+    );
 }
 
 /// VMDPO II (Alg. 8) from VMDPO I: lower energy (Figs. 6.11, 6.12), keys interpolated, the
@@ -476,4 +484,97 @@ fn obstacle_methods_report_progress_and_cancel_within_an_iteration() {
         assert!(calls.iter().all(|(e, r)| e.is_finite() && *r >= 0.0));
         assert!(calls.iter().any(|(_, r)| *r > 0.0));
     }
+}
+
+/// A narrow passage (issue 5): a closed room divided by a wall with a 0.8 × 0.8 window, a rod
+/// whose enclosing ball (diameter 2.04) cannot pass but which fits through lengthwise. The
+/// enclosing ball is infeasible; the automatic and full-shape methods start from the
+/// sampling planner's certified paths and return a certified motion through the window.
+#[test]
+fn window_narrower_than_the_ball_is_passed_by_the_full_shape_method() {
+    let mut obs: Vec<Mesh> = Vec::new();
+    // The dividing wall x ∈ [−0.1, 0.1] with the window |y|, |z| < 0.4.
+    for (half, c) in [
+        ([0.1, 4.0, 1.8], [0.0, 0.0, 2.2]),
+        ([0.1, 4.0, 1.8], [0.0, 0.0, -2.2]),
+        ([0.1, 1.8, 0.4], [0.0, 2.2, 0.0]),
+        ([0.1, 1.8, 0.4], [0.0, -2.2, 0.0]),
+        // The room, inside [−4, 4]³.
+        ([4.4, 4.4, 0.2], [0.0, 0.0, -4.2]),
+        ([4.4, 4.4, 0.2], [0.0, 0.0, 4.2]),
+        ([4.4, 0.2, 4.4], [0.0, -4.2, 0.0]),
+        ([4.4, 0.2, 4.4], [0.0, 4.2, 0.0]),
+        ([0.2, 4.4, 4.4], [-4.2, 0.0, 0.0]),
+        ([0.2, 4.4, 4.4], [4.2, 0.0, 0.0]),
+    ] {
+        obs.push(box_mesh(half[0], half[1], half[2], c));
+    }
+    let q = vec![quat([0.0, 0.0, 1.0], std::f64::consts::FRAC_PI_2); 2];
+    let t = vec![[-3.0, 0.0, 0.0], [3.0, 0.0, 0.0]];
+    let mut s = setup(&obs, q, t);
+    s.body_mesh = box_mesh(1.0, 0.15, 0.15, [0.0; 3]);
+    s.body = Body::from_mesh(&s.body_mesh.0, &s.body_mesh.1).unwrap();
+    let radius = s.body.mass_properties().bounding_radius;
+    assert!(
+        radius > 0.4 + 0.1,
+        "the ball must not fit through the window"
+    );
+    let delta = 0.02;
+    let opts = SolveOptions {
+        sample_count: Some(101),
+        ..Default::default()
+    };
+    let run = |method| {
+        solve_in_scene(
+            &s.body,
+            &s.scene,
+            &s.q,
+            &s.t,
+            None,
+            &opts,
+            &options(method, delta),
+            &mut |_| true,
+        )
+    };
+    let e = run(SceneMethod::EnclosingBall).map(|_| ()).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::Infeasible);
+    let (m, r) = run(SceneMethod::Auto).unwrap();
+    assert_eq!(r.method, MethodRan::FullShape);
+    assert!(r.certified && r.certified_distance >= delta);
+    let planner = r.planner.as_ref().expect("the planner ran");
+    assert_eq!(planner.intervals, 1);
+    let (at_poses, between) = independent_clearance(&s, &m, 10);
+    assert!(
+        at_poses.min(between) >= delta - 1e-9,
+        "{at_poses} {between}"
+    );
+    // Through the window: the barycenter crosses the wall inside the opening, the rod
+    // lengthwise (its long axis nearly along x there).
+    let crossing = m
+        .translations()
+        .iter()
+        .zip(m.quaternions())
+        .min_by(|a, b| a.0[0].abs().total_cmp(&b.0[0].abs()))
+        .unwrap();
+    let c = Vector3::from(*crossing.0);
+    assert!(c.y.abs() < 0.4 && c.z.abs() < 0.4, "crossed at {c:?}");
+    let axis = rot(crossing.1) * Vector3::x();
+    assert!(axis.x.abs() > 0.9, "rod axis {axis:?} at the window");
+    for (k, &i) in m.key_indices().iter().enumerate() {
+        for c in 0..3 {
+            assert!((m.translations()[i][c] - s.t[k][c]).abs() < 1e-12);
+        }
+    }
+    eprintln!(
+        "window: E2 {:.4}, clearance {:.4} (certified {:.4}); planner {} samples, {} gates, \
+         {:.3} s; full shape {} iterations, {:.2} s",
+        m.report().energy_final,
+        at_poses.min(between),
+        r.certified_distance,
+        planner.samples,
+        planner.gates,
+        planner.seconds,
+        r.full_shape.as_ref().map_or(0, |f| f.iterations),
+        r.full_shape.as_ref().map_or(0.0, |f| f.seconds)
+    );
 }

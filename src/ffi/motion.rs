@@ -48,6 +48,8 @@ pub(crate) struct ObstacleInfo {
     pub(crate) blend_radius: f64,
     pub(crate) enclosing_radius: f64,
     pub(crate) geodesic_intervals: u32,
+    pub(crate) start: i32,
+    pub(crate) planner_samples: u32,
 }
 
 impl ObstacleInfo {
@@ -60,6 +62,8 @@ impl ObstacleInfo {
             blend_radius: 0.0,
             enclosing_radius: 0.0,
             geodesic_intervals: 0,
+            start: VM_START_SCHEME,
+            planner_samples: 0,
         }
     }
 }
@@ -159,7 +163,25 @@ pub struct vm_report {
     pub geodesic_intervals: u32,
     /// Padding, always 0.
     pub reserved2: u32,
+    /// Where the last optimisation started (`VM_START_*`): the curve scheme (CMD: VMD and the
+    /// unconstrained motions), the enclosing-ball path's geodesic start, or for the full-shape
+    /// method the enclosing-ball motion or the narrow-passage planner's paths.
+    pub start: i32,
+    /// Samples the narrow-passage planner drew over all key intervals (0 when it did not run).
+    pub planner_samples: u32,
 }
+
+/// `vm_report.start`: the optimisation started from the curve scheme's motion (CMD).
+pub const VM_START_SCHEME: i32 = 0;
+/// `vm_report.start`: the enclosing-ball method's barycenter path started from geodesics in
+/// free space (thesis Alg. 6 step 2).
+pub const VM_START_GEODESIC: i32 = 1;
+/// `vm_report.start`: the full-shape method started from the enclosing-ball motion (Alg. 8).
+pub const VM_START_ENCLOSING_BALL: i32 = 2;
+/// `vm_report.start`: the full-shape method started from the narrow-passage planner: for each
+/// key interval a certified collision-free path found by bidirectional RRT-Connect in SE(3)
+/// with passage gates, because the enclosing ball could not pass.
+pub const VM_START_SAMPLING: i32 = 3;
 
 const REPORT_FIELDS: &[usize] = &[
     offset_of!(vm_report, method) + 4,
@@ -187,6 +209,8 @@ const REPORT_FIELDS: &[usize] = &[
     offset_of!(vm_report, enclosing_radius) + 8,
     offset_of!(vm_report, geodesic_intervals) + 4,
     offset_of!(vm_report, reserved2) + 4,
+    offset_of!(vm_report, start) + 4,
+    offset_of!(vm_report, planner_samples) + 4,
 ];
 
 pub(crate) fn energy_id(kind: EnergyKind) -> i32 {
@@ -208,9 +232,10 @@ pub(crate) fn energy_id(kind: EnergyKind) -> i32 {
 ///   and the signed distance. Then the configured method runs:
 ///   - `VM_METHOD_AUTO`: the unconstrained VMD motion when it keeps the clearance at every
 ///     output pose and at `VM_CLEARANCE_SUBSTEPS − 1` points of `vm_motion_sample` between
-///     consecutive poses and is certified between them; otherwise the enclosing-ball method
-///     (and, if that is infeasible, the unconstrained motion when it was clear at the checked
-///     poses and not refuted, with `certified = 0`);
+///     consecutive poses and is certified between them; otherwise the enclosing-ball method;
+///     if that is infeasible (a passage narrower than the ball), the full-shape method from
+///     the narrow-passage planner (below); if that fails too, the unconstrained motion when
+///     it was clear at the checked poses and not refuted, with `certified = 0`;
 ///   - `VM_METHOD_CMD` / `VM_METHOD_VMD`: that motion, or `VM_ERR_INFEASIBLE` when it comes
 ///     closer than the clearance at a checked pose or provably between poses;
 ///   - `VM_METHOD_ENCLOSING_BALL` (thesis Alg. 7): the barycenter path keeps the radius of the
@@ -223,7 +248,11 @@ pub(crate) fn energy_id(kind: EnergyKind) -> i32 {
 ///     barrier manifold over the rigid poses (the body's exact distance, gliding motions
 ///     along the contact), then certified between poses; the enclosing-ball motion is
 ///     returned (and named in the report) when the result is not lower in energy or cannot
-///     be certified.
+///     be certified. Where the enclosing ball is infeasible it starts from the narrow-passage
+///     planner instead: per key interval a certified collision-free path found by
+///     bidirectional RRT-Connect in SE(3) with passage gates (at most 5000 samples per
+///     interval, else `VM_ERR_INFEASIBLE` saying so); `start = VM_START_SAMPLING` and
+///     `planner_samples` in the report.
 ///
 ///   The report gives the method that ran, `min_clearance` over the checked poses, the
 ///   certificate (`certified`, `certified_clearance`), the unconstrained energy and the time
@@ -339,6 +368,20 @@ pub unsafe extern "C" fn vm_solve(
             obstacle.enclosing_radius = ball.radius;
             obstacle.geodesic_intervals =
                 ball.path.geodesic_intervals.min(u32::MAX as usize) as u32;
+            if ball.path.geodesic_intervals > 0 {
+                obstacle.start = VM_START_GEODESIC;
+            }
+        }
+        if let (Some(fs), MethodRan::FullShape) = (&r.full_shape, r.method) {
+            obstacle.blend_radius = fs.blend_radius;
+            obstacle.start = if r.planner.is_some() {
+                VM_START_SAMPLING
+            } else {
+                VM_START_ENCLOSING_BALL
+            };
+        }
+        if let Some(p) = &r.planner {
+            obstacle.planner_samples = p.samples.min(u32::MAX as usize) as u32;
         }
         let m = Box::new(vm_motion {
             method,
@@ -695,6 +738,8 @@ pub unsafe extern "C" fn vm_motion_report(
             enclosing_radius: m.obstacle.enclosing_radius,
             geodesic_intervals: m.obstacle.geodesic_intervals,
             reserved2: 0,
+            start: m.obstacle.start,
+            planner_samples: m.obstacle.planner_samples,
         };
         // SAFETY: `report` is valid for its declared struct_size (contract).
         unsafe { write_sized(report, &out, REPORT_FIELDS, "report") }

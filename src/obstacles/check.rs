@@ -213,12 +213,104 @@ pub struct SceneReport {
     pub ball: Option<super::ball::BallReport>,
     /// The full-shape method's report, when it ran.
     pub full_shape: Option<super::full_shape::FullShapeReport>,
+    /// What the narrow-passage initialiser (the sampling planner) did, when the full-shape
+    /// method started from it because the enclosing ball could not pass.
+    pub planner: Option<PlannerReport>,
     /// The full-body certificate of the returned motion ([`certify_motion`]; `None` without
     /// obstacles).
     pub certificate: Option<Certificate>,
     /// Seconds of distance work (key checks, clearance checks, the obstacle method's
     /// queries, grid and geodesics).
     pub distance_seconds: f64,
+}
+
+/// What the narrow-passage initialiser did (one planner run per key interval).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PlannerReport {
+    /// Key intervals planned (all of them).
+    pub intervals: usize,
+    /// Samples drawn over all intervals.
+    pub samples: usize,
+    /// Passage gates used.
+    pub gates: usize,
+    /// Distance queries (exact ones in `exact_queries`).
+    pub distance_queries: usize,
+    /// Exact body–scene distance queries.
+    pub exact_queries: usize,
+    /// Smallest certified clearance of the planned paths.
+    pub min_clearance: f64,
+    /// Seconds in the planner.
+    pub seconds: f64,
+}
+
+/// Sample budget per key interval of the narrow-passage initialiser.
+pub const PLANNER_SAMPLES: usize = 5000;
+
+/// The full-shape method from certified sampling paths between consecutive keys
+/// ([`super::sampling::connect_keys_with_field`]), for passages the enclosing ball cannot
+/// pass; `ball_error` is the enclosing ball's reason, quoted when the planner fails too.
+#[allow(clippy::too_many_arguments)]
+fn narrow_passage_motion(
+    body: &Body,
+    scene: &Scene,
+    quaternions: &[[f64; 4]],
+    translations: &[[f64; 3]],
+    times: Option<&[f64]>,
+    opts: &SolveOptions,
+    clearance: f64,
+    ball_error: &Error,
+    progress: &mut dyn FnMut(&IterationInfo) -> bool,
+) -> Result<(Motion, super::full_shape::FullShapeReport, PlannerReport)> {
+    let t0 = Instant::now();
+    let keys = validate_keys(body, quaternions, translations)?;
+    let n = keys.len();
+    let intervals = if opts.cyclic { n } else { n - 1 };
+    let sopts = super::sampling::SamplingOptions {
+        clearance,
+        max_samples: PLANNER_SAMPLES,
+        ..Default::default()
+    };
+    let mut planner = PlannerReport {
+        intervals,
+        min_clearance: f64::INFINITY,
+        ..Default::default()
+    };
+    let mut paths = Vec::with_capacity(intervals);
+    for i in 0..intervals {
+        let a = (keys[i].quaternion, keys[i].translation);
+        let b = (keys[(i + 1) % n].quaternion, keys[(i + 1) % n].translation);
+        let p = super::sampling::connect_keys(scene, body, &a, &b, &sopts).map_err(|e| {
+            Error::new(
+                e.kind,
+                format!(
+                    "{}; the narrow-passage planner found no way from key {i} to key {} \
+                     either: {}",
+                    ball_error.message,
+                    (i + 1) % n,
+                    e.message
+                ),
+            )
+        })?;
+        planner.samples += p.samples_used;
+        planner.gates += p.gates;
+        planner.distance_queries += p.distance_queries;
+        planner.exact_queries += p.exact_queries;
+        planner.min_clearance = planner.min_clearance.min(p.min_clearance);
+        paths.push(p.poses);
+    }
+    planner.seconds = t0.elapsed().as_secs_f64();
+    let (m, r) = super::full_shape::full_shape_motion(
+        body,
+        scene,
+        quaternions,
+        translations,
+        times,
+        opts,
+        clearance,
+        super::full_shape::FullShapeStart::Paths(&paths),
+        progress,
+    )?;
+    Ok((m, r, planner))
 }
 
 /// Solves in a scene: validates the keys against the scene with the clearance margin
@@ -269,6 +361,7 @@ pub fn solve_in_scene(
         energy_unconstrained: f64::NAN,
         ball: None,
         full_shape: None,
+        planner: None,
         certificate: None,
         distance_seconds: 0.0,
     };
@@ -361,7 +454,7 @@ pub fn solve_in_scene(
                 method: crate::motion::Method::Vmd,
                 ..opts.clone()
             };
-            let (m, ball) = match super::ball::enclosing_ball_motion(
+            let ball_result = super::ball::enclosing_ball_motion(
                 body,
                 scene,
                 quaternions,
@@ -370,7 +463,62 @@ pub fn solve_in_scene(
                 &vmd,
                 &path_opts,
                 &mut cb,
-            ) {
+            );
+            // The ball cannot pass (or cannot interpolate a key): a narrow passage. The
+            // full-shape method then starts from the sampling planner's certified paths.
+            let ball_result = match ball_result {
+                Err(e)
+                    if e.kind == ErrorKind::Infeasible
+                        && matches!(
+                            scene_opts.method,
+                            SceneMethod::Auto | SceneMethod::FullShape
+                        ) =>
+                {
+                    let t = Instant::now();
+                    let r = narrow_passage_motion(
+                        body,
+                        scene,
+                        quaternions,
+                        translations,
+                        times,
+                        &vmd,
+                        clearance,
+                        &e,
+                        progress,
+                    );
+                    distance_seconds += t.elapsed().as_secs_f64();
+                    match r {
+                        Ok((fm, fr, planner)) => {
+                            let t = Instant::now();
+                            let c = motion_clearance(scene, &fm, CLEARANCE_SUBSTEPS)?;
+                            distance_seconds += t.elapsed().as_secs_f64();
+                            if c.min_distance < clearance {
+                                return Err(Error::internal(format!(
+                                    "the certified full-shape motion comes to distance {} at \
+                                     t = {} (clearance {clearance}); please report this input \
+                                     as a bug",
+                                    c.min_distance, c.time
+                                )));
+                            }
+                            let cert = fr.certificate.clone().expect("certified");
+                            report.method = MethodRan::FullShape;
+                            report.clearance = c;
+                            report.certified = true;
+                            report.certified_distance = cert.min_distance_lower_bound;
+                            report.certificate = Some(cert);
+                            report.full_shape = Some(fr);
+                            report.planner = Some(planner);
+                            report.distance_seconds = distance_seconds;
+                            let mut fm = fm;
+                            fm.set_seconds(start.elapsed().as_secs_f64());
+                            return Ok((fm, report));
+                        }
+                        Err(e2) => Err(e2),
+                    }
+                }
+                other => other,
+            };
+            let (m, ball) = match ball_result {
                 Ok(r) => r,
                 Err(e) if e.kind == ErrorKind::Infeasible && fallback.is_some() => {
                     // Auto: the unconstrained motion keeps the clearance at every checked pose

@@ -353,8 +353,9 @@ pub enum FullShapeStart<'a> {
     Paths(&'a [Vec<(UnitQuaternion<f64>, nalgebra::Vector3<f64>)>]),
 }
 
-/// `count` principal-frame poses evenly spaced in the body metric along the piecewise
-/// geodesic (barycenter linear, rotation by slerp) through the user poses of `path`.
+/// `count` principal-frame poses evenly spaced in the body metric along the path's edges as
+/// the sampling planner certified them ([`super::sampling::edge_pose`]: barycenter linear,
+/// rotation by the shortest slerp about it).
 fn resample_path(
     body: &Body,
     path: &[(UnitQuaternion<f64>, nalgebra::Vector3<f64>)],
@@ -390,10 +391,8 @@ fn resample_path(
         } else {
             0.0
         };
-        let (q0, t0) = &path[seg];
-        let (q1, t1) = &path[seg + 1];
-        let q = q0.slerp(q1, u);
-        let t = t0 + (t1 - t0) * u;
+        // The certified edge curve of the planner: barycenter linear, shortest slerp.
+        let (q, t) = super::sampling::edge_pose(body, &path[seg], &path[seg + 1], u);
         out.push(Pose::from_user(body, &q, &t));
     }
     Ok(out)

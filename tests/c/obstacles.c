@@ -175,6 +175,7 @@ static void check_solves(const vm_body *body, const vm_scene *scene) {
   CHECK(r.blend_radius > 0.0);
   CHECK_NEAR(r.enclosing_radius, props.bounding_radius, 1e-12);
   CHECK(r.geodesic_intervals >= 1);
+  CHECK(r.start == VM_START_GEODESIC && r.planner_samples == 0);
   CHECK(r.distance_seconds > 0.0 && r.distance_seconds <= r.seconds);
   CHECK(r.keys_interpolated == 1);
   CHECK(r.reserved == 0 && r.reserved2 == 0);

@@ -172,6 +172,7 @@ def test_enclosing_ball_interpolates_the_keys_and_costs_energy(
     assert r.energy_final > 1.5 * r.energy_unconstrained  # going around four pillars
     assert r.energy_affine <= r.energy_unconstrained
     assert r.geodesic_intervals >= 1
+    assert r.start == "geodesic" and r.planner_samples == 0
     assert r.blend_radius > 0.0
     assert 0.0 < r.distance_seconds <= r.seconds
 

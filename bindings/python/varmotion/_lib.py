@@ -61,6 +61,11 @@ VM_ENERGY_TENSION = 3
 VM_ENERGY_E3 = 4
 VM_ENERGY_SMOOTHING = 5
 
+VM_START_SCHEME = 0
+VM_START_GEODESIC = 1
+VM_START_ENCLOSING_BALL = 2
+VM_START_SAMPLING = 3
+
 VM_METHOD_AUTO = 0
 VM_METHOD_CMD = 1
 VM_METHOD_VMD = 2
@@ -188,6 +193,8 @@ class vm_report(Structure):
         ("enclosing_radius", c_double),
         ("geodesic_intervals", c_uint32),
         ("reserved2", c_uint32),
+        ("start", c_int32),
+        ("planner_samples", c_uint32),
     ]
 
     #: The last field every ABI-1 library writes; later fields may be missing from older
@@ -294,7 +301,7 @@ vm_progress_fn = CFUNCTYPE(c_int32, c_void_p, POINTER(vm_progress))
 assert ctypes.sizeof(vm_pose) == 56
 assert ctypes.sizeof(vm_mass_properties) == 152
 assert ctypes.sizeof(vm_progress) == 40
-assert ctypes.sizeof(vm_report) == 152
+assert ctypes.sizeof(vm_report) == 160
 assert ctypes.sizeof(vm_plan_report) == 96
 assert ctypes.sizeof(vm_distance_result) == 96
 assert ctypes.sizeof(vm_point_distance) == 72

@@ -23,6 +23,12 @@ METHOD_NAMES: Dict[int, str] = {
     _lib.VM_METHOD_ENCLOSING_BALL: "enclosing_ball",
     _lib.VM_METHOD_FULL_SHAPE: "full_shape",
 }
+START_NAMES: Dict[int, str] = {
+    _lib.VM_START_SCHEME: "scheme",
+    _lib.VM_START_GEODESIC: "geodesic",
+    _lib.VM_START_ENCLOSING_BALL: "enclosing_ball",
+    _lib.VM_START_SAMPLING: "sampling",
+}
 ENERGY_NAMES: Dict[int, str] = {
     _lib.VM_ENERGY_E1: "e1",
     _lib.VM_ENERGY_E2: "e2",
@@ -109,6 +115,12 @@ class Report:
             bounding radius; ``"enclosing_ball"`` only, 0 otherwise).
         geodesic_intervals: key intervals whose barycenter path started from a geodesic in
             free space (Alg. 6 step 2) because the unconstrained path came too close there.
+        start: where the last optimisation started: ``"scheme"`` (the curve scheme's motion,
+            CMD), ``"geodesic"`` (the enclosing ball's path from geodesics),
+            ``"enclosing_ball"`` (the full-shape method from the enclosing-ball motion) or
+            ``"sampling"`` (the full-shape method from the narrow-passage planner, when the
+            enclosing ball cannot pass).
+        planner_samples: samples the narrow-passage planner drew (0 when it did not run).
     """
 
     method: str
@@ -134,6 +146,8 @@ class Report:
     blend_radius: Optional[float] = None
     enclosing_radius: Optional[float] = None
     geodesic_intervals: Optional[int] = None
+    start: Optional[str] = None
+    planner_samples: Optional[int] = None
 
     @classmethod
     def _from_c(cls, r: _lib.vm_report) -> "Report":
@@ -168,6 +182,10 @@ class Report:
             enclosing_radius=_optional_float(r, "enclosing_radius"),
             geodesic_intervals=(
                 int(r.geodesic_intervals) if _lib.field_written(r, "geodesic_intervals") else None
+            ),
+            start=(_name(START_NAMES, int(r.start)) if _lib.field_written(r, "start") else None),
+            planner_samples=(
+                int(r.planner_samples) if _lib.field_written(r, "planner_samples") else None
             ),
         )
 
