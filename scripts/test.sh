@@ -86,6 +86,9 @@ cargo fmt --all -- --check
 stage "cargo clippy --all-targets -- -D warnings"
 cargo clippy --all-targets -- -D warnings
 
+stage "cargo doc (no warnings)"
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --quiet
+
 stage "gltf-validator (.tools/node_modules, for tests/gltf_export.rs)"
 # The Khronos glTF-Validator from npm, installed once into the git-ignored .tools/; the glTF
 # tests then must find it (they only skip when VARMOTION_REQUIRE_GLTF_VALIDATOR is unset).

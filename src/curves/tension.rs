@@ -1,4 +1,4 @@
-//! Schweikert's interpolating splines in tension [Sch66] with non-uniform knots, natural
+//! Schweikert's interpolating splines in tension \[Sch66\] with non-uniform knots, natural
 //! (open) or periodic (cyclic), for vector-valued data.
 //!
 //! On every knot interval the curve solves `x'''' = σ² x''`, so with `z_i = x''(u_i)`,

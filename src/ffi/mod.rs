@@ -1,4 +1,4 @@
-//! The C ABI. Every exported function is wrapped in [`guard`], which clears the thread's last
+//! The C ABI. Every exported function is wrapped in `guard`, which clears the thread's last
 //! error, catches panics (turning them into `VM_ERR_INTERNAL`) and records the message of a
 //! failed call. This module and its children are the only places with `unsafe`.
 //!

@@ -53,7 +53,7 @@ pub enum MethodName {
 }
 
 /// Parses a method name: `"auto"`, `"cmd"`, `"vmd"`, `"enclosing-ball"`, `"full-shape"`
-/// (case-insensitive; `_` may replace `-`). Anything else is [`ErrorKind::InvalidArgument`]
+/// (case-insensitive; `_` may replace `-`). Anything else is [`ErrorKind::InvalidArgument`](crate::ErrorKind::InvalidArgument)
 /// listing the names.
 pub fn parse_method(name: &str) -> Result<MethodName> {
     match name.to_ascii_lowercase().replace('_', "-").as_str() {
@@ -324,7 +324,7 @@ fn parse_energy(ctx: &Ctx, name: &str, weight: Option<f64>) -> Result<EnergyKind
 
 impl SceneFile {
     /// Reads and checks a scene file (not the meshes it names: [`SceneFile::solve`] reads
-    /// them). Errors are [`ErrorKind::InvalidArgument`] naming the file and the JSON path.
+    /// them). Errors are [`ErrorKind::InvalidArgument`](crate::ErrorKind::InvalidArgument) naming the file and the JSON path.
     pub fn load(path: impl AsRef<Path>) -> Result<SceneFile> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| {

@@ -425,9 +425,9 @@ pub struct FullShapeReport {
 /// options, e.g. VMDPO I's) on the barrier manifold with shrinking blend radius, keeping
 /// `clearance`; the result is certified between poses ([`super::certify::certify_motion`]),
 /// with the clearance padded by twice the deficit where the interpolant sags (at most three
-/// times). Errors: [`ErrorKind::Infeasible`] when no certified motion was found (the message
-/// gives the best certified bound), [`ErrorKind::Unsupported`] for the smoothing energy,
-/// [`ErrorKind::Cancelled`].
+/// times). Errors: [`ErrorKind::Infeasible`](crate::ErrorKind::Infeasible) when no certified motion was found (the message
+/// gives the best certified bound), [`ErrorKind::Unsupported`](crate::ErrorKind::Unsupported) for the smoothing energy,
+/// [`ErrorKind::Cancelled`](crate::ErrorKind::Cancelled).
 #[allow(clippy::too_many_arguments)]
 pub fn full_shape_motion(
     body: &Body,

@@ -265,7 +265,7 @@ impl EnergyOperator {
     }
 
     /// Adds the data term `weight · Σ_{i ∈ nodes} ‖x_i − p_i‖²_G` (the targets `p_i` are given
-    /// to [`objective`](Self::objective), [`change`](Self::change) and the solvers): `weight`
+    /// to [`objective`](Self::objective), [`linear_change`](Self::linear_change) and the solvers): `weight`
     /// joins the diagonal of the matrix, the targets make the linear term.
     pub fn add_data(&mut self, nodes: &[usize], weight: f64) -> Result<()> {
         if !(weight > 0.0) || !weight.is_finite() {
