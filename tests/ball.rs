@@ -578,3 +578,48 @@ fn window_narrower_than_the_ball_is_passed_by_the_full_shape_method() {
         r.full_shape.as_ref().map_or(0.0, |f| f.seconds)
     );
 }
+
+/// VMDPO II's per-node distance work runs on several threads; the motion is bitwise the same
+/// for one and two threads (every node is computed the same way on any thread).
+#[test]
+fn full_shape_is_bitwise_identical_on_one_and_two_threads() {
+    use varmotion::obstacles::full_shape::set_distance_threads;
+    let s = pillars();
+    let opts = SolveOptions {
+        sample_count: Some(120),
+        ..Default::default()
+    };
+    let run = |threads| {
+        set_distance_threads(Some(threads));
+        let r = solve_in_scene(
+            &s.body,
+            &s.scene,
+            &s.q,
+            &s.t,
+            None,
+            &opts,
+            &options(SceneMethod::FullShape, 0.05),
+            &mut |_| true,
+        )
+        .unwrap();
+        set_distance_threads(None);
+        r
+    };
+    let (a, ra) = run(1);
+    let (b, rb) = run(2);
+    assert_eq!(ra.method, MethodRan::FullShape);
+    assert_eq!(a.quaternions(), b.quaternions());
+    assert_eq!(a.translations(), b.translations());
+    assert_eq!(
+        a.report().energy_final.to_bits(),
+        b.report().energy_final.to_bits()
+    );
+    let (fa, fb) = (ra.full_shape.unwrap(), rb.full_shape.unwrap());
+    assert_eq!(fa.iterations, fb.iterations);
+    eprintln!(
+        "full shape 120 poses: 1 thread {:.2} s, 2 threads {:.2} s (speed-up {:.2})",
+        fa.seconds,
+        fb.seconds,
+        fa.seconds / fb.seconds
+    );
+}

@@ -584,7 +584,7 @@ fn user_pose(body: &Body, pose: &Pose) -> ([f64; 4], [f64; 3]) {
     (quat_wxyz(&q), t.into())
 }
 
-fn quat_from_matrix(r: &Matrix3<f64>) -> UnitQuaternion<f64> {
+pub(crate) fn quat_from_matrix(r: &Matrix3<f64>) -> UnitQuaternion<f64> {
     let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r));
     UnitQuaternion::new_normalize(q.into_inner())
 }

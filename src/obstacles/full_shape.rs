@@ -34,7 +34,7 @@
 //! **Fast path.** Every distance first asks the grid field ([`DistanceField::body_bound`],
 //! about 1 µs a pose); the exact engine runs only for poses the field cannot decide.
 
-use std::cell::Cell;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
 
 use nalgebra::UnitQuaternion;
@@ -74,7 +74,10 @@ pub struct BarrierPoses<'a> {
     radius: f64,
     slack: f64,
     tunnel: f64,
-    stats: Cell<PoseBarrierStats>,
+    exact_queries: AtomicUsize,
+    field_decisions: AtomicUsize,
+    distance_nanos: AtomicU64,
+    threads: usize,
 }
 
 /// Offset distance of a pose with the contact frame when below the cut-off.
@@ -117,13 +120,52 @@ impl<'a> BarrierPoses<'a> {
             radius,
             slack: 1e-12 * (radius + clearance).max(1e-300),
             tunnel: (0.5 * clearance).max(0.02 * radius),
-            stats: Cell::new(PoseBarrierStats::default()),
+            exact_queries: AtomicUsize::new(0),
+            field_decisions: AtomicUsize::new(0),
+            distance_nanos: AtomicU64::new(0),
+            threads: distance_threads(),
         }
     }
 
     /// The distance work done so far.
     pub fn stats(&self) -> PoseBarrierStats {
-        self.stats.get()
+        PoseBarrierStats {
+            exact_queries: self.exact_queries.load(Ordering::Relaxed),
+            field_decisions: self.field_decisions.load(Ordering::Relaxed),
+            distance_seconds: self.distance_nanos.load(Ordering::Relaxed) as f64 * 1e-9,
+        }
+    }
+
+    fn add_time(&self, start: Instant) {
+        let ns = start.elapsed().as_nanos().min(u64::MAX as u128) as u64;
+        self.distance_nanos.fetch_add(ns, Ordering::Relaxed);
+    }
+
+    /// Runs `f(indices)` on `self.threads` threads, the items `0..count` dealt round-robin
+    /// (thread `k` gets `k, k + T, k + 2T, …`: expensive items near the obstacles are usually
+    /// neighbours, so this balances the load); one call inline when there are few items.
+    /// Returns the results in thread order.
+    fn split<R: Send>(&self, count: usize, f: impl Fn(&[usize]) -> R + Sync) -> Vec<R> {
+        let threads = self.threads.min(count / MIN_ITEMS_PER_THREAD).max(1);
+        if threads <= 1 {
+            let all: Vec<usize> = (0..count).collect();
+            return vec![f(&all)];
+        }
+        std::thread::scope(|sc| {
+            let handles: Vec<_> = (0..threads)
+                .map(|k| {
+                    let f = &f;
+                    sc.spawn(move || {
+                        let mine: Vec<usize> = (k..count).step_by(threads).collect();
+                        f(&mine)
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+                .collect()
+        })
     }
 
     /// The blend radius.
@@ -135,21 +177,18 @@ impl<'a> BarrierPoses<'a> {
     /// distance with the contact frame. Returns `(distance, frame)`.
     fn distance(&self, pose: &Pose, threshold: f64) -> (f64, Option<(V3, V3)>) {
         let start = Instant::now();
-        let mut st = self.stats.get();
         let (r, t) = pose.to_user(self.body);
         if let Some(f) = self.field {
             let b = f.body_bound(self.scene, self.body, &r, &t, threshold);
             if b.decided {
-                st.field_decisions += 1;
-                st.distance_seconds += start.elapsed().as_secs_f64();
-                self.stats.set(st);
+                self.field_decisions.fetch_add(1, Ordering::Relaxed);
+                self.add_time(start);
                 return (b.lower, None);
             }
         }
-        st.exact_queries += 1;
+        self.exact_queries.fetch_add(1, Ordering::Relaxed);
         let d = self.scene.body_distance(self.body, &r, &t, threshold);
-        st.distance_seconds += start.elapsed().as_secs_f64();
-        self.stats.set(st);
+        self.add_time(start);
         if !d.exact {
             return (d.distance, None);
         }
@@ -186,8 +225,8 @@ impl<'a> BarrierPoses<'a> {
     pub fn segment_clear(&self, a: &[f64], b: &[f64]) -> bool {
         let pa = pose_of(a);
         let pb = pose_of(b);
-        let qa = UnitQuaternion::from_matrix(&pa.rotation);
-        let qb = UnitQuaternion::from_matrix(&pb.rotation);
+        let qa = crate::motion::quat_from_matrix(&pa.rotation);
+        let qb = crate::motion::quat_from_matrix(&pb.rotation);
         let floor = self.clearance - self.tunnel;
         // Every body point moves at most `u·len` from its place at `a` (and `(1 − u)·len` from
         // its place at `b`) at the fraction `u`: translation plus the arc of the rotation.
@@ -325,11 +364,109 @@ impl Manifold for BarrierPoses<'_> {
     fn admissible_polygon(&self, x: &[f64], cyclic: bool) -> bool {
         let n = x.len() / 13;
         let edges = if cyclic { n } else { n.saturating_sub(1) };
-        (0..edges).all(|i| {
-            let j = (i + 1) % n;
-            self.segment_clear(&x[13 * i..13 * i + 12], &x[13 * j..13 * j + 12])
+        // One failed edge decides: the other threads stop early too.
+        let failed = AtomicBool::new(false);
+        self.split(edges, |mine| {
+            mine.iter().all(|&i| {
+                if failed.load(Ordering::Relaxed) {
+                    return false;
+                }
+                let j = (i + 1) % n;
+                let ok = self.segment_clear(&x[13 * i..13 * i + 12], &x[13 * j..13 * j + 12]);
+                if !ok {
+                    failed.store(true, Ordering::Relaxed);
+                }
+                ok
+            })
         })
+        .into_iter()
+        .all(|ok| ok)
     }
+    fn tangent_bases(&self, x: &[f64], free: &[usize], bases: &mut [f64]) {
+        const B: usize = 6 * 13;
+        let parts = self.split(free.len(), |mine| {
+            let mut out = vec![0.0; mine.len() * B];
+            for (slot, &k) in mine.iter().enumerate() {
+                let i = free[k];
+                self.tangent_basis(&x[13 * i..13 * i + 13], &mut out[slot * B..(slot + 1) * B]);
+            }
+            (mine.to_vec(), out)
+        });
+        for (mine, out) in parts {
+            for (slot, &k) in mine.iter().enumerate() {
+                bases[k * B..(k + 1) * B].copy_from_slice(&out[slot * B..(slot + 1) * B]);
+            }
+        }
+    }
+    fn project_step(&self, x: &[f64], t: &[f64], s: f64, free: &[usize], out: &mut [f64]) -> bool {
+        let failed = AtomicBool::new(false);
+        let parts = self.split(free.len(), |mine| {
+            let mut res = Vec::with_capacity(mine.len() * 13);
+            for &k in mine {
+                if failed.load(Ordering::Relaxed) {
+                    return None;
+                }
+                let i = free[k];
+                let mut y = [0.0; 13];
+                for c in 0..13 {
+                    y[c] = x[13 * i + c] + s * t[13 * i + c];
+                }
+                let mut o = [0.0; 13];
+                if self.project(&y, &mut o).is_err()
+                    || !self.admissible_move(&x[13 * i..13 * i + 13], &o)
+                {
+                    failed.store(true, Ordering::Relaxed);
+                    return None;
+                }
+                res.extend_from_slice(&o);
+            }
+            Some((mine.to_vec(), res))
+        });
+        let mut results = Vec::with_capacity(parts.len());
+        for p in parts {
+            let Some(p) = p else { return false };
+            results.push(p);
+        }
+        for (mine, res) in results {
+            for (slot, &k) in mine.iter().enumerate() {
+                let i = free[k];
+                out[13 * i..13 * i + 13].copy_from_slice(&res[13 * slot..13 * slot + 13]);
+            }
+        }
+        true
+    }
+}
+
+/// Free nodes (or edges) per thread below which the work stays on one thread.
+const MIN_ITEMS_PER_THREAD: usize = 16;
+
+/// Threads for the per-node distance work of VMDPO II: [`set_distance_threads`] when set,
+/// else `VARMOTION_THREADS` when it is a positive integer, else the available parallelism
+/// (at most 8). Every node's result is
+/// computed the same way on any thread, so the motion is bitwise identical for any count.
+pub fn distance_threads() -> usize {
+    let forced = THREADS_OVERRIDE.load(Ordering::Relaxed);
+    if forced > 0 {
+        return forced.min(8);
+    }
+    std::env::var("VARMOTION_THREADS")
+        .ok()
+        .and_then(|v| v.trim().parse::<usize>().ok())
+        .filter(|&n| n > 0)
+        .unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        })
+        .min(8)
+}
+
+static THREADS_OVERRIDE: AtomicUsize = AtomicUsize::new(0);
+
+/// Overrides [`distance_threads`] for the whole process (`None`: back to the environment /
+/// available parallelism) — for benchmarks and tests comparing thread counts.
+pub fn set_distance_threads(threads: Option<usize>) {
+    THREADS_OVERRIDE.store(threads.unwrap_or(0), Ordering::Relaxed);
 }
 
 /// Iteration limit of each intermediate blend-radius round of VMDPO II.

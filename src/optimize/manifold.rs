@@ -40,6 +40,40 @@ pub trait Manifold {
         let _ = (x, cyclic);
         true
     }
+    /// Writes the tangent bases of the nodes `free` of the polygon `x` (`ambient_dim` numbers
+    /// per node) into `bases` (`tangent_dim · ambient_dim` numbers per free node, in the order
+    /// of `free`). The default calls [`tangent_basis`](Self::tangent_basis) node by node;
+    /// manifolds with expensive bases may split the nodes over threads (each node's result
+    /// must not depend on the split).
+    fn tangent_bases(&self, x: &[f64], free: &[usize], bases: &mut [f64]) {
+        let (dd, m) = (self.ambient_dim(), self.tangent_dim());
+        for (k, &i) in free.iter().enumerate() {
+            self.tangent_basis(
+                &x[i * dd..(i + 1) * dd],
+                &mut bases[k * m * dd..(k + 1) * m * dd],
+            );
+        }
+    }
+    /// The trial step: for every node `i` of `free`, projects `x_i + s·t_i` into `out_i` and
+    /// checks [`admissible_move`](Self::admissible_move) from `x_i`; `out` holds a copy of `x`
+    /// on entry. Returns false when a projection fails or a move is not admissible. The
+    /// default goes node by node; overrides may use threads (results must not depend on the
+    /// split).
+    fn project_step(&self, x: &[f64], t: &[f64], s: f64, free: &[usize], out: &mut [f64]) -> bool {
+        let dd = self.ambient_dim();
+        let mut y = vec![0.0; dd];
+        for &i in free {
+            for c in 0..dd {
+                y[c] = x[i * dd + c] + s * t[i * dd + c];
+            }
+            if self.project(&y, &mut out[i * dd..(i + 1) * dd]).is_err()
+                || !self.admissible_move(&x[i * dd..(i + 1) * dd], &out[i * dd..(i + 1) * dd])
+            {
+                return false;
+            }
+        }
+        true
+    }
 }
 
 /// Margin below which a projection inside the optimiser is refused (the step is shortened).

@@ -165,7 +165,6 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
     let mut x_prev = try_vec(n * dd, 0.0, "optimiser workspace")?;
     let mut diff = try_vec(n * dd, 0.0, "optimiser workspace")?;
     let mut sum = try_vec(n * dd, 0.0, "optimiser workspace")?;
-    let mut y = vec![0.0; dd];
     let mut r = vec![0.0; nt];
     let mut best_x = x.to_vec();
     let mut best_residual = f64::INFINITY;
@@ -197,9 +196,9 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
                 }
             }
         }
+        manifold.tangent_bases(x, free, &mut basis);
         for (k, &i) in free.iter().enumerate() {
-            let b = &mut basis[k * m * dd..(k + 1) * m * dd];
-            manifold.tangent_basis(&x[i * dd..(i + 1) * dd], b);
+            let b = &basis[k * m * dd..(k + 1) * m * dd];
             for l in 0..m {
                 let mut s = 0.0;
                 for c in 0..dd {
@@ -401,22 +400,8 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
         let mut accepted = false;
         for _ in 0..60 {
             x_new.copy_from_slice(x);
-            let mut ok = true;
-            for &i in free {
-                for c in 0..dd {
-                    y[c] = x[i * dd + c] + s * t[i * dd + c];
-                }
-                if manifold
-                    .project(&y, &mut x_new[i * dd..(i + 1) * dd])
-                    .is_err()
-                    || !manifold
-                        .admissible_move(&x[i * dd..(i + 1) * dd], &x_new[i * dd..(i + 1) * dd])
-                {
-                    ok = false;
-                    break;
-                }
-            }
-            ok = ok && manifold.admissible_polygon(&x_new, op.cyclic());
+            let ok = manifold.project_step(x, &t, s, free, &mut x_new)
+                && manifold.admissible_polygon(&x_new, op.cyclic());
             if ok {
                 // F(x_+) − F(x_c) = ⟨x_+ − x_c, x_+ + x_c⟩_Q, evaluated without the
                 // cancellation of subtracting two nearly equal energies.
