@@ -453,3 +453,31 @@ fn body_bound_is_a_lower_bound_and_decides_only_when_safe() {
             < 0.0
     );
 }
+
+/// Every node holds `min(exact distance, cap)`, also the nodes the build settles without a
+/// query (far along a row from a node known to be far).
+#[test]
+fn nodes_hold_the_capped_exact_distance() {
+    let scene = scene_of(&[
+        ([0.3, 0.3, 0.3], [-1.0, 0.0, 0.0]),
+        ([0.2, 0.6, 0.2], [1.5, 0.5, 0.3]),
+    ]);
+    let field = DistanceField::build(&scene, 0.05, 0.1, 48, &[V3::new(4.0, 3.0, 2.0)]).unwrap();
+    let [nx, ny, nz] = field.dims();
+    let mut capped = 0;
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let p = field.node_position(i, j, k);
+                let exact = scene.point_distance(&p, f64::INFINITY).distance;
+                let expected = exact.min(field.cap());
+                assert_eq!(field.node(i, j, k).unwrap(), expected, "node {i} {j} {k}");
+                capped += (expected == field.cap()) as usize;
+            }
+        }
+    }
+    assert!(
+        capped > nx * ny * nz / 2,
+        "the test needs far nodes: {capped}"
+    );
+}

@@ -73,6 +73,9 @@ use crate::error::{Error, ErrorKind, Result, try_vec};
 /// public as [`DistanceField::max_cells_per_axis`]).
 const MAX_CELLS: usize = 256;
 
+/// Nodes along a grid row that one far query may settle (see `DistanceField::build`).
+const ROW_SKIP: usize = 8;
+
 /// The obstacles' signed distance field on a uniform grid (see the [module docs](self)).
 #[derive(Debug, Clone)]
 pub struct DistanceField {
@@ -192,13 +195,29 @@ impl DistanceField {
             for (chunk_id, chunk) in values.chunks_mut(slab * slabs_per).enumerate() {
                 s.spawn(move || {
                     let k0 = chunk_id * slabs_per;
+                    // Along a row of nodes the distance is 1-Lipschitz: a node `m` cells past
+                    // one whose distance is at least `cap + m·h` is at least `cap` away, so
+                    // it stores `cap` without a query. Each query asks up to `cap + 8h`.
+                    let reach = cap + ROW_SKIP as f64 * h;
+                    let mut known = 0usize;
                     for (off, v) in chunk.iter_mut().enumerate() {
                         let i = off % n[0];
+                        if i != 0 && known > 0 {
+                            known -= 1;
+                            *v = cap;
+                            continue;
+                        }
                         let j = (off / n[0]) % n[1];
                         let k = k0 + off / slab;
                         let p = origin + V3::new(i as f64, j as f64, k as f64) * h;
-                        let d = scene.point_distance(&p, cap);
+                        let d = scene.point_distance(&p, reach);
                         *v = if d.exact { d.distance.min(cap) } else { cap };
+                        // `d.distance` is exact, or a lower bound `≥ reach` when not.
+                        known = if d.distance >= cap {
+                            (((d.distance - cap) / h).floor().max(0.0) as usize).min(ROW_SKIP)
+                        } else {
+                            0
+                        };
                     }
                 });
             }
