@@ -236,8 +236,15 @@ fn main() {
     let r = m.report();
     let clearance = solved.report.clearance.min_distance;
     eprintln!(
-        "solved {}: {} poses, {} keys, {} iterations, energy {:.6e}, min clearance {}, {:.3} s",
+        "solved {} with {}: {} poses, {} keys, {} iterations, energy {:.6e}, min clearance {}{}, \
+         {:.3} s",
         args.scene.display(),
+        match solved.report.method {
+            MethodRan::Cmd => "CMD",
+            MethodRan::Vmd => "VMD",
+            MethodRan::EnclosingBall => "the enclosing-ball method",
+            MethodRan::FullShape => "the full-shape method",
+        },
         m.pose_count(),
         m.key_indices().len(),
         r.iterations,
@@ -246,6 +253,16 @@ fn main() {
             format!("{clearance:.4}")
         } else {
             "∞ (no obstacles)".into()
+        },
+        if !clearance.is_finite() {
+            String::new()
+        } else if solved.report.certified {
+            format!(
+                " (certified ≥ {:.4} between the poses)",
+                solved.report.certified_distance
+            )
+        } else {
+            " (not certified between the poses)".into()
         },
         r.seconds
     );
