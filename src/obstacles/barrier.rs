@@ -100,7 +100,8 @@ pub(crate) fn complete_frame(n: &V3) -> (V3, V3) {
     (t1, t2)
 }
 
-/// Counters of the distance work done through a [`BarrierPoints`] manifold.
+/// Counters of the distance work done through a barrier manifold ([`BarrierPoints`], and
+/// [`super::full_shape::BarrierPoses`], whose `exact_queries` are body distances).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct BarrierStats {
     /// Exact point–scene distance queries.

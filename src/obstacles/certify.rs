@@ -542,11 +542,7 @@ pub fn certify_motion(
     budget: &CertifyBudget,
 ) -> Result<Certificate> {
     let start = Instant::now();
-    if !(clearance >= 0.0) || !clearance.is_finite() {
-        return Err(Error::invalid(format!(
-            "clearance = {clearance} must be finite and non-negative"
-        )));
-    }
+    super::check::check_clearance(clearance)?;
     let f = budget.step_fraction;
     if !(f > 0.0 && f <= 1.0) {
         return Err(Error::invalid(format!(

@@ -27,7 +27,8 @@ fn rotation(q: &[f64; 4]) -> nalgebra::Matrix3<f64> {
         .into_inner()
 }
 
-fn check_clearance(clearance: f64) -> Result<()> {
+/// Rejects a negative or non-finite clearance.
+pub(crate) fn check_clearance(clearance: f64) -> Result<()> {
     if !(clearance >= 0.0) || !clearance.is_finite() {
         return Err(Error::invalid(format!(
             "clearance = {clearance} must be finite and non-negative"
@@ -313,6 +314,53 @@ fn narrow_passage_motion(
     Ok((m, r, planner))
 }
 
+/// The smallest distance of an obstacle method's motion over the checked poses
+/// ([`motion_clearance`]); the method keeps the clearance by construction, so a motion below
+/// it there is a bug (`what` names the method in the message). Adds the time to `seconds`.
+fn checked_clearance(
+    scene: &Scene,
+    motion: &Motion,
+    clearance: f64,
+    what: &str,
+    seconds: &mut f64,
+) -> Result<MotionClearance> {
+    let t = Instant::now();
+    let c = motion_clearance(scene, motion, CLEARANCE_SUBSTEPS)?;
+    *seconds += t.elapsed().as_secs_f64();
+    if c.min_distance < clearance {
+        return Err(Error::internal(format!(
+            "the {what} motion comes to distance {} at t = {} (clearance {clearance}); please \
+             report this input as a bug",
+            c.min_distance, c.time
+        )));
+    }
+    Ok(c)
+}
+
+/// Records a certified full-shape motion in `report` (after [`checked_clearance`]).
+fn record_full_shape(
+    scene: &Scene,
+    motion: &Motion,
+    full: super::full_shape::FullShapeReport,
+    clearance: f64,
+    report: &mut SceneReport,
+    seconds: &mut f64,
+) -> Result<()> {
+    *seconds += full.stats.distance_seconds;
+    let c = checked_clearance(scene, motion, clearance, "certified full-shape", seconds)?;
+    let cert = full
+        .certificate
+        .clone()
+        .ok_or_else(|| Error::internal("full shape: a returned motion without certificate"))?;
+    report.method = MethodRan::FullShape;
+    report.clearance = c;
+    report.certified = true;
+    report.certified_distance = cert.min_distance_lower_bound;
+    report.certificate = Some(cert);
+    report.full_shape = Some(full);
+    Ok(())
+}
+
 /// Solves in a scene: validates the keys against the scene with the clearance margin
 /// ([`check_keys`]) and runs `scene_opts.method` (see [`SceneMethod`]); the returned motion
 /// keeps the clearance at every checked pose ([`motion_clearance`]) or an error says where it
@@ -474,7 +522,6 @@ pub fn solve_in_scene(
                             SceneMethod::Auto | SceneMethod::FullShape
                         ) =>
                 {
-                    let t = Instant::now();
                     let r = narrow_passage_motion(
                         body,
                         scene,
@@ -486,30 +533,20 @@ pub fn solve_in_scene(
                         &e,
                         progress,
                     );
-                    distance_seconds += t.elapsed().as_secs_f64();
                     match r {
-                        Ok((fm, fr, planner)) => {
-                            let t = Instant::now();
-                            let c = motion_clearance(scene, &fm, CLEARANCE_SUBSTEPS)?;
-                            distance_seconds += t.elapsed().as_secs_f64();
-                            if c.min_distance < clearance {
-                                return Err(Error::internal(format!(
-                                    "the certified full-shape motion comes to distance {} at \
-                                     t = {} (clearance {clearance}); please report this input \
-                                     as a bug",
-                                    c.min_distance, c.time
-                                )));
-                            }
-                            let cert = fr.certificate.clone().expect("certified");
-                            report.method = MethodRan::FullShape;
-                            report.clearance = c;
-                            report.certified = true;
-                            report.certified_distance = cert.min_distance_lower_bound;
-                            report.certificate = Some(cert);
-                            report.full_shape = Some(fr);
+                        Ok((mut fm, fr, planner)) => {
+                            // The planner's time is distance work (it only queries distances).
+                            distance_seconds += planner.seconds;
+                            record_full_shape(
+                                scene,
+                                &fm,
+                                fr,
+                                clearance,
+                                &mut report,
+                                &mut distance_seconds,
+                            )?;
                             report.planner = Some(planner);
                             report.distance_seconds = distance_seconds;
-                            let mut fm = fm;
                             fm.set_seconds(start.elapsed().as_secs_f64());
                             return Ok((fm, report));
                         }
@@ -530,17 +567,14 @@ pub fn solve_in_scene(
                 }
                 Err(e) => return Err(e),
             };
-            let t = Instant::now();
-            let c = motion_clearance(scene, &m, CLEARANCE_SUBSTEPS)?;
-            distance_seconds += t.elapsed().as_secs_f64() + ball.path.distance_seconds;
-            if c.min_distance < clearance {
-                // The ball's clearance implies the body's: only a bug gets here.
-                return Err(Error::internal(format!(
-                    "the enclosing-ball motion comes to distance {} at t = {} (clearance \
-                     {clearance}); please report this input as a bug",
-                    c.min_distance, c.time
-                )));
-            }
+            distance_seconds += ball.path.distance_seconds;
+            let c = checked_clearance(
+                scene,
+                &m,
+                clearance,
+                "enclosing-ball",
+                &mut distance_seconds,
+            )?;
             report.method = MethodRan::EnclosingBall;
             report.clearance = c;
             // The ball's certificate holds; the full-body one is usually tighter.
@@ -583,23 +617,14 @@ pub fn solve_in_scene(
                     progress,
                 ) {
                     Ok((fm, fr)) if fm.report().energy_final <= m.report().energy_final => {
-                        let t = Instant::now();
-                        let c = motion_clearance(scene, &fm, CLEARANCE_SUBSTEPS)?;
-                        distance_seconds += t.elapsed().as_secs_f64() + fr.stats.distance_seconds;
-                        if c.min_distance < clearance {
-                            return Err(Error::internal(format!(
-                                "the certified full-shape motion comes to distance {} at t = {} \
-                                 (clearance {clearance}); please report this input as a bug",
-                                c.min_distance, c.time
-                            )));
-                        }
-                        let cert = fr.certificate.clone().expect("certified");
-                        report.method = MethodRan::FullShape;
-                        report.clearance = c;
-                        report.certified = true;
-                        report.certified_distance = cert.min_distance_lower_bound;
-                        report.certificate = Some(cert);
-                        report.full_shape = Some(fr);
+                        record_full_shape(
+                            scene,
+                            &fm,
+                            fr,
+                            clearance,
+                            &mut report,
+                            &mut distance_seconds,
+                        )?;
                         fm
                     }
                     Ok((_, fr)) => {

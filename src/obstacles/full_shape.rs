@@ -39,7 +39,7 @@ use std::time::Instant;
 
 use nalgebra::UnitQuaternion;
 
-use super::barrier::{closest_on_profile, complete_frame, profile};
+use super::barrier::{BarrierStats, closest_on_profile, complete_frame, profile};
 use super::field::DistanceField;
 use super::geom::V3;
 use super::scene::Scene;
@@ -47,17 +47,6 @@ use crate::kinematics::Body;
 use crate::kinematics::pose::Pose;
 use crate::optimize::manifold::ProjectionFailure;
 use crate::optimize::{Manifold, RigidManifold};
-
-/// Distance work done through a [`BarrierPoses`] manifold.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct PoseBarrierStats {
-    /// Exact body–scene distance queries.
-    pub exact_queries: usize,
-    /// Poses decided by the distance field alone.
-    pub field_decisions: usize,
-    /// Seconds of distance work.
-    pub distance_seconds: f64,
-}
 
 /// The barrier manifold `M_B ⊂ R¹³` (see the [module docs](self)).
 pub struct BarrierPoses<'a> {
@@ -128,8 +117,8 @@ impl<'a> BarrierPoses<'a> {
     }
 
     /// The distance work done so far.
-    pub fn stats(&self) -> PoseBarrierStats {
-        PoseBarrierStats {
+    pub fn stats(&self) -> BarrierStats {
+        BarrierStats {
             exact_queries: self.exact_queries.load(Ordering::Relaxed),
             field_decisions: self.field_decisions.load(Ordering::Relaxed),
             distance_seconds: self.distance_nanos.load(Ordering::Relaxed) as f64 * 1e-9,
@@ -469,15 +458,11 @@ pub fn set_distance_threads(threads: Option<usize>) {
     THREADS_OVERRIDE.store(threads.unwrap_or(0), Ordering::Relaxed);
 }
 
-/// Iteration limit of each intermediate blend-radius round of VMDPO II.
-const ROUNDS_ITERATIONS: usize = 12;
 /// First blend radius relative to the body's bounding radius.
 const RHO_START_BODY: f64 = 0.25;
 /// Last blend radius relative to the body's bounding radius (small enough that the 13th
 /// coordinate's pull on contact poses, O(ρ/h³), is negligible; see tests/vcdpo.rs).
 const RHO_END_BODY: f64 = 1e-9;
-/// Blend-radius factor per round.
-const RHO_STEP: f64 = 0.1;
 
 /// Where VMDPO II starts.
 #[derive(Debug, Clone, Copy)]
@@ -553,7 +538,7 @@ pub struct FullShapeReport {
     /// The full-body certificate of the result.
     pub certificate: Option<super::certify::Certificate>,
     /// Distance work inside the optimiser.
-    pub stats: PoseBarrierStats,
+    pub stats: BarrierStats,
     /// Seconds in total.
     pub seconds: f64,
 }
@@ -578,7 +563,7 @@ pub fn full_shape_motion(
     progress: &mut dyn FnMut(&crate::optimize::IterationInfo) -> bool,
 ) -> crate::error::Result<(crate::motion::Motion, FullShapeReport)> {
     use crate::error::{Error, ErrorKind, try_vec};
-    use crate::optimize::{IterationInfo, OptimOptions, minimize};
+    use crate::optimize::{IterationInfo, minimize};
     let t_start = Instant::now();
     let mut prep = crate::motion::prepare(body, quaternions, translations, times, opts)?;
     if prep.soft {
@@ -676,21 +661,7 @@ pub fn full_shape_motion(
                 })?;
             }
         }
-        let round_opts = if last {
-            OptimOptions {
-                energy_tolerance: opts
-                    .optim
-                    .energy_tolerance
-                    .max(super::vcdpo::FINAL_ENERGY_TOLERANCE),
-                ..opts.optim
-            }
-        } else {
-            OptimOptions {
-                max_iterations: ROUNDS_ITERATIONS.min(opts.optim.max_iterations),
-                tolerance: opts.optim.tolerance.max(1e-6),
-                ..opts.optim
-            }
-        };
+        let round_opts = super::vcdpo::round_options(&opts.optim, last);
         let done = report.iterations;
         let mut cb = |info: &IterationInfo| {
             progress(&IterationInfo {
@@ -717,10 +688,7 @@ pub fn full_shape_motion(
         report.converged = r.converged;
         report.blend_radius = rho;
         if !last {
-            rho *= RHO_STEP;
-            if rho <= rho_end * (1.0 + 1e-9) {
-                rho = rho_end;
-            }
+            rho = super::vcdpo::next_blend_radius(rho, rho_end);
             continue;
         }
         let mut attempt = prep.clone();

@@ -248,6 +248,34 @@ pub fn certify_point_path(
     Ok(cert)
 }
 
+/// The optimiser settings of one blend-radius round of a barrier method (VCDPO, VMDPO II):
+/// intermediate rounds stop at [`ROUND_ITERATIONS`] or a relative residual of 1e-6; the last
+/// one runs to the caller's limits, also stopping at [`FINAL_ENERGY_TOLERANCE`].
+pub(crate) fn round_options(optim: &OptimOptions, last: bool) -> OptimOptions {
+    if last {
+        OptimOptions {
+            energy_tolerance: optim.energy_tolerance.max(FINAL_ENERGY_TOLERANCE),
+            ..*optim
+        }
+    } else {
+        OptimOptions {
+            max_iterations: ROUND_ITERATIONS.min(optim.max_iterations),
+            tolerance: optim.tolerance.max(1e-6),
+            ..*optim
+        }
+    }
+}
+
+/// The next blend radius: [`RHO_FACTOR`] times `rho`, snapped to `end` once it gets there.
+pub(crate) fn next_blend_radius(rho: f64, end: f64) -> f64 {
+    let next = rho * RHO_FACTOR;
+    if next <= end * (1.0 + 1e-9) {
+        end
+    } else {
+        next
+    }
+}
+
 /// Length scale of a node set: the diagonal of its bounding box (at least `floor`).
 fn scale_of(x: &[f64], floor: f64) -> f64 {
     let mut lo = V3::repeat(f64::INFINITY);
@@ -459,18 +487,7 @@ pub(crate) fn optimize_path(
                 })?;
             }
         }
-        let round_opts = if last {
-            OptimOptions {
-                energy_tolerance: opts.optim.energy_tolerance.max(FINAL_ENERGY_TOLERANCE),
-                ..opts.optim
-            }
-        } else {
-            OptimOptions {
-                max_iterations: ROUND_ITERATIONS.min(opts.optim.max_iterations),
-                tolerance: opts.optim.tolerance.max(1e-6),
-                ..opts.optim
-            }
-        };
+        let round_opts = round_options(&opts.optim, last);
         let done = report.iterations;
         let mut cb = |info: &IterationInfo| {
             progress(
@@ -491,10 +508,7 @@ pub(crate) fn optimize_path(
         report.converged = r.converged;
         report.blend_radius = rho;
         if !last {
-            rho *= RHO_FACTOR;
-            if rho <= rho_end * (1.0 + 1e-9) {
-                rho = rho_end;
-            }
+            rho = next_blend_radius(rho, rho_end);
             continue;
         }
         for i in 0..n {
@@ -578,11 +592,7 @@ pub fn curve_among_obstacles(
     use crate::optimize::EnergyKind;
     let start = Instant::now();
     let c = opts.clearance;
-    if !(c >= 0.0) || !c.is_finite() {
-        return Err(Error::invalid(format!(
-            "clearance = {c} must be finite and non-negative"
-        )));
-    }
+    super::check::check_clearance(c)?;
     crate::motion::validate_energy(energy)?;
     if let EnergyKind::Smoothing(_) = energy {
         return Err(Error::invalid(
