@@ -14,6 +14,7 @@
 //!   body–scene and point–scene distances, key validation and motion clearance checks.
 //! - [`surfaces`]: energy-minimizing curves on surfaces in R³ (sphere, triangle meshes,
 //!   implicit surfaces) through the same optimiser (sect. 4.2.5, Figs. 4.10–4.13).
+//! - [`shapes`]: triangle meshes built in code (subdivided boxes, icospheres, tori).
 //! - [`io`]: mesh files (OBJ, STL, PLY) read into bodies and obstacles.
 //! - [`export`]: glTF 2.0 (`.glb`) export of a motion with its scene.
 //! - [`ffi`]: the C ABI (`include/varmotion.h`); the only module with `unsafe`.
@@ -35,6 +36,7 @@ pub mod kinematics;
 pub mod motion;
 pub mod obstacles;
 pub mod optimize;
+pub mod shapes;
 pub mod surfaces;
 
 pub use error::{Error, ErrorKind, Result};

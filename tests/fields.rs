@@ -397,6 +397,11 @@ fn body_bound_is_a_lower_bound_and_decides_only_when_safe() {
         );
         let threshold = rng.range(0.0, 0.3);
         let fb = field.body_bound(&scene, &body, &r, &t, threshold);
+        // The early-exit variant decides exactly when the full descent does, with its bound.
+        assert_eq!(
+            field.body_decides(&scene, &body, &r, &t, threshold),
+            fb.decided.then_some(fb.lower)
+        );
         let exact = scene.body_distance(&body, &r, &t, f64::INFINITY).distance;
         if exact >= 0.0 {
             assert!(

@@ -388,6 +388,53 @@ fn culling_and_cutoffs_agree() {
     }
 }
 
+/// `body_distance_within`: the pair found is real (never below the exact distance), the
+/// exact distance is at most `tol` below it, results within `tol` of contact and overlaps
+/// are exact, and a cut-off result still bounds the distance from below up to `tol` — on
+/// fine subdivided boxes with nearly parallel faces, where the pruning matters.
+#[test]
+fn distance_within_a_tolerance_brackets_the_exact_one() {
+    let mut rng = Rng(5);
+    let fine_body = varmotion::shapes::box_mesh([0.35, 0.15, 0.1], [0.0; 3], 16);
+    let body = Body::from_mesh(&fine_body.0, &fine_body.1).unwrap();
+    let pillar = varmotion::shapes::box_mesh([0.2, 0.2, 1.0], [0.0; 3], 6);
+    let scene = scene_of(&[&pillar]);
+    for k in 0..300 {
+        // Mostly face to face, slightly tilted, at distances around the tolerances.
+        let tilt = rng.range(0.0, 0.05);
+        let axis = rng.direction();
+        let q0 = nalgebra::UnitQuaternion::from_scaled_axis(axis * tilt);
+        let q = [q0.w, q0.i, q0.j, q0.k];
+        let gap = [0.0, 1e-4, 0.003, 0.02, 0.1][k % 5] * rng.range(0.5, 1.5) - 2e-4;
+        let t = Vector3::new(0.2 + 0.1 + gap, rng.range(-0.3, 0.3), rng.range(-0.9, 0.9));
+        let r = rot(&q);
+        let exact = scene.body_distance(&body, &r, &t, f64::INFINITY);
+        for tol in [1e-6, 1e-3, 1e-2] {
+            let w = scene.body_distance_within(&body, &r, &t, f64::INFINITY, tol);
+            assert!(w.exact);
+            assert!(
+                w.distance >= exact.distance - 1e-12 && w.distance - tol <= exact.distance,
+                "tol {tol}: within {} exact {}",
+                w.distance,
+                exact.distance
+            );
+            if exact.distance <= 0.0 {
+                assert_eq!(w.distance, exact.distance, "overlap must be exact");
+            }
+            let cut = 0.05;
+            let c = scene.body_distance_within(&body, &r, &t, cut, tol);
+            assert!(c.distance - tol <= exact.distance.max(-1e300));
+            if !c.exact {
+                assert!(
+                    exact.distance >= cut - tol,
+                    "{} < {cut} - {tol}",
+                    exact.distance
+                );
+            }
+        }
+    }
+}
+
 /// A body made of points: the smallest signed distance of a point (negative inside).
 #[test]
 fn point_bodies_agree_with_brute_force() {

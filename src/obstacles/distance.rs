@@ -223,12 +223,13 @@ fn set_vs_tree(
     root: u32,
     best: &mut Best,
     stack: &mut Vec<(u32, f64)>,
+    tol: f64,
 ) -> bool {
     let mut improved = false;
     stack.clear();
     stack.push((root, set.bound(&tree.nodes[root as usize])));
     while let Some((ni, lb)) = stack.pop() {
-        if lb >= best.distance {
+        if lb >= best.distance - tol {
             continue;
         }
         let node = &tree.nodes[ni as usize];
@@ -266,10 +267,10 @@ fn set_vs_tree(
         } else {
             ((c1, l1), (c0, l0))
         };
-        if far.1 < best.distance {
+        if far.1 < best.distance - tol {
             stack.push(far);
         }
-        if near.1 < best.distance {
+        if near.1 < best.distance - tol {
             stack.push(near);
         }
     }
@@ -279,7 +280,19 @@ fn set_vs_tree(
 /// Smallest surface distance below `upper` by branch and bound; stops at the first pair at
 /// distance 0 (touch or intersection). Node pairs are bounded by [`pair_bound`]; once one
 /// side reaches a leaf, its triangles descend the other tree with triangle–sphere bounds.
-fn surface_distance(body: &MeshShape, obs: &MeshShape, xf: &Xf, upper: f64) -> Option<SurfacePair> {
+///
+/// With `tol > 0` pairs whose bound is within `tol` of the best distance so far are pruned
+/// too: the pair found is real (its distance an upper bound) and the true smallest distance
+/// is at least its distance minus `tol` — every pruned pair had a bound above the best so
+/// far minus `tol`, and the best only decreases. Near-parallel faces of fine meshes have
+/// thousands of leaf pairs within rounding of each other; the tolerance cuts them off.
+fn surface_distance(
+    body: &MeshShape,
+    obs: &MeshShape,
+    xf: &Xf,
+    upper: f64,
+    tol: f64,
+) -> Option<SurfacePair> {
     let mut best = Best {
         distance: upper,
         on_set: V3::zeros(),
@@ -297,7 +310,7 @@ fn surface_distance(body: &MeshShape, obs: &MeshShape, xf: &Xf, upper: f64) -> O
         0,
     ));
     while let Some(Candidate(lb, ia, ib)) = heap.pop() {
-        if lb >= best.distance {
+        if lb >= best.distance - tol {
             break;
         }
         let a = &body.nodes[ia as usize];
@@ -310,7 +323,7 @@ fn surface_distance(body: &MeshShape, obs: &MeshShape, xf: &Xf, upper: f64) -> O
                     |p| xf.apply(p),
                     |n| xf.r * n,
                 );
-                if set_vs_tree(&set, obs, ib, &mut best, &mut sub) {
+                if set_vs_tree(&set, obs, ib, &mut best, &mut sub, tol) {
                     found = Some(SurfacePair {
                         distance: best.distance,
                         on_body: best.on_set,
@@ -324,7 +337,7 @@ fn surface_distance(body: &MeshShape, obs: &MeshShape, xf: &Xf, upper: f64) -> O
                     |p| xf.inverse_apply(p),
                     |n| xf.r.tr_mul(n),
                 );
-                if set_vs_tree(&set, body, ia, &mut best, &mut sub) {
+                if set_vs_tree(&set, body, ia, &mut best, &mut sub, tol) {
                     found = Some(SurfacePair {
                         distance: best.distance,
                         on_body: xf.apply(&best.on_tree),
@@ -346,10 +359,10 @@ fn surface_distance(body: &MeshShape, obs: &MeshShape, xf: &Xf, upper: f64) -> O
         };
         let l0 = pair_bound(&body.nodes[c0.0 as usize], &obs.nodes[c0.1 as usize], xf);
         let l1 = pair_bound(&body.nodes[c1.0 as usize], &obs.nodes[c1.1 as usize], xf);
-        if l0 < best.distance {
+        if l0 < best.distance - tol {
             heap.push(Candidate(l0, c0.0, c0.1));
         }
-        if l1 < best.distance {
+        if l1 < best.distance - tol {
             heap.push(Candidate(l1, c1.0, c1.1));
         }
     }
@@ -683,10 +696,21 @@ fn contact_tolerance(body: &MeshShape, obs: &MeshShape, xf: &Xf) -> f64 {
 }
 
 /// Signed distance between the body mesh posed by `xf` and the obstacle mesh, exact when
-/// below `upper` (see the module docs for the negative values).
-pub(crate) fn mesh_pair(body: &MeshShape, obs: &MeshShape, xf: &Xf, upper: f64) -> PairResult {
+/// below `upper` (see the module docs for the negative values). With `tol > 0`, an apart
+/// result's distance may exceed the true one by up to `tol` (see [`surface_distance`]);
+/// results within `tol` of contact are computed exactly.
+pub(crate) fn mesh_pair(
+    body: &MeshShape,
+    obs: &MeshShape,
+    xf: &Xf,
+    upper: f64,
+    tol: f64,
+) -> PairResult {
     let search_upper = upper.max(f64::MIN_POSITIVE);
-    let found = surface_distance(body, obs, xf, search_upper);
+    let mut found = surface_distance(body, obs, xf, search_upper, tol);
+    if tol > 0.0 && found.is_some_and(|f| f.distance <= tol) {
+        found = surface_distance(body, obs, xf, search_upper, 0.0);
+    }
     let meeting = found.filter(|f| f.distance <= 0.0);
     let mut deep = Deepest {
         body,

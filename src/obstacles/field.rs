@@ -306,7 +306,44 @@ impl DistanceField {
 
     /// Trilinearly interpolated signed distance at `p`.
     pub fn value(&self, p: &V3) -> f64 {
-        self.value_and_gradient(p).0
+        // The value part of `value_and_gradient`, operation for operation (bitwise equal).
+        let up = self.upper();
+        let q = p.sup(&self.origin).inf(&up);
+        let out = (p - q).norm();
+        let (cell, t) = self.cell_of(&q);
+        let (i, j, k) = (cell[0], cell[1], cell[2]);
+        let c = |a: usize, b: usize, d: usize| self.values[self.idx(i + a, j + b, k + d)];
+        let [tx, ty, tz] = t;
+        let l = |a: f64, b: f64, s: f64| a + (b - a) * s;
+        let x00 = l(c(0, 0, 0), c(1, 0, 0), tx);
+        let x10 = l(c(0, 1, 0), c(1, 1, 0), tx);
+        let x01 = l(c(0, 0, 1), c(1, 0, 1), tx);
+        let x11 = l(c(0, 1, 1), c(1, 1, 1), tx);
+        let v = l(l(x00, x10, ty), l(x01, x11, ty), tz);
+        if out > 0.0 {
+            let c = p.sup(&self.obstacles_lo).inf(&self.obstacles_hi);
+            let box_distance = (p - c).norm();
+            if box_distance > v - out && box_distance.is_finite() {
+                return box_distance;
+            }
+        }
+        v - out
+    }
+
+    /// The cell of a point `q` inside the grid and its local coordinates in `[0, 1]³`.
+    #[inline]
+    fn cell_of(&self, q: &V3) -> ([usize; 3], [f64; 3]) {
+        let mut cell = [0usize; 3];
+        let mut t = [0.0f64; 3];
+        for k in 0..3 {
+            let x = (q[k] - self.origin[k]) / self.h;
+            // `as` truncates toward zero (floor for x ≥ 0) and maps NaN to 0; `f64::floor`
+            // is a libm call on baseline x86-64 and took 7% of the full-shape method.
+            let c = (x.max(0.0) as usize).min(self.n[k] - 2);
+            cell[k] = c;
+            t[k] = (x - c as f64).clamp(0.0, 1.0);
+        }
+        (cell, t)
     }
 
     /// Trilinearly interpolated signed distance at `p` and the gradient of the interpolant
@@ -318,14 +355,7 @@ impl DistanceField {
         let up = self.upper();
         let q = p.sup(&self.origin).inf(&up);
         let out = (p - q).norm();
-        let mut cell = [0usize; 3];
-        let mut t = [0.0f64; 3];
-        for k in 0..3 {
-            let x = (q[k] - self.origin[k]) / self.h;
-            let c = (x.floor().max(0.0) as usize).min(self.n[k] - 2);
-            cell[k] = c;
-            t[k] = (x - c as f64).clamp(0.0, 1.0);
-        }
+        let (cell, t) = self.cell_of(&q);
         let (i, j, k) = (cell[0], cell[1], cell[2]);
         let c = |a: usize, b: usize, d: usize| self.values[self.idx(i + a, j + b, k + d)];
         let (c000, c100, c010, c110) = (c(0, 0, 0), c(1, 0, 0), c(0, 1, 0), c(1, 1, 0));
@@ -397,6 +427,36 @@ impl DistanceField {
         t: &V3,
         threshold: f64,
     ) -> FieldBound {
+        self.descend(scene, body, r, t, threshold, false)
+    }
+
+    /// [`body_bound`](Self::body_bound) when it decides: `Some(lower)` with
+    /// `lower ≥ threshold` when the field proves the body at least `threshold` from the
+    /// scene, else `None` — found faster, as the descent stops at the first node it cannot
+    /// decide (a fine body mesh near an obstacle has thousands of nodes below the threshold;
+    /// the full descent for the bound of an undecided pose took 60% of the full-shape method
+    /// with a 49k-triangle body).
+    pub fn body_decides(
+        &self,
+        scene: &Scene,
+        body: &crate::kinematics::Body,
+        r: &nalgebra::Matrix3<f64>,
+        t: &V3,
+        threshold: f64,
+    ) -> Option<f64> {
+        let b = self.descend(scene, body, r, t, threshold, true);
+        b.decided.then_some(b.lower)
+    }
+
+    fn descend(
+        &self,
+        scene: &Scene,
+        body: &crate::kinematics::Body,
+        r: &nalgebra::Matrix3<f64>,
+        t: &V3,
+        threshold: f64,
+        stop_undecided: bool,
+    ) -> FieldBound {
         use super::shape::BodyShape;
         let b = self.error_bound();
         let nodes = match body.shape() {
@@ -411,6 +471,17 @@ impl DistanceField {
         if scene.is_empty() || nodes.is_empty() {
             return out;
         }
+        let props = body.mass_properties();
+        let center = r * props.barycenter + t;
+        let radius = props.bounding_radius;
+        let inside = scene
+            .component_vertices()
+            .any(|v| (v - center).norm() <= radius);
+        if inside && stop_undecided {
+            out.lower = f64::NEG_INFINITY;
+            out.decided = false;
+            return out;
+        }
         let mut stack = [0u32; 128];
         let mut top = 1;
         while top > 0 {
@@ -423,6 +494,9 @@ impl DistanceField {
                 out.lower = out.lower.min(v);
                 if v < threshold {
                     out.decided = false;
+                    if stop_undecided {
+                        return out;
+                    }
                 }
                 continue;
             }
@@ -430,13 +504,7 @@ impl DistanceField {
             stack[top + 1] = node.index + 1;
             top += 2;
         }
-        let props = body.mass_properties();
-        let center = r * props.barycenter + t;
-        let radius = props.bounding_radius;
-        if scene
-            .component_vertices()
-            .any(|v| (v - center).norm() <= radius)
-        {
+        if inside {
             out.lower = f64::NEG_INFINITY;
             out.decided = false;
         }

@@ -66,6 +66,10 @@ pub struct BarrierPoses<'a> {
     exact_queries: AtomicUsize,
     field_decisions: AtomicUsize,
     distance_nanos: AtomicU64,
+    /// Wall-clock nanoseconds in the batch hooks: tangent bases, projections, edges.
+    hook_nanos: [AtomicU64; 3],
+    /// Exact queries made in the batch hooks.
+    hook_queries: [AtomicUsize; 3],
     threads: usize,
 }
 
@@ -112,6 +116,8 @@ impl<'a> BarrierPoses<'a> {
             exact_queries: AtomicUsize::new(0),
             field_decisions: AtomicUsize::new(0),
             distance_nanos: AtomicU64::new(0),
+            hook_nanos: Default::default(),
+            hook_queries: Default::default(),
             threads: distance_threads(),
         }
     }
@@ -125,9 +131,46 @@ impl<'a> BarrierPoses<'a> {
         }
     }
 
-    fn add_time(&self, start: Instant) {
-        let ns = start.elapsed().as_nanos().min(u64::MAX as u128) as u64;
-        self.distance_nanos.fetch_add(ns, Ordering::Relaxed);
+    /// Wall-clock seconds in the batch hooks so far: (tangent bases, projections with node
+    /// moves, polygon edges).
+    pub fn hook_seconds(&self) -> (f64, f64, f64) {
+        let s = |k: usize| self.hook_nanos[k].load(Ordering::Relaxed) as f64 * 1e-9;
+        (s(0), s(1), s(2))
+    }
+
+    /// Exact queries in the batch hooks so far: (tangent bases, projections, edges).
+    pub fn hook_queries(&self) -> (usize, usize, usize) {
+        let q = |k: usize| self.hook_queries[k].load(Ordering::Relaxed);
+        (q(0), q(1), q(2))
+    }
+
+    fn add_hook_time(&self, hook: usize, start: (Instant, usize)) {
+        let ns = start.0.elapsed().as_nanos().min(u64::MAX as u128) as u64;
+        self.hook_nanos[hook].fetch_add(ns, Ordering::Relaxed);
+        let q = self.exact_queries.load(Ordering::Relaxed) - start.1;
+        self.hook_queries[hook].fetch_add(q, Ordering::Relaxed);
+    }
+
+    fn hook_start(&self) -> (Instant, usize) {
+        self.flush();
+        (Instant::now(), self.exact_queries.load(Ordering::Relaxed))
+    }
+
+    /// Moves this thread's tally of distance work into the shared counters. Every public
+    /// entry point and every worker thread of [`Self::split`] ends with it, so the shared
+    /// counters are touched once per batch, not once per query (two threads updating them
+    /// per query made the cache line bounce between the cores).
+    fn flush(&self) {
+        let t = TALLY.with(|c| c.replace(Tally::default()));
+        if t.exact > 0 {
+            self.exact_queries.fetch_add(t.exact, Ordering::Relaxed);
+        }
+        if t.field > 0 {
+            self.field_decisions.fetch_add(t.field, Ordering::Relaxed);
+        }
+        if t.nanos > 0 {
+            self.distance_nanos.fetch_add(t.nanos, Ordering::Relaxed);
+        }
     }
 
     /// Runs `f(indices)` on `self.threads` threads, the items `0..count` dealt round-robin
@@ -138,7 +181,9 @@ impl<'a> BarrierPoses<'a> {
         let threads = self.threads.min(count / MIN_ITEMS_PER_THREAD).max(1);
         if threads <= 1 {
             let all: Vec<usize> = (0..count).collect();
-            return vec![f(&all)];
+            let r = f(&all);
+            self.flush();
+            return vec![r];
         }
         std::thread::scope(|sc| {
             let handles: Vec<_> = (0..threads)
@@ -146,7 +191,9 @@ impl<'a> BarrierPoses<'a> {
                     let f = &f;
                     sc.spawn(move || {
                         let mine: Vec<usize> = (k..count).step_by(threads).collect();
-                        f(&mine)
+                        let r = f(&mine);
+                        self.flush();
+                        r
                     })
                 })
                 .collect();
@@ -167,22 +214,39 @@ impl<'a> BarrierPoses<'a> {
     fn distance(&self, pose: &Pose, threshold: f64) -> (f64, Option<(V3, V3)>) {
         let start = Instant::now();
         let (r, t) = pose.to_user(self.body);
-        if let Some(f) = self.field {
-            let b = f.body_bound(self.scene, self.body, &r, &t, threshold);
-            if b.decided {
-                self.field_decisions.fetch_add(1, Ordering::Relaxed);
-                self.add_time(start);
-                return (b.lower, None);
-            }
+        if let Some(f) = self.field
+            && let Some(lower) = f.body_decides(self.scene, self.body, &r, &t, threshold)
+        {
+            tally(false, start);
+            return (lower, None);
         }
-        self.exact_queries.fetch_add(1, Ordering::Relaxed);
         let d = self.scene.body_distance(self.body, &r, &t, threshold);
-        self.add_time(start);
+        tally(true, start);
         if !d.exact {
             return (d.distance, None);
         }
         let n = d.normal.try_normalize(0.0);
         (d.distance, n.map(|n| (n, d.point_on_body)))
+    }
+
+    /// A lower bound of the distance that is at least `threshold` when the field decides,
+    /// else within [`EDGE_TOLERANCE`] of the tunnelling allowance below the exact distance
+    /// ([`Scene::body_distance_within`]).
+    fn lower_bound(&self, pose: &Pose, threshold: f64) -> f64 {
+        let start = Instant::now();
+        let (r, t) = pose.to_user(self.body);
+        if let Some(f) = self.field
+            && let Some(lower) = f.body_decides(self.scene, self.body, &r, &t, threshold)
+        {
+            tally(false, start);
+            return lower;
+        }
+        let tol = EDGE_TOLERANCE * self.tunnel;
+        let d = self
+            .scene
+            .body_distance_within(self.body, &r, &t, threshold, tol);
+        tally(true, start);
+        d.distance - tol
     }
 
     fn contact(&self, pose: &Pose, cutoff: f64) -> Contact {
@@ -201,17 +265,27 @@ impl<'a> BarrierPoses<'a> {
 
     /// The offset distance `s = d − clearance` of a 12-vector pose (exact below `rho`).
     pub fn offset_distance(&self, x: &[f64]) -> f64 {
-        self.contact(&pose_of(x), self.rho).s
+        let s = self.contact(&pose_of(x), self.rho).s;
+        self.flush();
+        s
     }
 
     /// Lifts a rigid pose (12 numbers) onto the manifold: its 13th coordinate.
     pub fn lift(&self, x: &[f64]) -> f64 {
-        profile(self.rho, self.contact(&pose_of(x), self.rho).s)
+        let h = profile(self.rho, self.contact(&pose_of(x), self.rho).s);
+        self.flush();
+        h
     }
 
     /// Whether the body moving from pose `a` to pose `b` (12-vectors; barycenter linear,
     /// rotation geodesic) keeps the distance above `clearance − η` (see the module docs).
     pub fn segment_clear(&self, a: &[f64], b: &[f64]) -> bool {
+        let ok = self.segment_clear_inner(a, b);
+        self.flush();
+        ok
+    }
+
+    fn segment_clear_inner(&self, a: &[f64], b: &[f64]) -> bool {
         let pa = pose_of(a);
         let pb = pose_of(b);
         let qa = crate::motion::quat_from_matrix(&pa.rotation);
@@ -233,7 +307,7 @@ impl<'a> BarrierPoses<'a> {
         if self.base_clearance - 0.5 * len >= floor {
             return true;
         }
-        let dist = |u: f64, reach: f64| self.distance(&at(u), reach).0;
+        let dist = |u: f64, reach: f64| self.lower_bound(&at(u), reach);
         let d0 = dist(0.0, floor + len);
         let d1 = dist(1.0, floor + len);
         let mut stack = vec![(0.0f64, d0, 1.0f64, d1, 0u32)];
@@ -252,24 +326,8 @@ impl<'a> BarrierPoses<'a> {
         }
         true
     }
-}
 
-#[inline]
-fn cross(a: &V3, b: &[f64]) -> V3 {
-    a.cross(&V3::new(b[0], b[1], b[2]))
-}
-
-impl Manifold for BarrierPoses<'_> {
-    fn ambient_dim(&self) -> usize {
-        13
-    }
-    fn tangent_dim(&self) -> usize {
-        6
-    }
-    fn metric(&self) -> &[f64] {
-        &self.metric
-    }
-    fn tangent_basis(&self, x: &[f64], basis: &mut [f64]) {
+    fn tangent_basis_inner(&self, x: &[f64], basis: &mut [f64]) {
         basis[..78].fill(0.0);
         let c = self.contact(&pose_of(x), self.rho);
         let Some((n, p)) = c.frame else {
@@ -304,7 +362,8 @@ impl Manifold for BarrierPoses<'_> {
         row[0..3].copy_from_slice((n * tau1).as_slice());
         row[12] = tau2;
     }
-    fn project(&self, y: &[f64], out: &mut [f64]) -> Result<(), ProjectionFailure> {
+
+    fn project_inner(&self, y: &[f64], out: &mut [f64]) -> Result<(), ProjectionFailure> {
         let mut a = [0.0; 12];
         self.rigid.project(&y[..12], &mut a)?;
         let z = y[12];
@@ -347,37 +406,72 @@ impl Manifold for BarrierPoses<'_> {
         };
         Ok(())
     }
+}
+
+#[inline]
+fn cross(a: &V3, b: &[f64]) -> V3 {
+    a.cross(&V3::new(b[0], b[1], b[2]))
+}
+
+impl Manifold for BarrierPoses<'_> {
+    fn ambient_dim(&self) -> usize {
+        13
+    }
+    fn tangent_dim(&self) -> usize {
+        6
+    }
+    fn metric(&self) -> &[f64] {
+        &self.metric
+    }
+    fn tangent_basis(&self, x: &[f64], basis: &mut [f64]) {
+        self.tangent_basis_inner(x, basis);
+        self.flush();
+    }
+    fn project(&self, y: &[f64], out: &mut [f64]) -> Result<(), ProjectionFailure> {
+        let r = self.project_inner(y, out);
+        self.flush();
+        r
+    }
     fn admissible_move(&self, from: &[f64], to: &[f64]) -> bool {
         self.segment_clear(&from[..12], &to[..12])
     }
     fn admissible_polygon(&self, x: &[f64], cyclic: bool) -> bool {
+        let start = self.hook_start();
         let n = x.len() / 13;
         let edges = if cyclic { n } else { n.saturating_sub(1) };
         // One failed edge decides: the other threads stop early too.
         let failed = AtomicBool::new(false);
-        self.split(edges, |mine| {
-            mine.iter().all(|&i| {
-                if failed.load(Ordering::Relaxed) {
-                    return false;
-                }
-                let j = (i + 1) % n;
-                let ok = self.segment_clear(&x[13 * i..13 * i + 12], &x[13 * j..13 * j + 12]);
-                if !ok {
-                    failed.store(true, Ordering::Relaxed);
-                }
-                ok
+        let ok = self
+            .split(edges, |mine| {
+                mine.iter().all(|&i| {
+                    if failed.load(Ordering::Relaxed) {
+                        return false;
+                    }
+                    let j = (i + 1) % n;
+                    let ok =
+                        self.segment_clear_inner(&x[13 * i..13 * i + 12], &x[13 * j..13 * j + 12]);
+                    if !ok {
+                        failed.store(true, Ordering::Relaxed);
+                    }
+                    ok
+                })
             })
-        })
-        .into_iter()
-        .all(|ok| ok)
+            .into_iter()
+            .all(|ok| ok);
+        self.add_hook_time(2, start);
+        ok
     }
     fn tangent_bases(&self, x: &[f64], free: &[usize], bases: &mut [f64]) {
         const B: usize = 6 * 13;
+        let start = self.hook_start();
         let parts = self.split(free.len(), |mine| {
             let mut out = vec![0.0; mine.len() * B];
             for (slot, &k) in mine.iter().enumerate() {
                 let i = free[k];
-                self.tangent_basis(&x[13 * i..13 * i + 13], &mut out[slot * B..(slot + 1) * B]);
+                self.tangent_basis_inner(
+                    &x[13 * i..13 * i + 13],
+                    &mut out[slot * B..(slot + 1) * B],
+                );
             }
             (mine.to_vec(), out)
         });
@@ -386,8 +480,10 @@ impl Manifold for BarrierPoses<'_> {
                 bases[k * B..(k + 1) * B].copy_from_slice(&out[slot * B..(slot + 1) * B]);
             }
         }
+        self.add_hook_time(0, start);
     }
     fn project_step(&self, x: &[f64], t: &[f64], s: f64, free: &[usize], out: &mut [f64]) -> bool {
+        let start = self.hook_start();
         let failed = AtomicBool::new(false);
         let parts = self.split(free.len(), |mine| {
             let mut res = Vec::with_capacity(mine.len() * 13);
@@ -401,8 +497,8 @@ impl Manifold for BarrierPoses<'_> {
                     y[c] = x[13 * i + c] + s * t[13 * i + c];
                 }
                 let mut o = [0.0; 13];
-                if self.project(&y, &mut o).is_err()
-                    || !self.admissible_move(&x[13 * i..13 * i + 13], &o)
+                if self.project_inner(&y, &mut o).is_err()
+                    || !self.segment_clear_inner(&x[13 * i..13 * i + 12], &o[..12])
                 {
                     failed.store(true, Ordering::Relaxed);
                     return None;
@@ -411,6 +507,7 @@ impl Manifold for BarrierPoses<'_> {
             }
             Some((mine.to_vec(), res))
         });
+        self.add_hook_time(1, start);
         let mut results = Vec::with_capacity(parts.len());
         for p in parts {
             let Some(p) = p else { return false };
@@ -424,6 +521,39 @@ impl Manifold for BarrierPoses<'_> {
         }
         true
     }
+}
+
+/// Distance tolerance of the node-move and edge checks relative to their tunnelling
+/// allowance `η` (they only need lower bounds, see [`Scene::body_distance_within`]).
+const EDGE_TOLERANCE: f64 = 0.1;
+
+/// Distance work of one thread not yet added to the shared counters of a [`BarrierPoses`].
+#[derive(Debug, Clone, Copy, Default)]
+struct Tally {
+    exact: usize,
+    field: usize,
+    nanos: u64,
+}
+
+thread_local! {
+    static TALLY: std::cell::Cell<Tally> = const {
+        std::cell::Cell::new(Tally { exact: 0, field: 0, nanos: 0 })
+    };
+}
+
+/// Counts one distance query (exact or decided by the field) started at `start`.
+fn tally(exact: bool, start: Instant) {
+    let ns = start.elapsed().as_nanos().min(u64::MAX as u128) as u64;
+    TALLY.with(|c| {
+        let mut t = c.get();
+        if exact {
+            t.exact += 1;
+        } else {
+            t.field += 1;
+        }
+        t.nanos = t.nanos.saturating_add(ns);
+        c.set(t);
+    });
 }
 
 /// Free nodes (or edges) per thread below which the work stays on one thread.
@@ -461,8 +591,35 @@ pub fn set_distance_threads(threads: Option<usize>) {
 /// First blend radius relative to the body's bounding radius.
 const RHO_START_BODY: f64 = 0.25;
 /// Last blend radius relative to the body's bounding radius (small enough that the 13th
-/// coordinate's pull on contact poses, O(ρ/h³), is negligible; see tests/vcdpo.rs).
-const RHO_END_BODY: f64 = 1e-9;
+/// coordinate's pull on contact poses, O(ρ/h³), is negligible: on the pillars scene the
+/// energy after the round at 1e-6 differs from the one after 1e-9 by 3e-6 relative).
+const RHO_END_BODY: f64 = 1e-6;
+/// Clearance pad of all rounds relative to the body's bounding radius (see
+/// [`full_shape_motion`]).
+const INITIAL_PAD_BODY: f64 = 1e-3;
+/// A round stops once its energy dropped by at most this fraction over the optimiser's
+/// window of 5 iterations (or after [`super::vcdpo::ROUND_ITERATIONS`]) — intermediate
+/// rounds only track the shrinking barrier.
+const ROUND_ENERGY_TOLERANCE: f64 = 1e-6;
+/// The same for the last round. With a sharp barrier the tangential residual of the poses
+/// in contact cannot be resolved (it stays near 1e-2), and the energy creeps down by 1e-9
+/// per iteration for hundreds of iterations; stopping there changes it in the 9th digit.
+const FINAL_ENERGY_TOLERANCE: f64 = 1e-8;
+
+/// The optimiser options of a round of VMDPO II.
+fn round_options(
+    optim: &crate::optimize::OptimOptions,
+    last: bool,
+) -> crate::optimize::OptimOptions {
+    let mut o = super::vcdpo::round_options(optim, last);
+    o.energy_tolerance = optim.energy_tolerance.max(if last {
+        FINAL_ENERGY_TOLERANCE
+    } else {
+        ROUND_ENERGY_TOLERANCE
+    });
+    o.step_memory = true;
+    o
+}
 
 /// Where VMDPO II starts.
 #[derive(Debug, Clone, Copy)]
@@ -539,8 +696,30 @@ pub struct FullShapeReport {
     pub certificate: Option<super::certify::Certificate>,
     /// Distance work inside the optimiser.
     pub stats: BarrierStats,
+    /// Where the time went.
+    pub timing: FullShapeTiming,
     /// Seconds in total.
     pub seconds: f64,
+}
+
+/// Wall-clock seconds of VMDPO II's parts (over all rounds).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FullShapeTiming {
+    /// The distance field (grid) build.
+    pub field: f64,
+    /// Inside the optimiser, everything included.
+    pub optimizer: f64,
+    /// Of `optimizer`: the tangent bases (contact frames at the nodes).
+    pub tangent_bases: f64,
+    /// Of `optimizer`: projections of trial steps with their node-move checks.
+    pub projection: f64,
+    /// Of `optimizer`: the polygon-edge checks of trial steps. The rest of `optimizer` is
+    /// linear algebra: the banded system, energies, the step rule.
+    pub edges: f64,
+    /// The certificates of the results.
+    pub certificate: f64,
+    /// Exact distance queries in the tangent bases, projections and edges.
+    pub queries: [usize; 3],
 }
 
 /// VMDPO II (Alg. 8): optimises `start` (a motion through the same keys with the same
@@ -632,13 +811,19 @@ pub fn full_shape_motion(
         super::vcdpo::DEFAULT_FIELD_RESOLUTION,
         &centers,
     )?;
-    report.stats.distance_seconds += t_field.elapsed().as_secs_f64();
+    report.timing.field = t_field.elapsed().as_secs_f64();
+    report.stats.distance_seconds += report.timing.field;
     let mut x13 = try_vec(n * 13, 0.0, "barrier motion")?;
     for i in 0..n {
         x13[13 * i..13 * i + 12].copy_from_slice(&prep.x[12 * i..12 * i + 12]);
     }
     let mut rho = rho_start;
-    let mut c = clearance;
+    // Poses gliding along an obstacle at exactly the clearance cannot be certified between
+    // them (the certificate's lower bound is below the end values on every interval), so the
+    // rounds keep a small pad from the start; padding only after the last round moves the
+    // contact poses off their optimum and costs many more iterations.
+    let mut c = clearance + INITIAL_PAD_BODY * radius;
+    report.padding = c - clearance;
     let mut pads = 0;
     let (motion, cert) = loop {
         let last = rho <= rho_end;
@@ -661,7 +846,7 @@ pub fn full_shape_motion(
                 })?;
             }
         }
-        let round_opts = super::vcdpo::round_options(&opts.optim, last);
+        let round_opts = round_options(&opts.optim, last);
         let done = report.iterations;
         let mut cb = |info: &IterationInfo| {
             progress(&IterationInfo {
@@ -671,6 +856,7 @@ pub fn full_shape_motion(
                 ..*info
             })
         };
+        let t_opt = Instant::now();
         let r = minimize(
             &manifold,
             &prep.op,
@@ -679,6 +865,15 @@ pub fn full_shape_motion(
             &round_opts,
             &mut cb,
         )?;
+        report.timing.optimizer += t_opt.elapsed().as_secs_f64();
+        let (tb, pr, ed) = manifold.hook_seconds();
+        report.timing.tangent_bases += tb;
+        report.timing.projection += pr;
+        report.timing.edges += ed;
+        let (qb, qp, qe) = manifold.hook_queries();
+        for (k, q) in [qb, qp, qe].into_iter().enumerate() {
+            report.timing.queries[k] += q;
+        }
         let st = manifold.stats();
         report.stats.exact_queries += st.exact_queries;
         report.stats.field_decisions += st.field_decisions;
@@ -708,6 +903,7 @@ pub fn full_shape_motion(
             clearance,
             &super::certify::CertifyBudget::default(),
         )?;
+        report.timing.certificate += t_cert.elapsed().as_secs_f64();
         report.stats.distance_seconds += t_cert.elapsed().as_secs_f64();
         if cert.certified || pads >= 3 {
             break (m, cert);

@@ -523,11 +523,10 @@ impl<'a> Planner<'a> {
             return p - self.radius;
         }
         let r = self.rotation(&n.q);
-        if let Some(f) = self.field {
-            let b = f.body_bound(self.scene, self.body, &r, &n.t, want);
-            if b.decided {
-                return b.lower;
-            }
+        if let Some(f) = self.field
+            && let Some(lower) = f.body_decides(self.scene, self.body, &r, &n.t, want)
+        {
+            return lower;
         }
         self.exact_queries += 1;
         self.scene.body_distance(self.body, &r, &n.t, want).distance

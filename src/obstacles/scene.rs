@@ -126,6 +126,26 @@ impl Scene {
         translation: &V3,
         max_distance: f64,
     ) -> BodyDistance {
+        self.body_distance_within(body, rotation, translation, max_distance, 0.0)
+    }
+
+    /// [`body_distance`](Self::body_distance) up to an absolute tolerance `tol ≥ 0`, for
+    /// callers that need a lower bound: the true signed distance is at least
+    /// `distance − tol` and, when `exact` is set, at most `distance` (the returned points are
+    /// a real pair at that distance). Results within `tol` of contact, and every
+    /// penetration, are computed exactly. Much faster than the exact query for fine meshes
+    /// near each other with nearly parallel faces, where thousands of triangle pairs lie
+    /// within rounding of the minimum. Point-sampled bodies ignore `tol`. NaN or negative
+    /// `tol` counts as 0.
+    pub fn body_distance_within(
+        &self,
+        body: &Body,
+        rotation: &Matrix3<f64>,
+        translation: &V3,
+        max_distance: f64,
+        tol: f64,
+    ) -> BodyDistance {
+        let tol = if tol > 0.0 { tol } else { 0.0 };
         let max_distance = if max_distance.is_nan() {
             f64::INFINITY
         } else {
@@ -156,13 +176,13 @@ impl Scene {
         let mut best = max_distance;
         let mut exact = false;
         for (lb, i) in order {
-            if lb > 0.0 && lb >= best {
+            if lb > 0.0 && lb >= best - tol {
                 break;
             }
             let obs = &self.obstacles[i];
             let upper = best.max(0.0);
             let r = match body.shape() {
-                BodyShape::Mesh(m) => mesh_pair(m, obs, &xf, upper),
+                BodyShape::Mesh(m) => mesh_pair(m, obs, &xf, upper, tol),
                 BodyShape::Points(p) => points_pair(p, obs, &xf, upper),
             };
             let (d, pb, po, normal) = match r {

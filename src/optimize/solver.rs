@@ -42,6 +42,11 @@ pub struct OptimOptions {
     /// constraint manifolds with sharp bends (barrier surfaces with a small blend radius),
     /// where the tangential residual of the points in contact cannot be resolved. 0: off.
     pub energy_tolerance: f64,
+    /// The line search starts at no more than 8 times the previous accepted step. On
+    /// barrier surfaces the footpoint-cone estimate (and `s = 1`) overshoots the contacts
+    /// every iteration and is halved back several times; the step that worked last time is
+    /// the better first guess. Off: every line search starts at the cone estimate.
+    pub step_memory: bool,
 }
 
 impl Default for OptimOptions {
@@ -51,6 +56,7 @@ impl Default for OptimOptions {
             tolerance: 1e-9,
             step_rule: StepRule::FootpointCone,
             energy_tolerance: 0.0,
+            step_memory: false,
         }
     }
 }
@@ -182,6 +188,7 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
     // Residual of the previous iterate and whether its step came from the cone estimate.
     let mut prev_residual = f64::INFINITY;
     let mut cone_step = false;
+    let mut last_step: Option<f64> = None;
 
     for iter in 0..=opts.max_iterations {
         // Gradient Q X + q and the tangent bases at the free nodes.
@@ -393,6 +400,11 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
                 }
             }
         }
+        if opts.step_memory
+            && let Some(last) = last_step
+        {
+            s = s.min(STEP_MEMORY_GROWTH * last);
+        }
         if within_noise {
             s = s.min(1.0);
         }
@@ -431,6 +443,7 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
                     have_prev = true;
                     x.copy_from_slice(&x_new);
                     f_c = f_new;
+                    last_step = Some(s);
                     accepted = true;
                     break;
                 }
@@ -448,6 +461,12 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
     report.energy_final = f_c;
     Ok(report)
 }
+
+/// With `OptimOptions::step_memory`, the first trial step is at most this factor times the
+/// last accepted one. With 2, a step cut down by one hard iteration recovers too slowly and
+/// the energy test ends the round early (pillars scene, 300 poses: E2 11.675 instead of
+/// 11.650 with 4 or 8; 8 needs the fewest exact distance queries).
+const STEP_MEMORY_GROWTH: f64 = 8.0;
 
 /// A footpoint-cone step that leaves more than this fraction of the residual is followed by a
 /// plain Sobolev step (s = 1) with the curvature estimate dropped.

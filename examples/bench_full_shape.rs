@@ -1,0 +1,185 @@
+//! VMDPO II (the full-shape barrier manifold) benchmark, printed as JSON (targets, not tests).
+//! Run with `cargo run --release --example bench_full_shape [-- --poses N --runs R]`
+//! (`--quick`: the coarse meshes only; `--fine`: the fine ones only).
+//!
+//! Scene (issue 5's benchmark): a box body 0.7 × 0.3 × 0.2 m with every face split into
+//! 64 × 64 quads (49 152 triangles) between four keys past a row of four pillars
+//! 0.4 × 0.4 × 3 m with 14 × 14 quads per face (4 × 2352 = 9408 triangles), clearance
+//! 0.05 m, 300 output poses, E2, open. The same scene with 12-triangle meshes is run for
+//! comparison (the cost of the fine meshes is in the exact distances only).
+//!
+//! Reported per run: the whole solve (`solve_in_scene` with the full-shape method: the
+//! enclosing-ball start, the barrier rounds, the certificate), the full-shape part, its
+//! iterations and the time per iteration split into distance work inside the tangent bases,
+//! the projections and node moves, the polygon edges, and the rest of the optimiser (linear
+//! algebra: the banded system, energies, step rule); on 1 and 2 distance threads, with the
+//! check that both give bitwise the same motion. Best of `--runs` (default 2).
+
+use std::time::Instant;
+
+use varmotion::kinematics::Body;
+use varmotion::motion::{Motion, SolveOptions};
+use varmotion::obstacles::full_shape::set_distance_threads;
+use varmotion::obstacles::{Scene, SceneMethod, SceneOptions, SceneReport, solve_in_scene};
+use varmotion::shapes::box_mesh;
+
+fn quat(axis: [f64; 3], angle: f64) -> [f64; 4] {
+    let n = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+    let (s, c) = (0.5 * angle).sin_cos();
+    [c, s * axis[0] / n, s * axis[1] / n, s * axis[2] / n]
+}
+
+struct Case {
+    body: Body,
+    body_triangles: usize,
+    scene: Scene,
+    obstacle_triangles: usize,
+}
+
+fn case(body_div: u32, pillar_div: u32) -> Case {
+    let (bv, bt) = box_mesh([0.35, 0.15, 0.1], [0.0; 3], body_div);
+    let body = Body::from_mesh(&bv, &bt).expect("body");
+    let mut scene = Scene::new();
+    let mut obstacle_triangles = 0;
+    for k in 0..4 {
+        let c = [-1.5 + 1.0 * k as f64, 0.1 * (k % 2) as f64, 0.0];
+        let (v, t) = box_mesh([0.2, 0.2, 1.5], c, pillar_div);
+        obstacle_triangles += t.len();
+        scene.add_obstacle(&v, &t).expect("pillar");
+    }
+    Case {
+        body,
+        body_triangles: bt.len(),
+        scene,
+        obstacle_triangles,
+    }
+}
+
+fn run(c: &Case, poses: usize, threads: usize) -> (f64, Motion, SceneReport) {
+    let q = vec![
+        quat([0.0, 0.0, 1.0], 0.0),
+        quat([0.3, 1.0, 0.2], 1.2),
+        quat([1.0, 0.0, 0.0], 2.0),
+        quat([0.0, 0.0, 1.0], -0.5),
+    ];
+    let t = vec![
+        [-3.0, -1.2, 0.0],
+        [-0.5, 1.4, 0.3],
+        [1.0, -1.3, -0.2],
+        [3.0, 1.0, 0.0],
+    ];
+    let opts = SolveOptions {
+        sample_count: Some(poses),
+        ..Default::default()
+    };
+    let so = SceneOptions {
+        method: SceneMethod::FullShape,
+        clearance: 0.05,
+        ..Default::default()
+    };
+    set_distance_threads(Some(threads));
+    let t0 = Instant::now();
+    let debug = std::env::var("BENCH_DEBUG").is_ok();
+    let (m, r) = solve_in_scene(&c.body, &c.scene, &q, &t, None, &opts, &so, &mut |i| {
+        if debug {
+            eprintln!(
+                "it {} rho {:.2e} e {:.12} res {:.2e} t {:.3}",
+                i.iteration,
+                i.blend_radius,
+                i.energy,
+                i.residual,
+                t0.elapsed().as_secs_f64()
+            );
+        }
+        true
+    })
+    .expect("full shape");
+    let secs = t0.elapsed().as_secs_f64();
+    set_distance_threads(None);
+    (secs, m, r)
+}
+
+fn json(name: &str, c: &Case, poses: usize, runs: usize) -> String {
+    let mut out = Vec::new();
+    let mut motions: Vec<Motion> = Vec::new();
+    for threads in [1, 2] {
+        let mut best: Option<(f64, Motion, SceneReport)> = None;
+        for _ in 0..runs {
+            let r = run(c, poses, threads);
+            if best.as_ref().is_none_or(|b| r.0 < b.0) {
+                best = Some(r);
+            }
+        }
+        let (secs, m, r) = best.expect("one run");
+        let fs = r.full_shape.as_ref().expect("full shape ran");
+        let st = &fs.stats;
+        let it = fs.iterations.max(1) as f64;
+        let ms = |s: f64| 1e3 * s / it;
+        out.push(format!(
+            "{{\"threads\": {threads}, \"seconds\": {secs:.3}, \"full_shape_seconds\": {:.3}, \
+             \"iterations\": {}, \"rounds\": {}, \"e2_ball\": {:.5}, \"e2\": {:.5}, \
+             \"certified\": {}, \"certified_clearance\": {:.4}, \"exact_queries\": {}, \
+             \"field_decisions\": {}, \"per_iteration_ms\": {{\"tangent_bases\": {:.2}, \
+             \"projection\": {:.2}, \"edges\": {:.2}, \"linear_algebra\": {:.2}}}, \
+             \"queries\": {{\"tangent_bases\": {}, \"projection\": {}, \"edges\": {}}}, \
+             \"field_seconds\": {:.3}, \"certificate_seconds\": {:.3}}}",
+            fs.seconds,
+            fs.iterations,
+            fs.rounds,
+            r.ball.as_ref().map_or(f64::NAN, |b| b.path.energy_final),
+            m.report().energy_final,
+            r.certified,
+            r.certified_distance,
+            st.exact_queries,
+            st.field_decisions,
+            ms(fs.timing.tangent_bases),
+            ms(fs.timing.projection),
+            ms(fs.timing.edges),
+            ms(fs.timing.optimizer
+                - fs.timing.tangent_bases
+                - fs.timing.projection
+                - fs.timing.edges),
+            fs.timing.queries[0],
+            fs.timing.queries[1],
+            fs.timing.queries[2],
+            fs.timing.field,
+            fs.timing.certificate,
+        ));
+        motions.push(m);
+    }
+    let same = motions[0].quaternions() == motions[1].quaternions()
+        && motions[0].translations() == motions[1].translations();
+    format!(
+        "  \"{name}\": {{\"body_triangles\": {}, \"obstacle_triangles\": {}, \"poses\": {poses}, \
+         \"bitwise_identical_1_2_threads\": {same},\n    \"runs\": [\n      {}\n    ]}}",
+        c.body_triangles,
+        c.obstacle_triangles,
+        out.join(",\n      ")
+    )
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let poses = args
+        .iter()
+        .position(|a| a == "--poses")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(300);
+    let runs = args
+        .iter()
+        .position(|a| a == "--runs")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(2);
+    let quick = args.iter().any(|a| a == "--quick");
+    let fine_only = args.iter().any(|a| a == "--fine");
+    let mut parts = Vec::new();
+    if !fine_only {
+        parts.push(json("coarse", &case(1, 1), poses, runs));
+    }
+    if !quick {
+        parts.push(json("fine", &case(64, 14), poses, runs));
+    }
+    println!("{{\n{}\n}}", parts.join(",\n"));
+}
