@@ -440,3 +440,46 @@ fn medial_axis_turns_stay_sound() {
         }
     }
 }
+
+/// Long motions are marched in independent stretches (in parallel): the certificate is the
+/// same on one and two threads, sound against dense sampling, and the tolerance queries on a
+/// fine mesh gliding along a wall still certify a close pass.
+#[test]
+fn stretches_are_thread_independent_and_sound() {
+    use varmotion::obstacles::full_shape::set_distance_threads;
+    let bm = varmotion::shapes::box_mesh([0.2, 0.1, 0.1], [0.0; 3], 8);
+    let body = Body::from_mesh(&bm.0, &bm.1).unwrap();
+    let wall = varmotion::shapes::box_mesh([3.0, 0.1, 1.0], [0.0, 0.4, 0.0], 10);
+    let scene = scene_of(&[&wall]);
+    let q = vec![
+        quat([0.0, 0.0, 1.0], 0.0),
+        quat([1.0, 0.0, 0.0], 0.3),
+        quat([0.0, 0.0, 1.0], 0.0),
+    ];
+    let t = vec![[-2.5, 0.05, 0.0], [0.0, 0.1, 0.1], [2.5, 0.05, 0.0]];
+    let motion = cmd(&body, &q, &t, 300, false);
+    let samples = dense(&scene, &motion, 10);
+    let min = samples.iter().map(|s| s.1).fold(f64::INFINITY, f64::min);
+    let clearance = 0.5 * min;
+    let run = |threads| {
+        set_distance_threads(Some(threads));
+        let c = certify_motion(&scene, &motion, clearance, &CertifyBudget::default()).unwrap();
+        set_distance_threads(None);
+        c
+    };
+    let (a, b) = (run(1), run(2));
+    check_sound(&scene, &motion, clearance, &a, &samples);
+    assert!(a.certified, "{a:?}");
+    assert_eq!(a.certified, b.certified);
+    assert_eq!(
+        a.min_distance_lower_bound.to_bits(),
+        b.min_distance_lower_bound.to_bits()
+    );
+    assert_eq!(
+        a.min_sampled_distance.to_bits(),
+        b.min_sampled_distance.to_bits()
+    );
+    assert_eq!(a.distance_queries, b.distance_queries);
+    assert_eq!(a.intervals_checked, a.intervals);
+    assert!(a.min_distance_lower_bound <= min + 1e-12);
+}

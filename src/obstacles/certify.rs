@@ -108,7 +108,9 @@
 //! # From displacement to distance
 //!
 //! Let `d0 ≥ 0` be a lower bound on the Euclidean distance between the body solid at `P0`
-//! and an obstacle `O` (the distance query's value, exact or a cut-off lower bound). Every
+//! and an obstacle `O` (the distance query's value minus its tolerance — the marching
+//! queries prune within a tenth of the previous margin, [`Scene::body_distance_within`] —
+//! or a cut-off lower bound; below the clearance the query is repeated exactly). Every
 //! body point moves at most `D`, so at every `u` each body point is at least `d0 − D` from
 //! `O`: if `d0 − D > 0` the solids are disjoint at distance `≥ d0 − D`. The bound also holds
 //! for our signed distance on the overlap side ([`crate::obstacles`]): a body point inside
@@ -128,9 +130,9 @@
 //! whose step falls below `2^-max_depth` of its length, or that keeps consuming queries, is
 //! probed at evenly spaced times for an actual violation (a refutation), and reported in
 //! [`Certificate::failed`] from the stuck time to its end; the search continues at the next
-//! output pose. Steps certified from a cut-off lower bound are re-measured at the end where
-//! they would set the reported bound, so that a certified motion reports
-//! `min_distance_lower_bound − clearance ≥ (1 − f)(true minimum − clearance)`.
+//! output pose. Steps certified from a cut-off or tolerance lower bound are re-measured
+//! exactly at the end where they would set the reported bound, so that a certified motion
+//! reports `min_distance_lower_bound − clearance ≥ (1 − f)(true minimum − clearance)`.
 //!
 //! # Cost
 //!
@@ -167,8 +169,10 @@ const ROUNDING_SLACK: f64 = 1e-10;
 /// Limits of [`certify_motion`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CertifyBudget {
-    /// Total distance queries allowed, per knot interval of the motion (the budget is this
-    /// times the number of intervals, shared among them).
+    /// Distance queries allowed, per knot interval of the motion: the budget is this times
+    /// the number of intervals, shared among them within each of the (up to 8) stretches
+    /// of consecutive intervals that are marched independently (in parallel on
+    /// `VARMOTION_THREADS` threads), so a certificate makes at most 8 times the budget.
     pub max_queries_per_interval: usize,
     /// An interval fails when the certified step within it falls below `2^-max_depth` of
     /// its length.
@@ -222,8 +226,8 @@ pub struct Certificate {
     /// without obstacles). When not certified: the smallest bound over the certified steps
     /// and the failed intervals (which proves nothing below the clearance).
     pub min_distance_lower_bound: f64,
-    /// Smallest exactly measured distance (`+∞` if every query stopped at its cut-off): the
-    /// true minimum lies in `[min_distance_lower_bound, min_sampled_distance]`.
+    /// Smallest exactly measured distance (`+∞` if no query measured one): the true minimum
+    /// lies in `[min_distance_lower_bound, min_sampled_distance]`.
     pub min_sampled_distance: f64,
     /// Time of that sample.
     pub worst_time: f64,
@@ -489,7 +493,14 @@ struct Search<'a> {
     motion: &'a Motion,
     clearance: f64,
     cert: Certificate,
+    /// Margin `d − clearance` of the last marching query (its tolerance is a fraction of it).
+    margin_hint: f64,
 }
+
+/// The marching queries only need lower bounds: each may be off by this fraction of the
+/// previous query's margin ([`Scene::body_distance_within`]; fine meshes with nearly
+/// parallel faces cost 5–10 times less that way).
+const QUERY_TOLERANCE: f64 = 0.1;
 
 impl Search<'_> {
     /// Distance at time `u` with cut-off; returns the user pose's rotation and translation
@@ -506,6 +517,47 @@ impl Search<'_> {
             self.cert.obstacle = d.obstacle;
         }
         Ok((d.distance, d.exact, r, t))
+    }
+
+    /// A lower bound of the distance at time `u`: `≥ cutoff` when the query stopped there,
+    /// else within [`QUERY_TOLERANCE`] of the last margin below the distance, and the exact
+    /// distance when that bound is below the clearance (so that a violation is always a
+    /// measured one). Returns the bound and whether it is the exact distance (only those
+    /// enter [`Certificate::min_sampled_distance`]; the others are re-measured at the end
+    /// where they would set the reported bound).
+    fn query_lower(&mut self, u: f64, cutoff: f64) -> Result<(f64, bool)> {
+        let tol = if self.margin_hint > 0.0 {
+            QUERY_TOLERANCE * self.margin_hint.min(cutoff - self.clearance)
+        } else {
+            0.0
+        };
+        if !(tol > 0.0) {
+            let (d, exact, _, _) = self.query(u, cutoff)?;
+            if exact {
+                self.margin_hint = d - self.clearance;
+            }
+            return Ok((d, exact));
+        }
+        let (q, t) = self.motion.sample(u)?;
+        let r = rotation(&q);
+        let t = Vector3::from(t);
+        let body = self.motion.body();
+        let d = self
+            .scene
+            .body_distance_within(body, &r, &t, cutoff + tol, tol);
+        self.cert.distance_queries += 1;
+        let low = d.distance - tol;
+        if d.exact && low < self.clearance {
+            let (e, exact, _, _) = self.query(u, cutoff)?;
+            if exact {
+                self.margin_hint = e - self.clearance;
+            }
+            return Ok((e, exact));
+        }
+        if d.exact {
+            self.margin_hint = low - self.clearance;
+        }
+        Ok((low, false))
     }
 
     /// Probes `(ua, ub]` at `n` evenly spaced times for a distance below the clearance.
@@ -568,6 +620,7 @@ pub fn certify_motion(
             failed: Vec::new(),
             seconds: 0.0,
         },
+        margin_hint: 0.0,
     };
     if scene.is_empty() {
         s.cert.intervals_checked = pieces;
@@ -583,170 +636,75 @@ pub fn certify_motion(
         .max_queries_per_interval
         .max(1)
         .saturating_mul(pieces);
-    let min_fraction = 0.5f64.powi(budget.max_depth.min(1000) as i32);
-    let mut i = 0;
-    let mut ua = times[0];
-    let mut look = 1usize;
-    // Queries spent in the current knot interval, and whether it was probed.
-    let mut spent = 0usize;
-    let mut probed = false;
-    let mut steps: Vec<Step> = Vec::new();
-    let next_interval = |i: &mut usize, ua: &mut f64, spent: &mut usize, probed: &mut bool| {
-        *i += 1;
-        *ua = times[*i];
-        *spent = 0;
-        *probed = false;
+    // Stretches of consecutive knot intervals marched independently (their number depends
+    // on the motion only, so the certificate is the same on any number of threads).
+    let stretches = (pieces / STRETCH_INTERVALS).clamp(1, MAX_STRETCHES);
+    let bounds: Vec<usize> = (0..=stretches).map(|k| k * pieces / stretches).collect();
+    let ctx = March {
+        scene,
+        motion,
+        clearance,
+        budget,
+        geom: &geom,
+        e,
+        bary,
+        spline,
+        times,
     };
-    while i < pieces {
-        if s.cert.distance_queries >= max_queries {
-            s.fail(FailedInterval {
-                t0: ua,
-                t1: times[pieces],
-                lower_bound: f64::NEG_INFINITY,
-                violation: None,
-            });
-            break;
-        }
-        let (q, t) = motion.sample(ua)?;
-        let r = rotation(&q);
-        let anchor = Anchor {
-            r0: r * e,
-            c0: r * bary + Vector3::from(t),
-            slack: ROUNDING_SLACK
-                * (1.0 + Vector3::from(t).amax() + (r * bary).amax() + geom.radius),
-        };
-        let bound = |j: usize, a: f64, b: f64| displacement_bound(spline, &geom, &anchor, j, a, b);
-        let mut lookahead: f64 = 0.0;
-        for j in i..(i + look).min(pieces) {
-            lookahead = lookahead.max(bound(j, if j == i { ua } else { times[j] }, times[j + 1]));
-        }
-        // Slightly above, so that `f (cutoff − clearance)` still covers the lookahead after
-        // rounding.
-        let cutoff = clearance + lookahead / f * (1.0 + 1e-9) + clearance * 1e-15;
-        let (d, exact, _, _) = s.query(ua, cutoff)?;
-        spent += 1;
-        if exact && d < clearance {
-            // Apart (d > 0): the bound still holds over the rest of the interval; otherwise
-            // the witness-based depth bounds nothing.
-            let lb = if d > 0.0 {
-                d - bound(i, ua, times[i + 1])
-            } else {
-                f64::NEG_INFINITY
-            };
-            s.fail(FailedInterval {
-                t0: ua,
-                t1: times[i + 1],
-                lower_bound: lb.min(d),
-                violation: Some((ua, d)),
-            });
-            s.cert.intervals_checked += 1;
-            next_interval(&mut i, &mut ua, &mut spent, &mut probed);
-            look = 1;
-            continue;
-        }
-        let allowed = f * (d - clearance);
-        // Advance as far as the bound allows.
-        let mut j = i;
-        let mut dmax: f64 = 0.0;
-        let mut end = ua;
-        while j < pieces {
-            let a = if j == i { ua } else { times[j] };
-            let b = times[j + 1];
-            let dj = bound(j, a, b);
-            if dj <= allowed {
-                dmax = dmax.max(dj);
-                end = b;
-                j += 1;
-                continue;
-            }
-            // Shrink within piece j (the bound is monotone under restriction).
-            let min_step = (b - times[j]) * min_fraction;
-            let mut h = b - a;
-            let mut dh = dj;
-            loop {
-                let ratio = if allowed > 0.0 {
-                    0.9 * allowed / dh
-                } else {
-                    0.0
-                };
-                h *= ratio.clamp(0.01, 0.7);
-                if !(h >= min_step) {
-                    break;
-                }
-                dh = bound(j, a, a + h);
-                if dh <= allowed {
-                    dmax = dmax.max(dh);
-                    end = a + h;
-                    break;
+    let threads = super::full_shape::distance_threads().min(stretches);
+    let results: Vec<Marched> = if threads <= 1 {
+        (0..stretches)
+            .map(|k| ctx.march(bounds[k], bounds[k + 1]))
+            .collect()
+    } else {
+        let mut slots: Vec<Option<Marched>> = (0..stretches).map(|_| None).collect();
+        std::thread::scope(|sc| {
+            let ctx = &ctx;
+            let bounds = &bounds;
+            let handles: Vec<_> = (0..threads)
+                .map(|t| {
+                    sc.spawn(move || {
+                        (t..stretches)
+                            .step_by(threads)
+                            .map(|k| (k, ctx.march(bounds[k], bounds[k + 1])))
+                            .collect::<Vec<_>>()
+                    })
+                })
+                .collect();
+            for h in handles {
+                for (k, r) in h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)) {
+                    slots[k] = Some(r);
                 }
             }
-            break;
-        }
-        let advanced_pieces = j - i;
-        if end > ua || advanced_pieces > 0 {
-            steps.push(Step {
-                u: ua,
-                distance: d,
-                exact,
-                dmax,
-            });
-            s.cert.intervals_checked += advanced_pieces;
-            if advanced_pieces > 0 {
-                spent = 0;
-                probed = false;
-            }
-            look = if advanced_pieces >= look {
-                (look * 2).min(256)
-            } else {
-                (look / 2).max(1)
-            };
-            if j >= pieces {
-                break;
-            }
-            i = j;
-            ua = end;
-            if spent >= budget.probe_after && !probed {
-                probed = true;
-                if let Some(v) = s.probe(ua, times[i + 1], budget.probes.max(1))? {
-                    let lb = d - bound(i, ua, times[i + 1]);
-                    s.fail(FailedInterval {
-                        t0: ua,
-                        t1: times[i + 1],
-                        lower_bound: lb.min(v.1),
-                        violation: Some(v),
-                    });
-                    s.cert.intervals_checked += 1;
-                    next_interval(&mut i, &mut ua, &mut spent, &mut probed);
-                    look = 1;
-                }
-            }
-            continue;
-        }
-        // Stuck at ua inside interval i: probe the rest for a violation, then give up on it.
-        let tb = times[i + 1];
-        let violation = if probed {
-            None
-        } else {
-            s.probe(ua, tb, budget.probes.max(1))?
-        };
-        let lb = if d > 0.0 {
-            d - bound(i, ua, tb)
-        } else {
-            f64::NEG_INFINITY
-        };
-        s.fail(FailedInterval {
-            t0: ua,
-            t1: tb,
-            lower_bound: violation.map_or(lb, |v| lb.min(v.1)),
-            violation,
         });
-        s.cert.intervals_checked += 1;
-        next_interval(&mut i, &mut ua, &mut spent, &mut probed);
-        look = 1;
+        slots
+            .into_iter()
+            .map(|r| r.expect("every stretch marched"))
+            .collect()
+    };
+    let mut steps: Vec<Step> = Vec::new();
+    for r in results {
+        let (part, st) = r?;
+        let c = part.cert;
+        s.cert.certified &= c.certified;
+        s.cert.refuted |= c.refuted;
+        s.cert.min_distance_lower_bound = s
+            .cert
+            .min_distance_lower_bound
+            .min(c.min_distance_lower_bound);
+        if c.min_sampled_distance < s.cert.min_sampled_distance {
+            s.cert.min_sampled_distance = c.min_sampled_distance;
+            s.cert.worst_time = c.worst_time;
+            s.cert.obstacle = c.obstacle;
+        }
+        s.cert.intervals_checked += c.intervals_checked;
+        s.cert.distance_queries += c.distance_queries;
+        s.cert.failed.extend(c.failed);
+        steps.extend(st);
     }
-    // Steps certified from a cut-off lower bound may bound the distance far below the true
-    // minimum: measure those below the best exact step's bound exactly (lowest first), so
-    // that the reported bound is at least `clearance + (1 − f)(min − clearance)`.
+    // Steps certified from a cut-off or tolerance lower bound may bound the distance below
+    // the true minimum: measure those below the best exact step's bound exactly (lowest
+    // first), so that the reported bound is at least `clearance + (1 − f)(min − clearance)`.
     let bound_of = |st: &Step| st.distance - st.dmax;
     let mut best_exact = steps
         .iter()
@@ -771,8 +729,233 @@ pub fn certify_motion(
     Ok(s.cert)
 }
 
+/// Knot intervals per independently marched stretch of a motion, and the most stretches.
+const STRETCH_INTERVALS: usize = 32;
+const MAX_STRETCHES: usize = 8;
+
+/// A marched stretch: its partial certificate and certified steps.
+type Marched<'a> = Result<(Search<'a>, Vec<Step>)>;
+
+/// What marching a stretch of the motion needs.
+struct March<'a> {
+    scene: &'a Scene,
+    motion: &'a Motion,
+    clearance: f64,
+    budget: &'a CertifyBudget,
+    geom: &'a Geometry,
+    e: Matrix3<f64>,
+    bary: Vector3<f64>,
+    spline: &'a CubicSpline,
+    times: &'a [f64],
+}
+
+impl March<'_> {
+    /// Conservative advancement over the knot intervals `i0..i1`: the partial certificate
+    /// and the certified steps. Each stretch may spend the whole motion's query budget (the
+    /// hard parts of a motion, where it glides along an obstacle, are usually in one or two
+    /// stretches; a share per stretch ran out there).
+    fn march(&self, i0: usize, i1: usize) -> Marched<'_> {
+        let (scene, motion, clearance, budget, geom) = (
+            self.scene,
+            self.motion,
+            self.clearance,
+            self.budget,
+            self.geom,
+        );
+        let (e, bary, spline, times) = (self.e, self.bary, self.spline, self.times);
+        let f = budget.step_fraction;
+        let mut s = Search {
+            scene,
+            motion,
+            clearance,
+            cert: Certificate {
+                certified: true,
+                refuted: false,
+                min_distance_lower_bound: f64::INFINITY,
+                min_sampled_distance: f64::INFINITY,
+                worst_time: times[i0],
+                obstacle: None,
+                intervals: i1 - i0,
+                intervals_checked: 0,
+                distance_queries: 0,
+                failed: Vec::new(),
+                seconds: 0.0,
+            },
+            margin_hint: 0.0,
+        };
+        let max_queries = budget
+            .max_queries_per_interval
+            .max(1)
+            .saturating_mul(times.len() - 1);
+        let min_fraction = 0.5f64.powi(budget.max_depth.min(1000) as i32);
+        let mut i = i0;
+        let mut ua = times[i0];
+        let mut look = 1usize;
+        // Queries spent in the current knot interval, and whether it was probed.
+        let mut spent = 0usize;
+        let mut probed = false;
+        let mut steps: Vec<Step> = Vec::new();
+        let next_interval = |i: &mut usize, ua: &mut f64, spent: &mut usize, probed: &mut bool| {
+            *i += 1;
+            *ua = times[*i];
+            *spent = 0;
+            *probed = false;
+        };
+        while i < i1 {
+            if s.cert.distance_queries >= max_queries {
+                s.fail(FailedInterval {
+                    t0: ua,
+                    t1: times[i1],
+                    lower_bound: f64::NEG_INFINITY,
+                    violation: None,
+                });
+                break;
+            }
+            let (q, t) = motion.sample(ua)?;
+            let r = rotation(&q);
+            let anchor = Anchor {
+                r0: r * e,
+                c0: r * bary + Vector3::from(t),
+                slack: ROUNDING_SLACK
+                    * (1.0 + Vector3::from(t).amax() + (r * bary).amax() + geom.radius),
+            };
+            let bound =
+                |j: usize, a: f64, b: f64| displacement_bound(spline, geom, &anchor, j, a, b);
+            let mut lookahead: f64 = 0.0;
+            for j in i..(i + look).min(i1) {
+                lookahead =
+                    lookahead.max(bound(j, if j == i { ua } else { times[j] }, times[j + 1]));
+            }
+            // Slightly above, so that `f (cutoff − clearance)` still covers the lookahead after
+            // rounding.
+            let cutoff = clearance + lookahead / f * (1.0 + 1e-9) + clearance * 1e-15;
+            let (d, exact) = s.query_lower(ua, cutoff)?;
+            spent += 1;
+            if exact && d < clearance {
+                // Apart (d > 0): the bound still holds over the rest of the interval; otherwise
+                // the witness-based depth bounds nothing.
+                let lb = if d > 0.0 {
+                    d - bound(i, ua, times[i + 1])
+                } else {
+                    f64::NEG_INFINITY
+                };
+                s.fail(FailedInterval {
+                    t0: ua,
+                    t1: times[i + 1],
+                    lower_bound: lb.min(d),
+                    violation: Some((ua, d)),
+                });
+                s.cert.intervals_checked += 1;
+                next_interval(&mut i, &mut ua, &mut spent, &mut probed);
+                look = 1;
+                continue;
+            }
+            let allowed = f * (d - clearance);
+            // Advance as far as the bound allows.
+            let mut j = i;
+            let mut dmax: f64 = 0.0;
+            let mut end = ua;
+            while j < i1 {
+                let a = if j == i { ua } else { times[j] };
+                let b = times[j + 1];
+                let dj = bound(j, a, b);
+                if dj <= allowed {
+                    dmax = dmax.max(dj);
+                    end = b;
+                    j += 1;
+                    continue;
+                }
+                // Shrink within piece j (the bound is monotone under restriction).
+                let min_step = (b - times[j]) * min_fraction;
+                let mut h = b - a;
+                let mut dh = dj;
+                loop {
+                    let ratio = if allowed > 0.0 {
+                        0.9 * allowed / dh
+                    } else {
+                        0.0
+                    };
+                    h *= ratio.clamp(0.01, 0.7);
+                    if !(h >= min_step) {
+                        break;
+                    }
+                    dh = bound(j, a, a + h);
+                    if dh <= allowed {
+                        dmax = dmax.max(dh);
+                        end = a + h;
+                        break;
+                    }
+                }
+                break;
+            }
+            let advanced_pieces = j - i;
+            if end > ua || advanced_pieces > 0 {
+                steps.push(Step {
+                    u: ua,
+                    distance: d,
+                    exact,
+                    dmax,
+                });
+                s.cert.intervals_checked += advanced_pieces;
+                if advanced_pieces > 0 {
+                    spent = 0;
+                    probed = false;
+                }
+                look = if advanced_pieces >= look {
+                    (look * 2).min(256)
+                } else {
+                    (look / 2).max(1)
+                };
+                if j >= i1 {
+                    break;
+                }
+                i = j;
+                ua = end;
+                if spent >= budget.probe_after && !probed {
+                    probed = true;
+                    if let Some(v) = s.probe(ua, times[i + 1], budget.probes.max(1))? {
+                        let lb = d - bound(i, ua, times[i + 1]);
+                        s.fail(FailedInterval {
+                            t0: ua,
+                            t1: times[i + 1],
+                            lower_bound: lb.min(v.1),
+                            violation: Some(v),
+                        });
+                        s.cert.intervals_checked += 1;
+                        next_interval(&mut i, &mut ua, &mut spent, &mut probed);
+                        look = 1;
+                    }
+                }
+                continue;
+            }
+            // Stuck at ua inside interval i: probe the rest for a violation, then give up on it.
+            let tb = times[i + 1];
+            let violation = if probed {
+                None
+            } else {
+                s.probe(ua, tb, budget.probes.max(1))?
+            };
+            let lb = if d > 0.0 {
+                d - bound(i, ua, tb)
+            } else {
+                f64::NEG_INFINITY
+            };
+            s.fail(FailedInterval {
+                t0: ua,
+                t1: tb,
+                lower_bound: violation.map_or(lb, |v| lb.min(v.1)),
+                violation,
+            });
+            s.cert.intervals_checked += 1;
+            next_interval(&mut i, &mut ua, &mut spent, &mut probed);
+            look = 1;
+        }
+        Ok((s, steps))
+    }
+}
+
 /// A certified step: the body stays within `dmax` of its position at the anchor time `u`,
-/// where the distance is `≥ distance` (exact or a cut-off lower bound).
+/// where the distance is `≥ distance` (exact, or a cut-off or tolerance lower bound).
 struct Step {
     u: f64,
     distance: f64,

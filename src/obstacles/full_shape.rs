@@ -70,6 +70,9 @@ pub struct BarrierPoses<'a> {
     hook_nanos: [AtomicU64; 3],
     /// Exact queries made in the batch hooks.
     hook_queries: [AtomicUsize; 3],
+    /// Nanoseconds per item of the last call of each batch hook (`u64::MAX`: not measured
+    /// yet, so the first call runs in parallel).
+    hook_item_nanos: [AtomicU64; 3],
     threads: usize,
 }
 
@@ -118,6 +121,7 @@ impl<'a> BarrierPoses<'a> {
             distance_nanos: AtomicU64::new(0),
             hook_nanos: Default::default(),
             hook_queries: Default::default(),
+            hook_item_nanos: [const { AtomicU64::new(u64::MAX) }; 3],
             threads: distance_threads(),
         }
     }
@@ -173,35 +177,63 @@ impl<'a> BarrierPoses<'a> {
         }
     }
 
-    /// Runs `f(indices)` on `self.threads` threads, the items `0..count` dealt round-robin
-    /// (thread `k` gets `k, k + T, k + 2T, …`: expensive items near the obstacles are usually
-    /// neighbours, so this balances the load); one call inline when there are few items.
-    /// Returns the results in thread order.
-    fn split<R: Send>(&self, count: usize, f: impl Fn(&[usize]) -> R + Sync) -> Vec<R> {
-        let threads = self.threads.min(count / MIN_ITEMS_PER_THREAD).max(1);
-        if threads <= 1 {
+    /// Runs `f(indices)` on `self.threads` threads (the calling one included), the items
+    /// `0..count` dealt round-robin (thread `k` gets `k, k + T, k + 2T, …`: expensive items
+    /// near the obstacles are usually neighbours, so this balances the load). Inline, on one
+    /// thread, when there are few items or when the last call of the same `hook` predicts
+    /// less than [`PARALLEL_MIN_NANOS`] of work (coarse meshes: starting a thread costs more
+    /// than it saves). Every item is computed the same way either way. Returns the results
+    /// in thread order.
+    fn split<R: Send>(
+        &self,
+        hook: usize,
+        count: usize,
+        f: impl Fn(&[usize]) -> R + Sync,
+    ) -> Vec<R> {
+        let per_item = self.hook_item_nanos[hook].load(Ordering::Relaxed);
+        let predicted = per_item.saturating_mul(count as u64);
+        let threads = if predicted < PARALLEL_MIN_NANOS {
+            1
+        } else {
+            self.threads.min(count / MIN_ITEMS_PER_THREAD).max(1)
+        };
+        let start = Instant::now();
+        let out = if threads <= 1 {
             let all: Vec<usize> = (0..count).collect();
             let r = f(&all);
             self.flush();
-            return vec![r];
-        }
-        std::thread::scope(|sc| {
-            let handles: Vec<_> = (0..threads)
-                .map(|k| {
-                    let f = &f;
-                    sc.spawn(move || {
-                        let mine: Vec<usize> = (k..count).step_by(threads).collect();
-                        let r = f(&mine);
-                        self.flush();
-                        r
+            vec![r]
+        } else {
+            std::thread::scope(|sc| {
+                let f = &f;
+                let handles: Vec<_> = (1..threads)
+                    .map(|k| {
+                        sc.spawn(move || {
+                            let mine: Vec<usize> = (k..count).step_by(threads).collect();
+                            let r = f(&mine);
+                            self.flush();
+                            r
+                        })
                     })
-                })
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-                .collect()
-        })
+                    .collect();
+                let mine: Vec<usize> = (0..count).step_by(threads).collect();
+                let first = f(&mine);
+                self.flush();
+                let mut out = Vec::with_capacity(threads);
+                out.push(first);
+                out.extend(
+                    handles
+                        .into_iter()
+                        .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))),
+                );
+                out
+            })
+        };
+        // Work per item, as if on one thread.
+        let ns = start.elapsed().as_nanos().min(u64::MAX as u128) as u64;
+        let work = ns.saturating_mul(threads as u64) / (count.max(1) as u64);
+        self.hook_item_nanos[hook].store(work, Ordering::Relaxed);
+        out
     }
 
     /// The blend radius.
@@ -442,7 +474,7 @@ impl Manifold for BarrierPoses<'_> {
         // One failed edge decides: the other threads stop early too.
         let failed = AtomicBool::new(false);
         let ok = self
-            .split(edges, |mine| {
+            .split(2, edges, |mine| {
                 mine.iter().all(|&i| {
                     if failed.load(Ordering::Relaxed) {
                         return false;
@@ -464,7 +496,7 @@ impl Manifold for BarrierPoses<'_> {
     fn tangent_bases(&self, x: &[f64], free: &[usize], bases: &mut [f64]) {
         const B: usize = 6 * 13;
         let start = self.hook_start();
-        let parts = self.split(free.len(), |mine| {
+        let parts = self.split(0, free.len(), |mine| {
             let mut out = vec![0.0; mine.len() * B];
             for (slot, &k) in mine.iter().enumerate() {
                 let i = free[k];
@@ -485,7 +517,7 @@ impl Manifold for BarrierPoses<'_> {
     fn project_step(&self, x: &[f64], t: &[f64], s: f64, free: &[usize], out: &mut [f64]) -> bool {
         let start = self.hook_start();
         let failed = AtomicBool::new(false);
-        let parts = self.split(free.len(), |mine| {
+        let parts = self.split(1, free.len(), |mine| {
             let mut res = Vec::with_capacity(mine.len() * 13);
             for &k in mine {
                 if failed.load(Ordering::Relaxed) {
@@ -558,6 +590,9 @@ fn tally(exact: bool, start: Instant) {
 
 /// Free nodes (or edges) per thread below which the work stays on one thread.
 const MIN_ITEMS_PER_THREAD: usize = 16;
+/// Predicted work of a batch below which it stays on one thread (starting and joining a
+/// thread costs some 20–50 µs here).
+const PARALLEL_MIN_NANOS: u64 = 400_000;
 
 /// Threads for the per-node distance work of VMDPO II: [`set_distance_threads`] when set,
 /// else `VARMOTION_THREADS` when it is a positive integer, else the available parallelism
