@@ -70,6 +70,8 @@ pub struct BarrierPoses<'a> {
     hook_nanos: [AtomicU64; 3],
     /// Exact queries made in the batch hooks.
     hook_queries: [AtomicUsize; 3],
+    /// Per node: the last measurement at its current pose and at its latest trial pose.
+    measured: std::sync::RwLock<Vec<[Option<Measured>; 2]>>,
     /// Nanoseconds per item of the last call of each batch hook (`u64::MAX`: not measured
     /// yet, so the first call runs in parallel).
     hook_item_nanos: [AtomicU64; 3],
@@ -82,6 +84,24 @@ struct Contact {
     s: f64,
     /// (contact normal, closest point on the body), world.
     frame: Option<(V3, V3)>,
+    /// The lower bound of the distance the query returned (the exact distance with a frame).
+    d: f64,
+}
+
+/// The last distance query at a node's pose, remembered between the batch hooks: a trial
+/// step's projection measures every node at its new pose, and when the step is accepted the
+/// next tangent bases, edge checks and node-move checks ask about the same poses.
+#[derive(Debug, Clone, Copy)]
+struct Measured {
+    /// The pose (12 numbers), compared bit for bit.
+    key: [f64; 12],
+    contact: Contact,
+}
+
+impl Measured {
+    fn of(&self, x: &[f64]) -> Option<&Contact> {
+        (self.key[..] == x[..12]).then_some(&self.contact)
+    }
 }
 
 fn pose_of(x: &[f64]) -> Pose {
@@ -122,6 +142,7 @@ impl<'a> BarrierPoses<'a> {
             hook_nanos: Default::default(),
             hook_queries: Default::default(),
             hook_item_nanos: [const { AtomicU64::new(u64::MAX) }; 3],
+            measured: Default::default(),
             threads: distance_threads(),
         }
     }
@@ -236,6 +257,15 @@ impl<'a> BarrierPoses<'a> {
         out
     }
 
+    /// The remembered measurement of node `i` at pose `x` (12 numbers), if any.
+    fn known<'c>(cache: &'c [[Option<Measured>; 2]], i: usize, x: &[f64]) -> Option<&'c Contact> {
+        cache.get(i)?.iter().flatten().find_map(|m| m.of(x))
+    }
+
+    fn cache(&self) -> std::sync::RwLockReadGuard<'_, Vec<[Option<Measured>; 2]>> {
+        self.measured.read().unwrap_or_else(|e| e.into_inner())
+    }
+
     /// The blend radius.
     pub fn rho(&self) -> f64 {
         self.rho
@@ -287,10 +317,12 @@ impl<'a> BarrierPoses<'a> {
             Some(f) => Contact {
                 s: d - self.clearance,
                 frame: Some(f),
+                d,
             },
             None => Contact {
                 s: (d - self.clearance).max(cutoff),
                 frame: None,
+                d,
             },
         }
     }
@@ -312,12 +344,13 @@ impl<'a> BarrierPoses<'a> {
     /// Whether the body moving from pose `a` to pose `b` (12-vectors; barycenter linear,
     /// rotation geodesic) keeps the distance above `clearance − η` (see the module docs).
     pub fn segment_clear(&self, a: &[f64], b: &[f64]) -> bool {
-        let ok = self.segment_clear_inner(a, b);
+        let ok = self.segment_clear_inner(a, b, None, None);
         self.flush();
         ok
     }
 
-    fn segment_clear_inner(&self, a: &[f64], b: &[f64]) -> bool {
+    /// [`Self::segment_clear`] with lower bounds of the end distances when known.
+    fn segment_clear_inner(&self, a: &[f64], b: &[f64], da: Option<f64>, db: Option<f64>) -> bool {
         let pa = pose_of(a);
         let pb = pose_of(b);
         let qa = crate::motion::quat_from_matrix(&pa.rotation);
@@ -340,8 +373,8 @@ impl<'a> BarrierPoses<'a> {
             return true;
         }
         let dist = |u: f64, reach: f64| self.lower_bound(&at(u), reach);
-        let d0 = dist(0.0, floor + len);
-        let d1 = dist(1.0, floor + len);
+        let d0 = da.unwrap_or_else(|| dist(0.0, floor + len));
+        let d1 = db.unwrap_or_else(|| dist(1.0, floor + len));
         let mut stack = vec![(0.0f64, d0, 1.0f64, d1, 0u32)];
         while let Some((u0, d0, u1, d1, depth)) = stack.pop() {
             let piece = len * (u1 - u0);
@@ -359,9 +392,20 @@ impl<'a> BarrierPoses<'a> {
         true
     }
 
-    fn tangent_basis_inner(&self, x: &[f64], basis: &mut [f64]) {
+    /// The tangent basis at `x`, from the remembered measurement `known` at that pose when
+    /// given (taken with a cut-off at least `rho`: a frame farther than `rho` counts as
+    /// none, as a fresh query with cut-off `rho` would report).
+    fn tangent_basis_inner(&self, x: &[f64], basis: &mut [f64], known: Option<&Contact>) {
         basis[..78].fill(0.0);
-        let c = self.contact(&pose_of(x), self.rho);
+        let c = match known {
+            Some(k) if k.frame.is_some() && k.d - self.clearance < self.rho => *k,
+            Some(k) => Contact {
+                s: (k.d - self.clearance).max(self.rho),
+                frame: None,
+                d: k.d,
+            },
+            None => self.contact(&pose_of(x), self.rho),
+        };
         let Some((n, p)) = c.frame else {
             let mut b12 = [0.0; 72];
             self.rigid.tangent_basis(&x[..12], &mut b12);
@@ -395,7 +439,7 @@ impl<'a> BarrierPoses<'a> {
         row[12] = tau2;
     }
 
-    fn project_inner(&self, y: &[f64], out: &mut [f64]) -> Result<(), ProjectionFailure> {
+    fn project_inner(&self, y: &[f64], out: &mut [f64]) -> Result<Measured, ProjectionFailure> {
         let mut a = [0.0; 12];
         self.rigid.project(&y[..12], &mut a)?;
         let z = y[12];
@@ -408,8 +452,9 @@ impl<'a> BarrierPoses<'a> {
             }
             out[..12].copy_from_slice(&a);
             out[12] = 0.0;
-            return Ok(());
+            return Ok(Measured { key: a, contact: c });
         };
+        let mut last = c;
         let (target, z_new) = closest_on_profile(self.rho, c.s, z);
         let mut s = c.s;
         // Aim a rounding slack above the target, so that the result keeps s ≥ 0 exactly.
@@ -420,6 +465,7 @@ impl<'a> BarrierPoses<'a> {
             }
             pose.translation += n * (aim - s);
             let q = self.contact(&pose, target + self.rho);
+            last = q;
             s = q.s;
             match q.frame {
                 Some((m, _)) => n = m,
@@ -436,7 +482,10 @@ impl<'a> BarrierPoses<'a> {
         } else {
             z_new.max(profile(self.rho, s))
         };
-        Ok(())
+        Ok(Measured {
+            key: v,
+            contact: last,
+        })
     }
 }
 
@@ -456,11 +505,11 @@ impl Manifold for BarrierPoses<'_> {
         &self.metric
     }
     fn tangent_basis(&self, x: &[f64], basis: &mut [f64]) {
-        self.tangent_basis_inner(x, basis);
+        self.tangent_basis_inner(x, basis, None);
         self.flush();
     }
     fn project(&self, y: &[f64], out: &mut [f64]) -> Result<(), ProjectionFailure> {
-        let r = self.project_inner(y, out);
+        let r = self.project_inner(y, out).map(|_| ());
         self.flush();
         r
     }
@@ -473,6 +522,7 @@ impl Manifold for BarrierPoses<'_> {
         let edges = if cyclic { n } else { n.saturating_sub(1) };
         // One failed edge decides: the other threads stop early too.
         let failed = AtomicBool::new(false);
+        let cache = self.cache();
         let ok = self
             .split(2, edges, |mine| {
                 mine.iter().all(|&i| {
@@ -480,8 +530,10 @@ impl Manifold for BarrierPoses<'_> {
                         return false;
                     }
                     let j = (i + 1) % n;
-                    let ok =
-                        self.segment_clear_inner(&x[13 * i..13 * i + 12], &x[13 * j..13 * j + 12]);
+                    let (a, b) = (&x[13 * i..13 * i + 12], &x[13 * j..13 * j + 12]);
+                    let da = Self::known(&cache, i, a).map(|c| c.d);
+                    let db = Self::known(&cache, j, b).map(|c| c.d);
+                    let ok = self.segment_clear_inner(a, b, da, db);
                     if !ok {
                         failed.store(true, Ordering::Relaxed);
                     }
@@ -490,23 +542,25 @@ impl Manifold for BarrierPoses<'_> {
             })
             .into_iter()
             .all(|ok| ok);
+        drop(cache);
         self.add_hook_time(2, start);
         ok
     }
     fn tangent_bases(&self, x: &[f64], free: &[usize], bases: &mut [f64]) {
         const B: usize = 6 * 13;
         let start = self.hook_start();
+        let cache = self.cache();
         let parts = self.split(0, free.len(), |mine| {
             let mut out = vec![0.0; mine.len() * B];
             for (slot, &k) in mine.iter().enumerate() {
                 let i = free[k];
-                self.tangent_basis_inner(
-                    &x[13 * i..13 * i + 13],
-                    &mut out[slot * B..(slot + 1) * B],
-                );
+                let xi = &x[13 * i..13 * i + 13];
+                let known = Self::known(&cache, i, xi);
+                self.tangent_basis_inner(xi, &mut out[slot * B..(slot + 1) * B], known);
             }
             (mine.to_vec(), out)
         });
+        drop(cache);
         for (mine, out) in parts {
             for (slot, &k) in mine.iter().enumerate() {
                 bases[k * B..(k + 1) * B].copy_from_slice(&out[slot * B..(slot + 1) * B]);
@@ -517,8 +571,10 @@ impl Manifold for BarrierPoses<'_> {
     fn project_step(&self, x: &[f64], t: &[f64], s: f64, free: &[usize], out: &mut [f64]) -> bool {
         let start = self.hook_start();
         let failed = AtomicBool::new(false);
+        let cache = self.cache();
         let parts = self.split(1, free.len(), |mine| {
             let mut res = Vec::with_capacity(mine.len() * 13);
+            let mut seen = Vec::with_capacity(mine.len());
             for &k in mine {
                 if failed.load(Ordering::Relaxed) {
                     return None;
@@ -529,26 +585,46 @@ impl Manifold for BarrierPoses<'_> {
                     y[c] = x[13 * i + c] + s * t[13 * i + c];
                 }
                 let mut o = [0.0; 13];
-                if self.project_inner(&y, &mut o).is_err()
-                    || !self.segment_clear_inner(&x[13 * i..13 * i + 12], &o[..12])
-                {
+                let from = &x[13 * i..13 * i + 12];
+                let old = cache
+                    .get(i)
+                    .and_then(|e| e.iter().flatten().find(|m| m.of(from).is_some()).copied());
+                let ok = match self.project_inner(&y, &mut o) {
+                    Ok(m) => {
+                        let d_from = old.map(|m| m.contact.d);
+                        let ok =
+                            self.segment_clear_inner(from, &o[..12], d_from, Some(m.contact.d));
+                        seen.push([Some(m), old]);
+                        ok
+                    }
+                    Err(_) => false,
+                };
+                if !ok {
                     failed.store(true, Ordering::Relaxed);
                     return None;
                 }
                 res.extend_from_slice(&o);
             }
-            Some((mine.to_vec(), res))
+            Some((mine.to_vec(), res, seen))
         });
+        drop(cache);
         self.add_hook_time(1, start);
         let mut results = Vec::with_capacity(parts.len());
         for p in parts {
             let Some(p) = p else { return false };
             results.push(p);
         }
-        for (mine, res) in results {
+        let mut cache = self.measured.write().unwrap_or_else(|e| e.into_inner());
+        let n = x.len() / 13;
+        if cache.len() != n {
+            *cache = vec![[None, None]; n];
+        }
+        for (mine, res, seen) in results {
             for (slot, &k) in mine.iter().enumerate() {
                 let i = free[k];
                 out[13 * i..13 * i + 13].copy_from_slice(&res[13 * slot..13 * slot + 13]);
+                // Keep the measurement at the current pose and add the new one.
+                cache[i] = seen[slot];
             }
         }
         true
