@@ -31,8 +31,27 @@
 //! distances `d₀, d₁` it is at least `(d₀ + d₁ − piece length)/2`; the segment is accepted
 //! when bisection proves it above `δ − η`, `η = max(δ/2, 0.02 r)`.
 //!
-//! **Fast path.** Every distance first asks the grid field ([`DistanceField::body_bound`],
-//! about 1 µs a pose); the exact engine runs only for poses the field cannot decide.
+//! **Fast path.** Every distance first asks the grid field ([`DistanceField::body_decides`],
+//! about 1 µs a pose); the exact engine runs only for poses the field cannot decide, and the
+//! node-move and edge checks, which need lower bounds only, ask it with a tolerance of a
+//! tenth of `η` ([`Scene::body_distance_within`]). Each node's last measurements (at its
+//! current pose and at the latest trial pose) are remembered between the optimiser's batch
+//! hooks, so the tangent bases and the edge checks after an accepted step reuse the
+//! projection's queries.
+//!
+//! **Schedule.** Blend radius from `0.25 r` to `1e-6 r` (÷10 per round), rounds ending when
+//! the energy drops by less than `1e-6` (last round `1e-8`) over 5 iterations, the line
+//! search starting at most 8 times the last accepted step
+//! ([`OptimOptions::step_memory`](crate::optimize::OptimOptions::step_memory)), and a
+//! clearance pad of `1e-3 r` from the first round (poses gliding at exactly the clearance
+//! cannot be certified between them); more padding only where the certificate fails.
+//!
+//! **Threads.** The per-node work of every batch hook and the certificate's stretches run
+//! on [`distance_threads`] threads; every item is computed the same way on any thread, so
+//! the motion is bitwise the same for any count. Measured with
+//! `examples/bench_full_shape.rs` (300 poses, a box among four pillars, 2 cores): 0.45 s
+//! with 12-triangle meshes; 4.2 s on one thread and 2.7 s on two with a 49 152-triangle
+//! body and 9408 obstacle triangles.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
