@@ -6,7 +6,10 @@
 //! 64 × 64 quads (49 152 triangles) between four keys past a row of four pillars
 //! 0.4 × 0.4 × 3 m with 14 × 14 quads per face (4 × 2352 = 9408 triangles), clearance
 //! 0.05 m, 300 output poses, E2, open. The same scene with 12-triangle meshes is run for
-//! comparison (the cost of the fine meshes is in the exact distances only).
+//! comparison (the cost of the fine meshes is in the exact distances only), and — when
+//! `../shared/meshes` (or `VARMOTION_MESHES`) holds it — the Stanford bunny (holes filled,
+//! about 70k triangles) scaled to 0.7 m among the fine pillars, a non-convex body whose
+//! contacts are not the box's edge-on-face ones.
 //!
 //! Reported per run: the whole solve (`solve_in_scene` with the full-shape method: the
 //! enclosing-ball start, the barrier rounds, the certificate), the full-shape part, its
@@ -38,6 +41,42 @@ struct Case {
 
 fn case(body_div: u32, pillar_div: u32) -> Case {
     let (bv, bt) = box_mesh([0.35, 0.15, 0.1], [0.0; 3], body_div);
+    with_body(bv, bt, pillar_div)
+}
+
+/// The Stanford bunny (holes filled; `../shared/meshes` or `VARMOTION_MESHES`) scaled to a
+/// longest extent of 0.7 m about the origin, when the file is there.
+fn bunny(pillar_div: u32) -> Option<Case> {
+    let dir = std::env::var_os("VARMOTION_MESHES")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| {
+            std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/meshes")
+        });
+    let m = varmotion::io::read_mesh(&dir.join("stanford_bunny_holes_filled.obj")).ok()?;
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in &m.vertices {
+        for i in 0..3 {
+            lo[i] = lo[i].min(p[i]);
+            hi[i] = hi[i].max(p[i]);
+        }
+    }
+    let extent = (0..3).map(|i| hi[i] - lo[i]).fold(0.0, f64::max);
+    let v = m
+        .vertices
+        .iter()
+        .map(|p| {
+            let mut q = [0.0; 3];
+            for i in 0..3 {
+                q[i] = (p[i] - 0.5 * (lo[i] + hi[i])) * 0.7 / extent;
+            }
+            q
+        })
+        .collect();
+    Some(with_body(v, m.triangles, pillar_div))
+}
+
+fn with_body(bv: Vec<[f64; 3]>, bt: Vec<[u32; 3]>, pillar_div: u32) -> Case {
     let body = Body::from_mesh(&bv, &bt).expect("body");
     let mut scene = Scene::new();
     let mut obstacle_triangles = 0;
@@ -180,6 +219,12 @@ fn main() {
     }
     if !quick {
         parts.push(json("fine", &case(64, 14), poses, runs));
+        match bunny(14) {
+            Some(b) if !fine_only => parts.push(json("bunny", &b, poses, runs)),
+            Some(_) => {}
+            None => parts
+                .push("  \"bunny\": \"skipped: stanford_bunny_holes_filled.obj not found\"".into()),
+        }
     }
     println!("{{\n{}\n}}", parts.join(",\n"));
 }

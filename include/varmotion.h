@@ -131,8 +131,11 @@
 
 /**
  * Auto: VMD when there are no obstacles or the unconstrained VMD motion keeps the clearance
- * at the checked poses and is certified between them; otherwise the enclosing-ball method
- * (see `vm_solve`). Auto does not run the full-shape method (yet): it costs seconds.
+ * at the checked poses and is certified between them; otherwise the enclosing-ball motion
+ * refined by the full-shape method (kept when certified and lower in energy; the report's
+ * `method` says which), and where the enclosing ball cannot pass the full-shape method from
+ * the narrow-passage planner (see `vm_solve`). `VM_METHOD_ENCLOSING_BALL` alone is 2–5
+ * times faster.
  */
 #define VM_METHOD_AUTO 0
 
@@ -1284,8 +1287,9 @@ vm_status vm_motion_write_gltf(const struct vm_motion *motion,
  *   and the signed distance. Then the configured method runs:
  *   - `VM_METHOD_AUTO`: the unconstrained VMD motion when it keeps the clearance at every
  *     output pose and at `VM_CLEARANCE_SUBSTEPS − 1` points of `vm_motion_sample` between
- *     consecutive poses and is certified between them; otherwise the enclosing-ball method;
- *     if that is infeasible (a passage narrower than the ball), the full-shape method from
+ *     consecutive poses and is certified between them; otherwise the enclosing-ball method
+ *     refined by the full-shape method (as `VM_METHOD_FULL_SHAPE` below);
+ *     if the ball is infeasible (a passage narrower than the ball), the full-shape method from
  *     the narrow-passage planner (below); if that fails too, the unconstrained motion when
  *     it was clear at the checked poses and not refuted, with `certified = 0`;
  *   - `VM_METHOD_CMD` / `VM_METHOD_VMD`: that motion, or `VM_ERR_INFEASIBLE` when it comes

@@ -13,7 +13,8 @@ Pictures (``--only`` picks some):
 - ``pillars.png``: the shipped scene ``examples/scenes/pillars.json`` (a plank through a row
   of pillars) seen from above (the motions are planar): the unconstrained VMD motion, which
   hits the middle pillar, next to the scene's own solve (method ``auto``: the enclosing-ball
-  method, certified), each titled with its energy E2 and closest distance.
+  motion refined by the full-shape method, certified), each titled with its energy E2 and
+  closest distance.
 - ``cyclic.png``: the shipped scene ``examples/scenes/cyclic.json`` (a closed motion with
   key times around a pillar), in perspective and from above, with the body's distance to
   the pillar over the period.
@@ -352,7 +353,8 @@ def draw_plan(
 
 def render_pillars(out: Path, dpi: int, sweep: int) -> str:
     """``examples/scenes/pillars.json`` seen from above: the unconstrained VMD motion next to
-    the solve of the file (method auto: the enclosing-ball method, certified)."""
+    the solve of the file (method auto: the enclosing-ball motion refined by the full-shape
+    method, certified)."""
     from matplotlib.patches import Patch
 
     path = SCENES / "pillars.json"

@@ -240,21 +240,36 @@ fn far_obstacles_leave_the_unconstrained_motion_unchanged() {
     }
 }
 
+/// Where the unconstrained motion collides, auto runs the enclosing ball and refines its
+/// motion by the full-shape method: certified, clear by the independent check, and not
+/// higher in energy than the enclosing ball alone.
 #[test]
 fn auto_runs_the_obstacle_method_only_when_needed() {
     let s = pillars();
-    let (m, r) = solve_in_scene(
-        &s.body,
-        &s.scene,
-        &s.q,
-        &s.t,
-        None,
-        &SolveOptions::default(),
-        &options(SceneMethod::Auto, 0.02),
-        &mut |_| true,
-    )
-    .unwrap();
-    assert_eq!(r.method, MethodRan::EnclosingBall);
+    let run = |method| {
+        solve_in_scene(
+            &s.body,
+            &s.scene,
+            &s.q,
+            &s.t,
+            None,
+            &SolveOptions::default(),
+            &options(method, 0.02),
+            &mut |_| true,
+        )
+        .unwrap()
+    };
+    let (m, r) = run(SceneMethod::Auto);
+    let (mb, rb) = run(SceneMethod::EnclosingBall);
+    assert_eq!(r.method, MethodRan::FullShape);
+    assert!(r.ball.is_some() && r.full_shape.is_some());
+    assert!(r.certified && rb.certified);
+    assert!(
+        m.report().energy_final <= mb.report().energy_final,
+        "auto {} > enclosing ball {}",
+        m.report().energy_final,
+        mb.report().energy_final
+    );
     let (at_poses, between) = independent_clearance(&s, &m, 10);
     assert!(at_poses.min(between) >= 0.02 - 1e-9);
     assert!(r.clearance.min_distance >= 0.02);

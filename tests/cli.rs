@@ -240,7 +240,7 @@ fn shipped_scenes_parse_and_obstacle_scenes_collide_without_avoidance() {
         if name == "pillars" {
             let doc: serde_json::Value =
                 serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-            assert_eq!(doc["report"]["method"], "enclosing-ball", "{doc}");
+            assert_eq!(doc["report"]["method"], "full-shape", "{doc}");
             assert_eq!(doc["report"]["certified"], true);
         }
     }

@@ -21,8 +21,11 @@ pub const VM_ENERGY_E3: i32 = 4;
 pub const VM_ENERGY_SMOOTHING: i32 = 5;
 
 /// Auto: VMD when there are no obstacles or the unconstrained VMD motion keeps the clearance
-/// at the checked poses and is certified between them; otherwise the enclosing-ball method
-/// (see `vm_solve`). Auto does not run the full-shape method (yet): it costs seconds.
+/// at the checked poses and is certified between them; otherwise the enclosing-ball motion
+/// refined by the full-shape method (kept when certified and lower in energy; the report's
+/// `method` says which), and where the enclosing ball cannot pass the full-shape method from
+/// the narrow-passage planner (see `vm_solve`). `VM_METHOD_ENCLOSING_BALL` alone is 2–5
+/// times faster.
 pub const VM_METHOD_AUTO: i32 = 0;
 /// CMD (Alg. 2): the cubic spline of the keys' affine maps projected onto rigid poses.
 pub const VM_METHOD_CMD: i32 = 1;

@@ -232,8 +232,9 @@ pub(crate) fn energy_id(kind: EnergyKind) -> i32 {
 ///   and the signed distance. Then the configured method runs:
 ///   - `VM_METHOD_AUTO`: the unconstrained VMD motion when it keeps the clearance at every
 ///     output pose and at `VM_CLEARANCE_SUBSTEPS − 1` points of `vm_motion_sample` between
-///     consecutive poses and is certified between them; otherwise the enclosing-ball method;
-///     if that is infeasible (a passage narrower than the ball), the full-shape method from
+///     consecutive poses and is certified between them; otherwise the enclosing-ball method
+///     refined by the full-shape method (as `VM_METHOD_FULL_SHAPE` below);
+///     if the ball is infeasible (a passage narrower than the ball), the full-shape method from
 ///     the narrow-passage planner (below); if that fails too, the unconstrained motion when
 ///     it was clear at the checked poses and not refuted, with `certified = 0`;
 ///   - `VM_METHOD_CMD` / `VM_METHOD_VMD`: that motion, or `VM_ERR_INFEASIBLE` when it comes

@@ -142,7 +142,10 @@ pub fn motion_clearance(
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum SceneMethod {
     /// The unconstrained motion (`SolveOptions::method`) when it keeps the clearance at the
-    /// checked poses and is certified between them, else the enclosing-ball method.
+    /// checked poses and is certified between them, else the enclosing-ball motion refined
+    /// by the full-shape method (the refinement kept when certified and lower in energy);
+    /// where the enclosing ball cannot pass, the full-shape method from the narrow-passage
+    /// planner.
     #[default]
     Auto,
     /// The unconstrained motion (CMD or VMD, `SolveOptions::method`); a motion that comes
@@ -601,9 +604,13 @@ pub fn solve_in_scene(
             report.certificate = Some(cert);
             report.energy_unconstrained = ball.energy_unconstrained;
             report.ball = Some(ball);
-            // VMDPO II from VMDPO I when asked for. Auto does not run it yet: it costs
-            // seconds where the enclosing ball costs a fraction of one (README, limitations).
-            let wants_full = scene_opts.method == SceneMethod::FullShape;
+            // VMDPO II from VMDPO I: asked for, or by auto, since the enclosing ball keeps the
+            // whole bounding ball off the obstacles and leaves energy on the table (the
+            // pillars: E2 14.3 -> 11.6). Kept only when certified and not higher in energy.
+            let wants_full = matches!(
+                scene_opts.method,
+                SceneMethod::FullShape | SceneMethod::Auto
+            );
             if wants_full {
                 match super::full_shape::full_shape_motion(
                     body,

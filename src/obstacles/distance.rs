@@ -241,7 +241,7 @@ fn set_vs_tree(
                         &set.normals[k],
                         &lt.v,
                         &lt.n,
-                        best.distance,
+                        best.distance - tol,
                     ) {
                         *best = Best {
                             distance: r.distance,

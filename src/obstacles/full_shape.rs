@@ -44,7 +44,8 @@
 //! search starting at most 8 times the last accepted step
 //! ([`OptimOptions::step_memory`](crate::optimize::OptimOptions::step_memory)), and a
 //! clearance pad of `1e-3 r` from the first round (poses gliding at exactly the clearance
-//! cannot be certified between them); more padding only where the certificate fails.
+//! cannot be certified between them); where the certificate still fails, the clearance is
+//! padded by twice the shortfall and the rounds run again from the first blend radius.
 //!
 //! **Threads.** The per-node work of every batch hook and the certificate's stretches run
 //! on [`distance_threads`] threads; every item is computed the same way on any thread, so
@@ -855,8 +856,8 @@ pub struct FullShapeTiming {
 /// VMDPO II (Alg. 8): optimises `start` (a motion through the same keys with the same
 /// options, e.g. VMDPO I's) on the barrier manifold with shrinking blend radius, keeping
 /// `clearance`; the result is certified between poses ([`super::certify::certify_motion`]),
-/// with the clearance padded by twice the deficit where the interpolant sags (at most three
-/// times). Errors: [`ErrorKind::Infeasible`](crate::ErrorKind::Infeasible) when no certified motion was found (the message
+/// with a pad of `1e-3 r` from the start and, where the interpolant still sags, the clearance
+/// padded by twice the deficit and the rounds run again (at most three times). Errors: [`ErrorKind::Infeasible`](crate::ErrorKind::Infeasible) when no certified motion was found (the message
 /// gives the best certified bound), [`ErrorKind::Unsupported`](crate::ErrorKind::Unsupported) for the smoothing energy,
 /// [`ErrorKind::Cancelled`](crate::ErrorKind::Cancelled).
 #[allow(clippy::too_many_arguments)]
@@ -1047,6 +1048,12 @@ pub fn full_shape_motion(
         pads += 1;
         c += 2.0 * deficit + 1e-9 * radius;
         report.padding = c - clearance;
+        // And run the schedule again from the first blend radius: projecting the contact
+        // poses out by the pad kinks the polygon (E2 up 4x on the pillars scene), which the
+        // last round's sharp barrier smooths only slowly and not back below the start; the
+        // wide barrier of the first rounds does (measured: 0.169 repeating the last round,
+        // 0.153 restarting, enclosing ball 0.157).
+        rho = rho_start;
     };
     if !cert.certified {
         return Err(Error::new(

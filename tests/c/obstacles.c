@@ -212,18 +212,21 @@ static void check_solves(const vm_body *body, const vm_scene *scene) {
     vm_motion_free(free_motion);
   }
 
-  /* Auto: the unconstrained motion collides, so it runs the enclosing ball: the same motion. */
+  /* Auto: the unconstrained motion collides, so it runs the enclosing ball and refines its
+     motion by the full-shape method: certified, clear, and lower in energy. */
   CHECK_OK(vm_config_set_method(config, VM_METHOD_AUTO));
   CHECK_OK(vm_solve(body, scene, keys, NULL, KEYS, config, &automatic));
   if (automatic != NULL) {
     ra = report_of(automatic);
-    CHECK(ra.method == VM_METHOD_ENCLOSING_BALL);
+    CHECK(ra.method == VM_METHOD_FULL_SHAPE);
     CHECK(ra.certified == 1);
     CHECK(ra.certified_clearance >= CLEARANCE - 1e-12);
     CHECK(ra.energy_unconstrained <= ra.energy_final);
+    CHECK(ra.energy_final < r.energy_final);
     CHECK(ra.blend_radius > 0.0);
+    CHECK(ra.enclosing_radius == r.enclosing_radius);
     CHECK_OK(vm_motion_poses(automatic, auto_poses, SAMPLES));
-    CHECK(memcmp(poses, auto_poses, sizeof poses) == 0);
+    CHECK(memcmp(poses, auto_poses, sizeof poses) != 0);
     measured = measured_clearance(scene, body, automatic);
     CHECK(measured >= CLEARANCE - 1e-9);
     vm_motion_free(automatic);

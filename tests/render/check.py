@@ -116,7 +116,7 @@ def check_scenes() -> None:
     avoiding = s.solve()
     r = avoiding.report
     kept = distances(s, avoiding).min()
-    assert r.method == "enclosing_ball" and r.certified, f"pillars: {r.method}, {r.certified}"
+    assert r.method == "full_shape" and r.certified, f"pillars: {r.method}, {r.certified}"
     assert kept >= s.clearance, f"pillars: the avoiding motion comes within {kept}"
     print(
         f"pillars.json: keys {min(keys):.3f} from the pillars, unconstrained motion "

@@ -52,7 +52,7 @@ def test_obstacles_example_runs() -> None:
         "enclosing_ball: E2",
         "certified >=",
         "distance work",
-        "method='auto' chose enclosing_ball",
+        "method='auto' chose full_shape",
         "point path:",
     ):
         assert words in out, words

@@ -187,16 +187,18 @@ def test_enclosing_ball_progress_shows_the_blend_radius(ball_motion) -> None:
     assert radii[-1] == 0.0  # the rotations come last, without a barrier
 
 
-def test_auto_runs_the_enclosing_ball_only_when_needed(pillar_body, pillars, ball_motion) -> None:
+def test_auto_runs_the_obstacle_methods_only_when_needed(pillar_body, pillars, ball_motion) -> None:
     q, t = pillar_keys()
     auto = vm.solve(
         pillar_body, q, t, scene=pillars, method="auto", clearance=CLEARANCE, samples=200
     )
-    assert auto.report.method == "enclosing_ball"
+    # The enclosing-ball motion refined by the full-shape method: lower in energy, certified.
+    assert auto.report.method == "full_shape"
     ball, _ = ball_motion
-    np.testing.assert_array_equal(auto.translations, ball.translations)
-    np.testing.assert_array_equal(auto.quaternions, ball.quaternions)
+    assert auto.report.energy_final < ball.report.energy_final
+    assert auto.report.enclosing_radius == ball.report.enclosing_radius
     assert auto.report.certified
+    assert auto.report.certified_clearance >= CLEARANCE - 1e-12
     assert auto.report.energy_unconstrained == pytest.approx(
         ball.report.energy_unconstrained, rel=1e-12
     )

@@ -150,9 +150,10 @@ def test_clearance_along_the_motion(small_body: vm.Body) -> None:
     with pytest.raises(vm.InfeasibleError, match="unconstrained VMD motion") as info:
         vm.solve(small_body, quaternions, translations, scene=scene, clearance=1.3, method="vmd")
     assert "obstacle 0" in info.value.message
-    # ... auto then runs the enclosing-ball method, which keeps 1.3 at every checked pose.
+    # ... auto then runs the enclosing-ball method (refined by the full-shape method), which
+    # keeps 1.3 at every checked pose.
     avoiding = vm.solve(small_body, quaternions, translations, scene=scene, clearance=1.3)
-    assert avoiding.report.method == "enclosing_ball"
+    assert avoiding.report.method in ("enclosing_ball", "full_shape")
     assert avoiding.report.min_clearance >= 1.3
     assert avoiding.report.certified
     with pytest.raises(vm.KeyCollisionError, match="closer than the clearance") as info:
@@ -175,7 +176,7 @@ def test_obstacle_across_the_path_is_infeasible_for_unconstrained_methods(
         assert method.upper() in info.value.message
     # auto goes around it.
     motion = vm.solve(small_body, quaternions, translations, scene=scene)
-    assert motion.report.method == "enclosing_ball"
+    assert motion.report.method in ("enclosing_ball", "full_shape")
     assert motion.report.min_clearance >= 0.0
 
 

@@ -155,10 +155,12 @@ def test_free_keys_equals_the_cli(cli: Path, tmp_path: Path) -> None:
     assert_same_motion(motion, reference, "free_keys")
 
 
-def test_pillars_solve_is_the_certified_enclosing_ball() -> None:
+def test_pillars_solve_is_certified_and_refines_the_enclosing_ball() -> None:
     s = vm.load_scene(SCENES / "pillars.json")
     motion = s.solve()
-    assert motion.report.method == "enclosing_ball" and motion.report.certified
+    assert motion.report.method == "full_shape" and motion.report.certified
+    ball = s.solve(method="enclosing_ball")
+    assert motion.report.energy_final < ball.report.energy_final
     assert motion.report.min_clearance >= s.clearance
     free = s.solve(method="vmd", scene=None)
     closest = min(s.scene.distance(s.body, q, t) for q, t in zip(free.quaternions, free.translations))

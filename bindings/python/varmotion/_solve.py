@@ -221,17 +221,19 @@ def solve(
             or ``"smoothing"`` (∫‖ẍ‖² + μ Σ‖x(t_i) − key_i‖²: soft keys that VMD moves).
         tension_weight: w ≥ 0 (1/time²) for ``energy="tension"``; ignored otherwise.
         method: ``"auto"`` (default: the unconstrained VMD motion when there are no
-            obstacles or it keeps ``clearance`` at the checked poses — then
-            ``report.method == "vmd"`` and, among obstacles, ``report.certified`` is
-            ``False`` — otherwise the enclosing-ball method, ``report.method ==
-            "enclosing_ball"``), ``"cmd"`` (the curve scheme applied to the keys' affine maps,
+            obstacles or it keeps ``clearance`` at the checked poses and is certified between
+            them — then ``report.method == "vmd"`` — otherwise the enclosing-ball motion
+            refined by the full-shape method, ``report.method == "full_shape"`` (or
+            ``"enclosing_ball"`` when the refinement is not lower in energy or not
+            certified); where the enclosing ball cannot pass, the full-shape method from a
+            sampling planner), ``"cmd"`` (the curve scheme applied to the keys' affine maps,
             projected), ``"vmd"`` (CMD, then energy minimisation on rigid poses),
             ``"enclosing_ball"`` (VMDPO I, thesis Alg. 7: the barycenter path keeps the
             body's bounding radius plus ``clearance`` from the obstacles, certified along
             :meth:`Motion.sample`; the rotations are VMD's; it cannot pass openings
             narrower than the ball) or ``"full_shape"`` (VMDPO II, thesis Alg. 8: the
             enclosing-ball motion optimised with the body's exact distance on the barrier
-            manifold, certified; lower energy, but seconds instead of a fraction of one; the
+            manifold, certified; lower energy, 2–5 times the enclosing ball's time; the
             enclosing-ball motion is returned when it is not lower in energy or cannot be
             certified). ``"cmd"`` and ``"vmd"`` never avoid obstacles: a
             motion that comes closer than ``clearance`` raises :class:`InfeasibleError`.
