@@ -156,7 +156,7 @@ fn json(name: &str, c: &Case, poses: usize, runs: usize) -> String {
         let ms = |s: f64| 1e3 * s / it;
         out.push(format!(
             "{{\"threads\": {threads}, \"seconds\": {secs:.3}, \"full_shape_seconds\": {:.3}, \
-             \"iterations\": {}, \"rounds\": {}, \"e2_ball\": {:.5}, \"e2\": {:.5}, \
+             \"iterations\": {}, \"rounds\": {}, \"e2_start\": {:.5}, \"e2\": {:.5}, \
              \"certified\": {}, \"certified_clearance\": {:.4}, \"exact_queries\": {}, \
              \"field_decisions\": {}, \"per_iteration_ms\": {{\"tangent_bases\": {:.2}, \
              \"projection\": {:.2}, \"edges\": {:.2}, \"linear_algebra\": {:.2}}}, \
@@ -165,7 +165,7 @@ fn json(name: &str, c: &Case, poses: usize, runs: usize) -> String {
             fs.seconds,
             fs.iterations,
             fs.rounds,
-            r.ball.as_ref().map_or(f64::NAN, |b| b.path.energy_final),
+            fs.energy_start,
             m.report().energy_final,
             r.certified,
             r.certified_distance,

@@ -218,13 +218,12 @@ impl<'a> BarrierPoses<'a> {
         }
     }
 
-    /// Runs `f(indices)` on `self.threads` threads (the calling one included), the items
-    /// `0..count` dealt round-robin (thread `k` gets `k, k + T, k + 2T, …`: expensive items
-    /// near the obstacles are usually neighbours, so this balances the load). Inline, on one
-    /// thread, when there are few items or when the last call of the same `hook` predicts
-    /// less than [`PARALLEL_MIN_NANOS`] of work (coarse meshes: starting a thread costs more
-    /// than it saves). Every item is computed the same way either way. Returns the results
-    /// in thread order.
+    /// Runs `f(indices)` over the items `0..count` on `self.threads` threads (the calling one
+    /// included), which take [`GRAIN`] consecutive items at a time until none are left; the
+    /// results of all calls in no particular order (each carries its items). Inline, one
+    /// call on one thread, when there are few items or when the last call of the same
+    /// `hook` predicts less than [`PARALLEL_MIN_NANOS`] of work (coarse meshes: starting a
+    /// thread costs more than it saves). Every item is computed the same way either way.
     fn split<R: Send>(
         &self,
         hook: usize,
@@ -245,28 +244,29 @@ impl<'a> BarrierPoses<'a> {
             self.flush();
             vec![r]
         } else {
-            std::thread::scope(|sc| {
-                let f = &f;
-                let handles: Vec<_> = (1..threads)
-                    .map(|k| {
-                        sc.spawn(move || {
-                            let mine: Vec<usize> = (k..count).step_by(threads).collect();
-                            let r = f(&mine);
-                            self.flush();
-                            r
-                        })
-                    })
-                    .collect();
-                let mine: Vec<usize> = (0..count).step_by(threads).collect();
-                let first = f(&mine);
+            // Dynamic: each thread takes the next few items (a few nodes in contact cost
+            // more than all the others; a fixed deal left one thread waiting).
+            let next = AtomicUsize::new(0);
+            let work = || {
+                let mut outs = Vec::new();
+                loop {
+                    let k = next.fetch_add(GRAIN, Ordering::Relaxed);
+                    if k >= count {
+                        break;
+                    }
+                    let items: Vec<usize> = (k..(k + GRAIN).min(count)).collect();
+                    outs.push(f(&items));
+                }
                 self.flush();
-                let mut out = Vec::with_capacity(threads);
-                out.push(first);
-                out.extend(
-                    handles
-                        .into_iter()
-                        .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))),
-                );
+                outs
+            };
+            std::thread::scope(|sc| {
+                let work = &work;
+                let handles: Vec<_> = (1..threads).map(|_| sc.spawn(work)).collect();
+                let mut out = work();
+                for h in handles {
+                    out.extend(h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+                }
                 out
             })
         };
@@ -686,6 +686,8 @@ fn tally(exact: bool, start: Instant) {
 
 /// Free nodes (or edges) per thread below which the work stays on one thread.
 const MIN_ITEMS_PER_THREAD: usize = 16;
+/// Items a thread of a batch takes at a time.
+const GRAIN: usize = 2;
 /// Predicted work of a batch below which it stays on one thread (starting and joining a
 /// thread costs some 20–50 µs here).
 const PARALLEL_MIN_NANOS: u64 = 400_000;
@@ -725,6 +727,13 @@ const RHO_START_BODY: f64 = 0.25;
 /// coordinate's pull on contact poses, O(ρ/h³), is negligible: on the pillars scene the
 /// energy after the round at 1e-6 differs from the one after 1e-9 by 3e-6 relative).
 const RHO_END_BODY: f64 = 1e-6;
+/// Step fraction of the certificate of the result ([`super::certify::CertifyBudget`]): the
+/// poses in contact keep only the pad above the clearance, and the conservative advancement
+/// along them needs about `1/f` queries per pad of displacement; with 0.8 instead of the
+/// default 0.5 the certificate of the 49k-triangle benchmark takes 0.78 s instead of 1.33 s,
+/// and the certified bound is at least `δ + 0.2 (min − δ)` instead of `δ + 0.5 (min − δ)`.
+const CERTIFY_STEP_FRACTION: f64 = 0.8;
+
 /// Clearance pad of all rounds relative to the body's bounding radius (see
 /// [`full_shape_motion`]).
 const INITIAL_PAD_BODY: f64 = 1e-3;
@@ -1032,7 +1041,10 @@ pub fn full_shape_motion(
             scene,
             &m,
             clearance,
-            &super::certify::CertifyBudget::default(),
+            &super::certify::CertifyBudget {
+                step_fraction: CERTIFY_STEP_FRACTION,
+                ..Default::default()
+            },
         )?;
         report.timing.certificate += t_cert.elapsed().as_secs_f64();
         report.stats.distance_seconds += t_cert.elapsed().as_secs_f64();
