@@ -50,9 +50,9 @@
 //! **Threads.** The per-node work of every batch hook and the certificate's stretches run
 //! on [`distance_threads`] threads; every item is computed the same way on any thread, so
 //! the motion is bitwise the same for any count. Measured with
-//! `examples/bench_full_shape.rs` (300 poses, a box among four pillars, 2 cores): 0.45 s
-//! with 12-triangle meshes; 4.2 s on one thread and 2.7 s on two with a 49 152-triangle
-//! body and 9408 obstacle triangles.
+//! `examples/bench_full_shape.rs` (300 poses, a box among four pillars, 2 cores): 0.4 s
+//! with 12-triangle meshes; 3.9 s on one thread and 2.4 s on two with a 49 152-triangle
+//! body and 9408 obstacle triangles (the 70k-triangle bunny: 3.9 / 2.7 s).
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
