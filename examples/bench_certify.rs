@@ -23,57 +23,13 @@ use varmotion::obstacles::{CertifyBudget, Scene, certify_motion};
 type Mesh = (Vec<[f64; 3]>, Vec<[u32; 3]>);
 
 fn box_mesh(a: f64, b: f64, c: f64, center: [f64; 3]) -> Mesh {
-    let mut v = Vec::new();
-    for i in 0..8 {
-        let x = if i & 1 == 0 { -a } else { a };
-        let y = if i & 2 == 0 { -b } else { b };
-        let z = if i & 4 == 0 { -c } else { c };
-        v.push([x + center[0], y + center[1], z + center[2]]);
-    }
-    let t = vec![
-        [0, 2, 1],
-        [1, 2, 3],
-        [4, 5, 6],
-        [5, 7, 6],
-        [0, 1, 4],
-        [1, 5, 4],
-        [2, 6, 3],
-        [3, 6, 7],
-        [0, 4, 2],
-        [2, 4, 6],
-        [1, 3, 5],
-        [3, 7, 5],
-    ];
-    (v, t)
+    varmotion::shapes::box_mesh([a, b, c], center, 1)
 }
 
-/// A minimal OBJ reader (`v` and `f` lines; polygons fanned).
+/// An OBJ file through the library's reader (`None` when absent or unreadable).
 fn read_obj(path: &Path) -> Option<Mesh> {
-    let text = std::fs::read_to_string(path).ok()?;
-    let mut v = Vec::new();
-    let mut f = Vec::new();
-    for line in text.lines() {
-        let mut it = line.split_whitespace();
-        match it.next() {
-            Some("v") => {
-                let c: Vec<f64> = it.take(3).filter_map(|s| s.parse().ok()).collect();
-                if c.len() == 3 {
-                    v.push([c[0], c[1], c[2]]);
-                }
-            }
-            Some("f") => {
-                let idx: Vec<u32> = it
-                    .filter_map(|s| s.split('/').next()?.parse::<i64>().ok())
-                    .map(|i| if i < 0 { v.len() as i64 + i } else { i - 1 } as u32)
-                    .collect();
-                for k in 1..idx.len().saturating_sub(1) {
-                    f.push([idx[0], idx[k], idx[k + 1]]);
-                }
-            }
-            _ => {}
-        }
-    }
-    Some((v, f))
+    let m = varmotion::io::read_mesh(path).ok()?;
+    Some((m.vertices, m.triangles))
 }
 
 /// Centers the mesh's box at `center` and scales its largest extent to `size`.

@@ -14,27 +14,7 @@ use nalgebra::Vector3;
 use varmotion::obstacles::{DistanceField, GeodesicField, Scene};
 
 fn box_mesh(half: [f64; 3], c: [f64; 3]) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
-    let v = (0..8)
-        .map(|i| {
-            let s = |b: usize, k: usize| if i & b == 0 { -half[k] } else { half[k] };
-            [s(1, 0) + c[0], s(2, 1) + c[1], s(4, 2) + c[2]]
-        })
-        .collect();
-    let t = vec![
-        [0, 2, 1],
-        [1, 2, 3],
-        [4, 5, 6],
-        [5, 7, 6],
-        [0, 1, 4],
-        [1, 5, 4],
-        [2, 6, 3],
-        [3, 6, 7],
-        [0, 4, 2],
-        [2, 4, 6],
-        [1, 3, 5],
-        [3, 7, 5],
-    ];
-    (v, t)
+    varmotion::shapes::box_mesh(half, c, 1)
 }
 
 fn best_of<T>(runs: usize, mut f: impl FnMut() -> T) -> (f64, T) {

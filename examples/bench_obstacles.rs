@@ -29,78 +29,9 @@ type Mesh = (Vec<[f64; 3]>, Vec<[u32; 3]>);
 
 /// Icosphere with `4^k · 20` triangles, scaled per axis and bumped.
 fn icosphere(k: u32, scale: [f64; 3], center: [f64; 3], bump: f64) -> Mesh {
-    let t = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut v: Vec<Vector3<f64>> = [
-        [-1.0, t, 0.0],
-        [1.0, t, 0.0],
-        [-1.0, -t, 0.0],
-        [1.0, -t, 0.0],
-        [0.0, -1.0, t],
-        [0.0, 1.0, t],
-        [0.0, -1.0, -t],
-        [0.0, 1.0, -t],
-        [t, 0.0, -1.0],
-        [t, 0.0, 1.0],
-        [-t, 0.0, -1.0],
-        [-t, 0.0, 1.0],
-    ]
-    .iter()
-    .map(|p| Vector3::from(*p).normalize())
-    .collect();
-    let mut f: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..k {
-        let mut mid = std::collections::HashMap::new();
-        let mut nf = Vec::with_capacity(f.len() * 4);
-        for tri in &f {
-            let mut m = [0u32; 3];
-            for e in 0..3 {
-                let (a, b) = (tri[e], tri[(e + 1) % 3]);
-                let key = (a.min(b), a.max(b));
-                m[e] = *mid.entry(key).or_insert_with(|| {
-                    v.push(((v[a as usize] + v[b as usize]) * 0.5).normalize());
-                    (v.len() - 1) as u32
-                });
-            }
-            nf.push([tri[0], m[0], m[2]]);
-            nf.push([tri[1], m[1], m[0]]);
-            nf.push([tri[2], m[2], m[1]]);
-            nf.push([m[0], m[1], m[2]]);
-        }
-        f = nf;
-    }
-    let verts = v
-        .iter()
-        .map(|d| {
-            let r = 1.0 + bump * (3.0 * d.x).sin() * (2.0 * d.y).cos();
-            [
-                center[0] + scale[0] * r * d.x,
-                center[1] + scale[1] * r * d.y,
-                center[2] + scale[2] * r * d.z,
-            ]
-        })
-        .collect();
-    (verts, f)
+    varmotion::shapes::icosphere(scale, center, k, |d| {
+        1.0 + bump * (3.0 * d.x).sin() * (2.0 * d.y).cos()
+    })
 }
 
 /// SplitMix64.

@@ -3,7 +3,6 @@
 //!
 //! `cargo run --release --example bench_surfaces`
 
-use std::collections::HashMap;
 use std::time::Instant;
 
 use varmotion::optimize::{EnergyKind, StepRule};
@@ -12,73 +11,9 @@ use varmotion::surfaces::{
     spline_on_surface,
 };
 
+/// The unit icosphere with `20 · 4^level` triangles.
 fn icosphere(level: u32) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
-    let t = (1.0 + 5f64.sqrt()) / 2.0;
-    let norm = |p: [f64; 3]| {
-        let l = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-        [p[0] / l, p[1] / l, p[2] / l]
-    };
-    let mut v: Vec<[f64; 3]> = [
-        [-1.0, t, 0.0],
-        [1.0, t, 0.0],
-        [-1.0, -t, 0.0],
-        [1.0, -t, 0.0],
-        [0.0, -1.0, t],
-        [0.0, 1.0, t],
-        [0.0, -1.0, -t],
-        [0.0, 1.0, -t],
-        [t, 0.0, -1.0],
-        [t, 0.0, 1.0],
-        [-t, 0.0, -1.0],
-        [-t, 0.0, 1.0],
-    ]
-    .iter()
-    .map(|p| norm(*p))
-    .collect();
-    let mut f: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..level {
-        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
-        let mut next = Vec::new();
-        let mut midpoint = |a: u32, b: u32, v: &mut Vec<[f64; 3]>| -> u32 {
-            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                let (p, q) = (v[a as usize], v[b as usize]);
-                v.push(norm([p[0] + q[0], p[1] + q[1], p[2] + q[2]]));
-                (v.len() - 1) as u32
-            })
-        };
-        for t in &f {
-            let ab = midpoint(t[0], t[1], &mut v);
-            let bc = midpoint(t[1], t[2], &mut v);
-            let ca = midpoint(t[2], t[0], &mut v);
-            next.push([t[0], ab, ca]);
-            next.push([t[1], bc, ab]);
-            next.push([t[2], ca, bc]);
-            next.push([ab, bc, ca]);
-        }
-        f = next;
-    }
-    (v, f)
+    varmotion::shapes::icosphere([1.0; 3], [0.0; 3], level, |_| 1.0)
 }
 
 fn run(
