@@ -1,6 +1,7 @@
 //! VMDPO II (the full-shape barrier manifold) benchmark, printed as JSON (targets, not tests).
 //! Run with `cargo run --release --example bench_full_shape [-- --poses N --runs R]`
-//! (`--quick`: the coarse meshes only; `--fine`: the fine ones only).
+//! (`--quick`: the coarse meshes only; `--fine`: the fine ones only; `--cyclic`: closed
+//! motions through the same keys).
 //!
 //! Scene (issue 5's benchmark): a box body 0.7 × 0.3 × 0.2 m with every face split into
 //! 64 × 64 quads (49 152 triangles) between four keys past a row of four pillars
@@ -109,6 +110,7 @@ fn run(c: &Case, poses: usize, threads: usize) -> (f64, Motion, SceneReport) {
     ];
     let opts = SolveOptions {
         sample_count: Some(poses),
+        cyclic: std::env::args().any(|a| a == "--cyclic"),
         ..Default::default()
     };
     let so = SceneOptions {
