@@ -631,6 +631,22 @@ fn full_shape_is_bitwise_identical_on_one_and_two_threads() {
     );
     let (fa, fb) = (ra.full_shape.unwrap(), rb.full_shape.unwrap());
     assert_eq!(fa.iterations, fb.iterations);
+    // The time split adds up: the hooks are parts of the optimiser, their exact queries
+    // part of all exact queries.
+    for f in [&fa, &fb] {
+        let t = &f.timing;
+        let hooks = t.tangent_bases + t.projection + t.edges;
+        assert!(t.tangent_bases >= 0.0 && t.projection > 0.0 && t.edges >= 0.0);
+        assert!(hooks <= t.optimizer * (1.0 + 1e-9), "{t:?}");
+        assert!(
+            t.optimizer + t.field + t.certificate <= f.seconds * (1.0 + 1e-9),
+            "{t:?}"
+        );
+        assert!(
+            t.queries.iter().sum::<usize>() <= f.stats.exact_queries,
+            "{t:?}"
+        );
+    }
     eprintln!(
         "full shape 120 poses: 1 thread {:.2} s, 2 threads {:.2} s (speed-up {:.2})",
         fa.seconds,

@@ -734,3 +734,29 @@ fn thin_rod_and_flat_plate_give_finite_motions() {
         assert!(m.report().energy_final.is_finite());
     }
 }
+
+/// The line search's step memory (used by the full-shape method) only changes the first
+/// trial step: on VMD problems it converges to the same minimiser, keys interpolated.
+#[test]
+fn step_memory_reaches_the_same_minimiser() {
+    let body = l_body();
+    let (q, t) = five_keys();
+    for (energy, cyclic) in [(EnergyKind::E2, false), (EnergyKind::E1, true)] {
+        let plain = run(&body, &q, &t, None, &vmd(energy, cyclic));
+        let mut o = vmd(energy, cyclic);
+        o.optim.step_memory = true;
+        let memory = run(&body, &q, &t, None, &o);
+        assert!(plain.report().converged && memory.report().converged);
+        check_keys_and_rotations(&memory, &q, &t);
+        let (a, b) = (plain.report().energy_final, memory.report().energy_final);
+        assert!(
+            (a - b).abs() <= 1e-8 * a,
+            "{energy:?} cyclic {cyclic}: {a} vs {b}"
+        );
+        for (x, y) in plain.translations().iter().zip(memory.translations()) {
+            for c in 0..3 {
+                assert!((x[c] - y[c]).abs() < 1e-5, "{energy:?}: {x:?} vs {y:?}");
+            }
+        }
+    }
+}
