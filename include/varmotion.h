@@ -135,7 +135,7 @@
  * refined by the full-shape method (kept when certified and lower in energy; the report's
  * `method` says which), and where the enclosing ball cannot pass the full-shape method from
  * the narrow-passage planner (see `vm_solve`). `VM_METHOD_ENCLOSING_BALL` alone is 2–5
- * times faster.
+ * times faster with coarse meshes, about 10 times with 50k-triangle ones.
  */
 #define VM_METHOD_AUTO 0
 

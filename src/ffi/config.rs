@@ -25,7 +25,7 @@ pub const VM_ENERGY_SMOOTHING: i32 = 5;
 /// refined by the full-shape method (kept when certified and lower in energy; the report's
 /// `method` says which), and where the enclosing ball cannot pass the full-shape method from
 /// the narrow-passage planner (see `vm_solve`). `VM_METHOD_ENCLOSING_BALL` alone is 2–5
-/// times faster.
+/// times faster with coarse meshes, about 10 times with 50k-triangle ones.
 pub const VM_METHOD_AUTO: i32 = 0;
 /// CMD (Alg. 2): the cubic spline of the keys' affine maps projected onto rigid poses.
 pub const VM_METHOD_CMD: i32 = 1;

@@ -233,7 +233,8 @@ def solve(
             :meth:`Motion.sample`; the rotations are VMD's; it cannot pass openings
             narrower than the ball) or ``"full_shape"`` (VMDPO II, thesis Alg. 8: the
             enclosing-ball motion optimised with the body's exact distance on the barrier
-            manifold, certified; lower energy, 2–5 times the enclosing ball's time; the
+            manifold, certified; lower energy, 2–5 times the enclosing ball's time with coarse
+            meshes, about 10 times with 50k-triangle ones; the
             enclosing-ball motion is returned when it is not lower in energy or cannot be
             certified). ``"cmd"`` and ``"vmd"`` never avoid obstacles: a
             motion that comes closer than ``clearance`` raises :class:`InfeasibleError`.
