@@ -277,6 +277,12 @@ pub(crate) fn energy_id(kind: EnergyKind) -> i32 {
 /// scheme (the smoothing energy makes them soft). Not converging within the iteration limit is
 /// `VM_OK` with `converged = 0` in the report.
 ///
+/// Threads: with obstacles, the full-shape method's per-pose distance work and the
+/// certificate run on worker threads started and joined inside this call — as many as the
+/// environment variable `VARMOTION_THREADS` says (a positive integer), else the available
+/// cores, at most 8. The result is bitwise the same for any count; `VARMOTION_THREADS=1`
+/// keeps the call on the calling thread.
+///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (fewer than 2 keys, non-finite
 /// value, quaternion norm off, times not increasing, equal consecutive keys with NULL times,
 /// sample count too small, fewer keys than a clamped B-spline's degree + 1 or than E3 needs

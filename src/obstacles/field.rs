@@ -185,41 +185,47 @@ impl DistanceField {
         let total = n[0] * n[1] * n[2];
         let mut values = try_vec(total, 0.0f64, "distance field nodes")?;
         let cap = margin + 4.0 * h;
-        let threads = std::thread::available_parallelism()
-            .map(|t| t.get())
-            .unwrap_or(1)
-            .clamp(1, 16);
+        // Slabs of nodes on `distance_threads()` threads (the calling one included); every
+        // node is computed the same way on any thread.
+        let threads = super::full_shape::distance_threads();
         let slab = n[0] * n[1];
         let slabs_per = n[2].div_ceil(threads);
+        let fill = |chunk_id: usize, chunk: &mut [f64]| {
+            let k0 = chunk_id * slabs_per;
+            // Along a row of nodes the distance is 1-Lipschitz: a node `m` cells past
+            // one whose distance is at least `cap + m·h` is at least `cap` away, so
+            // it stores `cap` without a query. Each query asks up to `cap + 8h`.
+            let reach = cap + ROW_SKIP as f64 * h;
+            let mut known = 0usize;
+            for (off, v) in chunk.iter_mut().enumerate() {
+                let i = off % n[0];
+                if i != 0 && known > 0 {
+                    known -= 1;
+                    *v = cap;
+                    continue;
+                }
+                let j = (off / n[0]) % n[1];
+                let k = k0 + off / slab;
+                let p = origin + V3::new(i as f64, j as f64, k as f64) * h;
+                let d = scene.point_distance(&p, reach);
+                *v = if d.exact { d.distance.min(cap) } else { cap };
+                // `d.distance` is exact, or a lower bound `≥ reach` when not.
+                known = if d.distance >= cap {
+                    (((d.distance - cap) / h).floor().max(0.0) as usize).min(ROW_SKIP)
+                } else {
+                    0
+                };
+            }
+        };
+        let mut chunks = values.chunks_mut(slab * slabs_per).enumerate();
+        let first = chunks.next();
         std::thread::scope(|s| {
-            for (chunk_id, chunk) in values.chunks_mut(slab * slabs_per).enumerate() {
-                s.spawn(move || {
-                    let k0 = chunk_id * slabs_per;
-                    // Along a row of nodes the distance is 1-Lipschitz: a node `m` cells past
-                    // one whose distance is at least `cap + m·h` is at least `cap` away, so
-                    // it stores `cap` without a query. Each query asks up to `cap + 8h`.
-                    let reach = cap + ROW_SKIP as f64 * h;
-                    let mut known = 0usize;
-                    for (off, v) in chunk.iter_mut().enumerate() {
-                        let i = off % n[0];
-                        if i != 0 && known > 0 {
-                            known -= 1;
-                            *v = cap;
-                            continue;
-                        }
-                        let j = (off / n[0]) % n[1];
-                        let k = k0 + off / slab;
-                        let p = origin + V3::new(i as f64, j as f64, k as f64) * h;
-                        let d = scene.point_distance(&p, reach);
-                        *v = if d.exact { d.distance.min(cap) } else { cap };
-                        // `d.distance` is exact, or a lower bound `≥ reach` when not.
-                        known = if d.distance >= cap {
-                            (((d.distance - cap) / h).floor().max(0.0) as usize).min(ROW_SKIP)
-                        } else {
-                            0
-                        };
-                    }
-                });
+            let fill = &fill;
+            for (chunk_id, chunk) in chunks {
+                s.spawn(move || fill(chunk_id, chunk));
+            }
+            if let Some((chunk_id, chunk)) = first {
+                fill(chunk_id, chunk);
             }
         });
         Ok(DistanceField {
