@@ -1,7 +1,8 @@
 //! VMDPO II (the full-shape barrier manifold) benchmark, printed as JSON (targets, not tests).
 //! Run with `cargo run --release --example bench_full_shape [-- --poses N --runs R]`
 //! (`--quick`: the coarse meshes only; `--fine`: the fine ones only; `--cyclic`: closed
-//! motions through the same keys).
+//! motions through the same keys; `BENCH_DEBUG=1` prints every iteration — blend radius,
+//! energy, residual, seconds — to stderr).
 //!
 //! Scene (issue 5's benchmark): a box body 0.7 × 0.3 × 0.2 m with every face split into
 //! 64 × 64 quads (49 152 triangles) between four keys past a row of four pillars

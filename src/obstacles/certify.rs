@@ -502,7 +502,36 @@ struct Search<'a> {
 /// parallel faces cost 5–10 times less that way).
 const QUERY_TOLERANCE: f64 = 0.1;
 
-impl Search<'_> {
+impl<'a> Search<'a> {
+    /// A search over `intervals` knot intervals from `start`, certified until shown otherwise.
+    fn new(
+        scene: &'a Scene,
+        motion: &'a Motion,
+        clearance: f64,
+        start: f64,
+        intervals: usize,
+    ) -> Search<'a> {
+        Search {
+            scene,
+            motion,
+            clearance,
+            cert: Certificate {
+                certified: true,
+                refuted: false,
+                min_distance_lower_bound: f64::INFINITY,
+                min_sampled_distance: f64::INFINITY,
+                worst_time: start,
+                obstacle: None,
+                intervals,
+                intervals_checked: 0,
+                distance_queries: 0,
+                failed: Vec::new(),
+                seconds: 0.0,
+            },
+            margin_hint: 0.0,
+        }
+    }
+
     /// Distance at time `u` with cut-off; returns the user pose's rotation and translation
     /// too.
     fn query(&mut self, u: f64, cutoff: f64) -> Result<(f64, bool, Matrix3<f64>, Vector3<f64>)> {
@@ -603,25 +632,7 @@ pub fn certify_motion(
     }
     let times = motion.node_times();
     let pieces = times.len() - 1;
-    let mut s = Search {
-        scene,
-        motion,
-        clearance,
-        cert: Certificate {
-            certified: true,
-            refuted: false,
-            min_distance_lower_bound: f64::INFINITY,
-            min_sampled_distance: f64::INFINITY,
-            worst_time: times[0],
-            obstacle: None,
-            intervals: pieces,
-            intervals_checked: 0,
-            distance_queries: 0,
-            failed: Vec::new(),
-            seconds: 0.0,
-        },
-        margin_hint: 0.0,
-    };
+    let mut s = Search::new(scene, motion, clearance, times[0], pieces);
     if scene.is_empty() {
         s.cert.intervals_checked = pieces;
         s.cert.seconds = start.elapsed().as_secs_f64();
@@ -764,25 +775,7 @@ impl March<'_> {
         );
         let (e, bary, spline, times) = (self.e, self.bary, self.spline, self.times);
         let f = budget.step_fraction;
-        let mut s = Search {
-            scene,
-            motion,
-            clearance,
-            cert: Certificate {
-                certified: true,
-                refuted: false,
-                min_distance_lower_bound: f64::INFINITY,
-                min_sampled_distance: f64::INFINITY,
-                worst_time: times[i0],
-                obstacle: None,
-                intervals: i1 - i0,
-                intervals_checked: 0,
-                distance_queries: 0,
-                failed: Vec::new(),
-                seconds: 0.0,
-            },
-            margin_hint: 0.0,
-        };
+        let mut s = Search::new(scene, motion, clearance, times[i0], i1 - i0);
         let max_queries = budget
             .max_queries_per_interval
             .max(1)

@@ -366,119 +366,26 @@ pub type Mesh = (Vec<[f64; 3]>, Vec<[u32; 3]>);
 
 /// An icosphere of `radius` about `center` (20·4^subdivisions triangles), outward oriented.
 /// `bump(direction)` scales the radius per vertex (1.0 for a sphere; a star-shaped
-/// non-convex body otherwise).
+/// non-convex body otherwise). The library's builder (`varmotion::shapes`), which computes
+/// every vertex as these fixtures always did.
 pub fn icosphere(
     radius: f64,
     center: [f64; 3],
     subdivisions: u32,
     bump: impl Fn(&Vector3<f64>) -> f64,
 ) -> Mesh {
-    let t = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut v: Vec<Vector3<f64>> = [
-        [-1.0, t, 0.0],
-        [1.0, t, 0.0],
-        [-1.0, -t, 0.0],
-        [1.0, -t, 0.0],
-        [0.0, -1.0, t],
-        [0.0, 1.0, t],
-        [0.0, -1.0, -t],
-        [0.0, 1.0, -t],
-        [t, 0.0, -1.0],
-        [t, 0.0, 1.0],
-        [-t, 0.0, -1.0],
-        [-t, 0.0, 1.0],
-    ]
-    .iter()
-    .map(|p| Vector3::from(*p).normalize())
-    .collect();
-    let mut f: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..subdivisions {
-        let mut mid = std::collections::HashMap::new();
-        let mut next = Vec::new();
-        let mut midpoint = |a: u32, b: u32, v: &mut Vec<Vector3<f64>>| -> u32 {
-            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                v.push(((v[a as usize] + v[b as usize]) * 0.5).normalize());
-                (v.len() - 1) as u32
-            })
-        };
-        for t in &f {
-            let ab = midpoint(t[0], t[1], &mut v);
-            let bc = midpoint(t[1], t[2], &mut v);
-            let ca = midpoint(t[2], t[0], &mut v);
-            next.push([t[0], ab, ca]);
-            next.push([t[1], bc, ab]);
-            next.push([t[2], ca, bc]);
-            next.push([ab, bc, ca]);
-        }
-        f = next;
-    }
-    let c = Vector3::from(center);
-    let verts = v
-        .iter()
-        .map(|d| (c + d * (radius * bump(d))).into())
-        .collect();
-    (verts, f)
+    varmotion::shapes::icosphere([radius; 3], center, subdivisions, bump)
 }
 
 /// A torus about the z axis through `center` (major radius `big`, minor `small`), outward
 /// oriented, with `nu × nv` quads split into triangles.
 pub fn torus(big: f64, small: f64, center: [f64; 3], nu: u32, nv: u32) -> Mesh {
-    let mut v = Vec::new();
-    for i in 0..nu {
-        let u = std::f64::consts::TAU * i as f64 / nu as f64;
-        for j in 0..nv {
-            let w = std::f64::consts::TAU * j as f64 / nv as f64;
-            let r = big + small * w.cos();
-            v.push([
-                center[0] + r * u.cos(),
-                center[1] + r * u.sin(),
-                center[2] + small * w.sin(),
-            ]);
-        }
-    }
-    let idx = |i: u32, j: u32| (i % nu) * nv + (j % nv);
-    let mut f = Vec::new();
-    for i in 0..nu {
-        for j in 0..nv {
-            let (a, b, c, d) = (idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1));
-            f.push([a, b, c]);
-            f.push([a, c, d]);
-        }
-    }
-    (v, f)
+    varmotion::shapes::torus(big, small, center, nu, nv)
 }
 
 /// The union of meshes as one mesh (separate components).
 pub fn merge(meshes: &[Mesh]) -> Mesh {
-    let mut v = Vec::new();
-    let mut f = Vec::new();
-    for (mv, mf) in meshes {
-        let o = v.len() as u32;
-        v.extend_from_slice(mv);
-        f.extend(mf.iter().map(|t| [t[0] + o, t[1] + o, t[2] + o]));
-    }
-    (v, f)
+    varmotion::shapes::merge(meshes)
 }
 
 /// The mesh with every triangle reversed (inward oriented).
