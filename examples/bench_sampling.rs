@@ -35,29 +35,17 @@ const RUNS: u64 = 20;
 type Mesh = (Vec<[f64; 3]>, Vec<[u32; 3]>);
 
 fn aabox(lo: [f64; 3], hi: [f64; 3]) -> Mesh {
-    let mut v = Vec::new();
-    for i in 0..8 {
-        v.push([
-            if i & 1 == 0 { lo[0] } else { hi[0] },
-            if i & 2 == 0 { lo[1] } else { hi[1] },
-            if i & 4 == 0 { lo[2] } else { hi[2] },
-        ]);
-    }
-    let t = vec![
-        [0, 2, 1],
-        [1, 2, 3],
-        [4, 5, 6],
-        [5, 7, 6],
-        [0, 1, 4],
-        [1, 5, 4],
-        [2, 6, 3],
-        [3, 6, 7],
-        [0, 4, 2],
-        [2, 4, 6],
-        [1, 3, 5],
-        [3, 7, 5],
+    let half = [
+        0.5 * (hi[0] - lo[0]),
+        0.5 * (hi[1] - lo[1]),
+        0.5 * (hi[2] - lo[2]),
     ];
-    (v, t)
+    let center = [
+        0.5 * (hi[0] + lo[0]),
+        0.5 * (hi[1] + lo[1]),
+        0.5 * (hi[2] + lo[2]),
+    ];
+    varmotion::shapes::box_mesh(half, center, 1)
 }
 
 fn room(walls: &[([f64; 3], [f64; 3])]) -> Scene {

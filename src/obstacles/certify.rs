@@ -532,20 +532,22 @@ impl<'a> Search<'a> {
         }
     }
 
-    /// Distance at time `u` with cut-off; returns the user pose's rotation and translation
-    /// too.
-    fn query(&mut self, u: f64, cutoff: f64) -> Result<(f64, bool, Matrix3<f64>, Vector3<f64>)> {
+    /// Distance at time `u` with cut-off and tolerance ([`Scene::body_distance_within`]):
+    /// the distance and whether it is below the cut-off (a measured pair).
+    fn query(&mut self, u: f64, cutoff: f64, tol: f64) -> Result<(f64, bool)> {
         let (q, t) = self.motion.sample(u)?;
-        let r = rotation(&q);
-        let t = Vector3::from(t);
-        let d = self.scene.body_distance(self.motion.body(), &r, &t, cutoff);
+        let body = self.motion.body();
+        let d =
+            self.scene
+                .body_distance_within(body, &rotation(&q), &Vector3::from(t), cutoff, tol);
         self.cert.distance_queries += 1;
-        if d.exact && d.distance < self.cert.min_sampled_distance {
+        // Only exact measurements enter the sampled minimum.
+        if !(tol > 0.0) && d.exact && d.distance < self.cert.min_sampled_distance {
             self.cert.min_sampled_distance = d.distance;
             self.cert.worst_time = u;
             self.cert.obstacle = d.obstacle;
         }
-        Ok((d.distance, d.exact, r, t))
+        Ok((d.distance, d.exact))
     }
 
     /// A lower bound of the distance at time `u`: `≥ cutoff` when the query stopped there,
@@ -560,33 +562,22 @@ impl<'a> Search<'a> {
         } else {
             0.0
         };
-        if !(tol > 0.0) {
-            let (d, exact, _, _) = self.query(u, cutoff)?;
-            if exact {
-                self.margin_hint = d - self.clearance;
+        if tol > 0.0 {
+            let (d, exact) = self.query(u, cutoff + tol, tol)?;
+            let low = d - tol;
+            if !(exact && low < self.clearance) {
+                if exact {
+                    self.margin_hint = low - self.clearance;
+                }
+                return Ok((low, false));
             }
-            return Ok((d, exact));
         }
-        let (q, t) = self.motion.sample(u)?;
-        let r = rotation(&q);
-        let t = Vector3::from(t);
-        let body = self.motion.body();
-        let d = self
-            .scene
-            .body_distance_within(body, &r, &t, cutoff + tol, tol);
-        self.cert.distance_queries += 1;
-        let low = d.distance - tol;
-        if d.exact && low < self.clearance {
-            let (e, exact, _, _) = self.query(u, cutoff)?;
-            if exact {
-                self.margin_hint = e - self.clearance;
-            }
-            return Ok((e, exact));
+        // No margin to take a tolerance from yet, or a bound below the clearance: measure.
+        let (d, exact) = self.query(u, cutoff, 0.0)?;
+        if exact {
+            self.margin_hint = d - self.clearance;
         }
-        if d.exact {
-            self.margin_hint = low - self.clearance;
-        }
-        Ok((low, false))
+        Ok((d, exact))
     }
 
     /// Probes `(ua, ub]` at `n` evenly spaced times for a distance below the clearance.
@@ -594,7 +585,7 @@ impl<'a> Search<'a> {
         let mut worst: Option<(f64, f64)> = None;
         for k in 1..=n {
             let u = ua + (ub - ua) * (k as f64 / n as f64);
-            let (d, exact, _, _) = self.query(u, self.clearance)?;
+            let (d, exact) = self.query(u, self.clearance, 0.0)?;
             if exact && d < self.clearance && worst.is_none_or(|(_, w)| d < w) {
                 worst = Some((u, d));
             }
@@ -729,7 +720,7 @@ pub fn certify_motion(
             break;
         }
         let cutoff = best_exact + steps[k].dmax;
-        let (d, _, _, _) = s.query(steps[k].u, cutoff)?;
+        let (d, _) = s.query(steps[k].u, cutoff, 0.0)?;
         // Exact, or a lower bound ≥ cutoff: either way a valid distance bound at the anchor.
         steps[k].distance = steps[k].distance.max(d);
         best_exact = best_exact.min(bound_of(&steps[k]));
@@ -1047,28 +1038,7 @@ mod tests {
     }
 
     fn box_body(a: f64, b: f64, c: f64) -> Body {
-        let mut v = Vec::new();
-        for k in 0..8 {
-            v.push([
-                if k & 1 == 0 { -a } else { a } + 0.3,
-                if k & 2 == 0 { -b } else { b },
-                if k & 4 == 0 { -c } else { c } - 0.1,
-            ]);
-        }
-        let t = vec![
-            [0, 2, 1],
-            [1, 2, 3],
-            [4, 5, 6],
-            [5, 7, 6],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ];
+        let (v, t) = crate::shapes::box_mesh([a, b, c], [0.3, 0.0, -0.1], 1);
         Body::from_mesh(&v, &t).unwrap()
     }
 

@@ -854,31 +854,18 @@ pub fn initial_curve(
 
 /// `points` points evenly spaced by arc length along the polyline (endpoints kept).
 fn resample(poly: &[V3], points: usize) -> Vec<V3> {
+    if poly.len() == 1 {
+        return vec![poly[0]; points];
+    }
     let mut cum = vec![0.0];
     for w in poly.windows(2) {
         let last = *cum.last().unwrap_or(&0.0);
         cum.push(last + (w[1] - w[0]).norm());
     }
-    let total = *cum.last().unwrap_or(&0.0);
-    let mut out = Vec::with_capacity(points);
-    let mut seg = 0;
-    for q in 0..points {
-        let s = total * q as f64 / (points - 1) as f64;
-        while seg + 2 < cum.len() && cum[seg + 1] < s {
-            seg += 1;
-        }
-        if poly.len() == 1 {
-            out.push(poly[0]);
-            continue;
-        }
-        let l = cum[seg + 1] - cum[seg];
-        let u = if l > 0.0 {
-            ((s - cum[seg]) / l).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        out.push(poly[seg] + (poly[seg + 1] - poly[seg]) * u);
-    }
+    let mut out: Vec<V3> = super::geom::arc_length_samples(&cum, points)
+        .into_iter()
+        .map(|(seg, u)| poly[seg] + (poly[seg + 1] - poly[seg]) * u)
+        .collect();
     if let (Some(first), Some(last)) = (out.first_mut(), poly.first()) {
         *first = *last;
     }

@@ -278,8 +278,13 @@ impl<'a> BarrierPoses<'a> {
     }
 
     /// The remembered measurement of node `i` at pose `x` (12 numbers), if any.
-    fn known<'c>(cache: &'c [[Option<Measured>; 2]], i: usize, x: &[f64]) -> Option<&'c Contact> {
-        cache.get(i)?.iter().flatten().find_map(|m| m.of(x))
+    fn known(cache: &[[Option<Measured>; 2]], i: usize, x: &[f64]) -> Option<Measured> {
+        cache
+            .get(i)?
+            .iter()
+            .flatten()
+            .find(|m| m.of(x).is_some())
+            .copied()
     }
 
     fn cache(&self) -> std::sync::RwLockReadGuard<'_, Vec<[Option<Measured>; 2]>> {
@@ -296,10 +301,7 @@ impl<'a> BarrierPoses<'a> {
     fn distance(&self, pose: &Pose, threshold: f64) -> (f64, Option<(V3, V3)>) {
         let start = Instant::now();
         let (r, t) = pose.to_user(self.body);
-        if let Some(f) = self.field
-            && let Some(lower) = f.body_decides(self.scene, self.body, &r, &t, threshold)
-        {
-            tally(false, start);
+        if let Some(lower) = self.field_lower(&r, &t, threshold, start) {
             return (lower, None);
         }
         let d = self.scene.body_distance(self.body, &r, &t, threshold);
@@ -317,10 +319,7 @@ impl<'a> BarrierPoses<'a> {
     fn lower_bound(&self, pose: &Pose, threshold: f64) -> f64 {
         let start = Instant::now();
         let (r, t) = pose.to_user(self.body);
-        if let Some(f) = self.field
-            && let Some(lower) = f.body_decides(self.scene, self.body, &r, &t, threshold)
-        {
-            tally(false, start);
+        if let Some(lower) = self.field_lower(&r, &t, threshold, start) {
             return lower;
         }
         let tol = EDGE_TOLERANCE * self.tunnel;
@@ -329,6 +328,22 @@ impl<'a> BarrierPoses<'a> {
             .body_distance_within(self.body, &r, &t, threshold, tol);
         tally(true, start);
         d.distance - tol
+    }
+
+    /// The field's lower bound of the distance of the user pose `(r, t)` when it proves it
+    /// at least `threshold` (counted as a field decision started at `start`).
+    fn field_lower(
+        &self,
+        r: &nalgebra::Matrix3<f64>,
+        t: &V3,
+        threshold: f64,
+        start: Instant,
+    ) -> Option<f64> {
+        let lower = self
+            .field?
+            .body_decides(self.scene, self.body, r, t, threshold)?;
+        tally(false, start);
+        Some(lower)
     }
 
     fn contact(&self, pose: &Pose, cutoff: f64) -> Contact {
@@ -551,8 +566,8 @@ impl Manifold for BarrierPoses<'_> {
                     }
                     let j = (i + 1) % n;
                     let (a, b) = (&x[13 * i..13 * i + 12], &x[13 * j..13 * j + 12]);
-                    let da = Self::known(&cache, i, a).map(|c| c.d);
-                    let db = Self::known(&cache, j, b).map(|c| c.d);
+                    let da = Self::known(&cache, i, a).map(|m| m.contact.d);
+                    let db = Self::known(&cache, j, b).map(|m| m.contact.d);
                     let ok = self.segment_clear_inner(a, b, da, db);
                     if !ok {
                         failed.store(true, Ordering::Relaxed);
@@ -575,8 +590,8 @@ impl Manifold for BarrierPoses<'_> {
             for (slot, &k) in mine.iter().enumerate() {
                 let i = free[k];
                 let xi = &x[13 * i..13 * i + 13];
-                let known = Self::known(&cache, i, xi);
-                self.tangent_basis_inner(xi, &mut out[slot * B..(slot + 1) * B], known);
+                let known = Self::known(&cache, i, xi).map(|m| m.contact);
+                self.tangent_basis_inner(xi, &mut out[slot * B..(slot + 1) * B], known.as_ref());
             }
             (mine.to_vec(), out)
         });
@@ -606,9 +621,7 @@ impl Manifold for BarrierPoses<'_> {
                 }
                 let mut o = [0.0; 13];
                 let from = &x[13 * i..13 * i + 12];
-                let old = cache
-                    .get(i)
-                    .and_then(|e| e.iter().flatten().find(|m| m.of(from).is_some()).copied());
+                let old = Self::known(&cache, i, from);
                 let ok = match self.project_inner(&y, &mut o) {
                     Ok(m) => {
                         let d_from = old.map(|m| m.contact.d);
@@ -796,20 +809,8 @@ fn resample_path(
             crate::kinematics::pose::dist2_vec12(&win[0].to_vec12(), &win[1].to_vec12(), &w).sqrt();
         cum.push(cum[cum.len() - 1] + d);
     }
-    let total = cum[cum.len() - 1];
     let mut out = Vec::with_capacity(count);
-    let mut seg = 0;
-    for k in 0..count {
-        let s = total * k as f64 / (count - 1) as f64;
-        while seg + 2 < cum.len() && cum[seg + 1] < s {
-            seg += 1;
-        }
-        let len = cum[seg + 1] - cum[seg];
-        let u = if len > 0.0 {
-            ((s - cum[seg]) / len).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
+    for (seg, u) in super::geom::arc_length_samples(&cum, count) {
         // The certified edge curve of the planner: barycenter linear, shortest slerp.
         let (q, t) = super::sampling::edge_pose(body, &path[seg], &path[seg + 1], u);
         out.push(Pose::from_user(body, &q, &t));
@@ -1046,8 +1047,9 @@ pub fn full_shape_motion(
                 ..Default::default()
             },
         )?;
-        report.timing.certificate += t_cert.elapsed().as_secs_f64();
-        report.stats.distance_seconds += t_cert.elapsed().as_secs_f64();
+        let cert_seconds = t_cert.elapsed().as_secs_f64();
+        report.timing.certificate += cert_seconds;
+        report.stats.distance_seconds += cert_seconds;
         if cert.certified || pads >= 3 {
             break (m, cert);
         }

@@ -312,6 +312,31 @@ pub fn unit_normal(a: &V3, b: &V3, c: &V3) -> V3 {
     }
 }
 
+/// Samples evenly spaced by arc length along a polyline whose vertices have the cumulative
+/// lengths `cum` (`cum[0] = 0`, non-decreasing, at least two entries): for each of the
+/// `count` samples at `total · k / (count − 1)`, the segment it falls in and its fraction
+/// there (0 on segments of length 0). Shared by the point resampling of the geodesic starts
+/// and the pose resampling of the planner's paths.
+pub(crate) fn arc_length_samples(cum: &[f64], count: usize) -> Vec<(usize, f64)> {
+    let total = cum[cum.len() - 1];
+    let mut out = Vec::with_capacity(count);
+    let mut seg = 0;
+    for k in 0..count {
+        let s = total * k as f64 / (count - 1) as f64;
+        while seg + 2 < cum.len() && cum[seg + 1] < s {
+            seg += 1;
+        }
+        let len = cum[seg + 1] - cum[seg];
+        let u = if len > 0.0 {
+            ((s - cum[seg]) / len).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        out.push((seg, u));
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
