@@ -228,16 +228,21 @@ pub fn triangle_distance(p: &[V3; 3], np: &V3, q: &[V3; 3], nq: &V3, upper: f64)
     }
     // In-plane edge slabs: a triangle lies on the inner side of the plane through each of its
     // edges with outward normal `m = e × n` (|m| = |e|); the other triangle wholly beyond it
-    // by `s / |m|` is at least that far away.
+    // by `s / |m|` has every difference vector x − y with a component ≥ s / |m| along m̂ and,
+    // orthogonal to it, a component ≥ h along n (its plane bound): its distance is at least
+    // √((s / |m|)² + h²). The sum matters when both are near `upper`: facing meshes a
+    // clearance apart, where the plane bound alone passes every pair with overlapping shadows
+    // and the slab alone every pair less than `upper` apart in the plane.
     let upper2 = upper * upper;
-    for (t, n, o) in [(p, np, q), (q, nq, p)] {
+    for (t, n, o, h) in [(p, np, q, lb_q), (q, nq, p, lb_p)] {
         for k in 0..3 {
             let m = (t[(k + 1) % 3] - t[k]).cross(n);
             let s = (o[0] - t[k])
                 .dot(&m)
                 .min((o[1] - t[k]).dot(&m))
                 .min((o[2] - t[k]).dot(&m));
-            if s > 0.0 && s * s >= upper2 * m.norm_squared() {
+            let m2 = m.norm_squared();
+            if s > 0.0 && s * s >= (upper2 - h * h) * m2 {
                 return None;
             }
         }
@@ -378,5 +383,60 @@ mod tests {
         let r = triangle_distance(&p, &np, &q, &nq, f64::INFINITY).unwrap();
         assert!((r.distance - 1.0).abs() < 1e-15, "{}", r.distance);
         assert!(triangle_distance(&p, &np, &q, &nq, 0.9).is_none());
+    }
+
+    /// The pruning bounds never reject a pair below the cut-off: with a cut-off just above
+    /// the exact distance every pair is found, with one just below none is, over random
+    /// pairs — many of them facing each other a small gap apart with lateral offsets, where
+    /// the plane and slab bounds combine.
+    #[test]
+    fn pruning_keeps_every_pair_below_the_cutoff() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut checked = 0;
+        for case in 0..20_000 {
+            // Nearly flat triangles in the xy-plane, as on facing fine meshes.
+            fn tri(rnd: &mut impl FnMut() -> f64, scale: f64, shift: V3) -> [V3; 3] {
+                [0, 1, 2].map(|_| shift + V3::new(rnd(), rnd(), rnd() * 0.1) * scale)
+            }
+            let p = tri(&mut rnd, 1.0, V3::zeros());
+            let gap = 0.05 * (1.0 + rnd());
+            let shift = if case % 2 == 0 {
+                V3::new(2.0 * rnd(), 2.0 * rnd(), gap + 0.1)
+            } else {
+                V3::new(3.0 * rnd(), 3.0 * rnd(), 3.0 * rnd())
+            };
+            let scale = 0.3 + rnd().abs();
+            let q = tri(&mut rnd, scale, shift);
+            let (np, nq) = (
+                unit_normal(&p[0], &p[1], &p[2]),
+                unit_normal(&q[0], &q[1], &q[2]),
+            );
+            let exact = triangle_distance(&p, &np, &q, &nq, f64::INFINITY)
+                .unwrap()
+                .distance;
+            // Dense barycentric samples: never closer than the exact distance.
+            let k = 6;
+            for (a, b) in (0..=k).flat_map(|a| (0..=k - a).map(move |b| (a, b))) {
+                let (u, w) = (a as f64 / k as f64, b as f64 / k as f64);
+                let x = p[0] + (p[1] - p[0]) * u + (p[2] - p[0]) * w;
+                let (y, _) = closest_point_triangle(&x, &q[0], &q[1], &q[2]);
+                assert!((x - y).norm() >= exact - 1e-12);
+            }
+            if exact <= 0.0 {
+                continue;
+            }
+            let found = triangle_distance(&p, &np, &q, &nq, exact * (1.0 + 1e-9))
+                .expect("a pair below the cut-off is never pruned");
+            assert!((found.distance - exact).abs() <= 1e-12 * (1.0 + exact));
+            assert!(triangle_distance(&p, &np, &q, &nq, exact * (1.0 - 1e-9)).is_none());
+            checked += 1;
+        }
+        assert!(checked > 15_000, "{checked}");
     }
 }
