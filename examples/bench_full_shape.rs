@@ -18,7 +18,10 @@
 //! iterations and the time per iteration split into distance work inside the tangent bases,
 //! the projections and node moves, the polygon edges, and the rest of the optimiser (linear
 //! algebra: the banded system, energies, step rule); on 1 and 2 distance threads, with the
-//! check that both give bitwise the same motion. Best of `--runs` (default 2).
+//! check that both give bitwise the same motion. Best of `--runs` (default 2). Per case: the
+//! speed-up of 2 threads over 1 for the whole solve and for the distance work the threads
+//! share (the field, the batched tangent-basis / projection / edge hooks, the certificate;
+//! the enclosing-ball start and the linear algebra stay on one thread).
 
 use std::time::Instant;
 
@@ -144,6 +147,8 @@ fn run(c: &Case, poses: usize, threads: usize) -> (f64, Motion, SceneReport) {
 fn json(name: &str, c: &Case, poses: usize, runs: usize) -> String {
     let mut out = Vec::new();
     let mut motions: Vec<Motion> = Vec::new();
+    // (whole solve, distance work) seconds per thread count.
+    let mut times: Vec<(f64, f64)> = Vec::new();
     for threads in [1, 2] {
         let mut best: Option<(f64, Motion, SceneReport)> = None;
         for _ in 0..runs {
@@ -187,15 +192,28 @@ fn json(name: &str, c: &Case, poses: usize, runs: usize) -> String {
             fs.timing.field,
             fs.timing.certificate,
         ));
+        // The work the distance threads share: the field, the batched hooks (tangent bases,
+        // projections and node moves, edges) and the certificate.
+        let t = &fs.timing;
+        times.push((
+            secs,
+            t.field + t.tangent_bases + t.projection + t.edges + t.certificate,
+        ));
         motions.push(m);
     }
     let same = motions[0].quaternions() == motions[1].quaternions()
         && motions[0].translations() == motions[1].translations();
     format!(
         "  \"{name}\": {{\"body_triangles\": {}, \"obstacle_triangles\": {}, \"poses\": {poses}, \
-         \"bitwise_identical_1_2_threads\": {same},\n    \"runs\": [\n      {}\n    ]}}",
+         \"bitwise_identical_1_2_threads\": {same}, \"speedup_2_threads\": {{\"whole_solve\": \
+         {:.2}, \"distance_work\": {:.2}, \"distance_work_seconds\": [{:.3}, {:.3}]}},\n    \
+         \"runs\": [\n      {}\n    ]}}",
         c.body_triangles,
         c.obstacle_triangles,
+        times[0].0 / times[1].0,
+        times[0].1 / times[1].1,
+        times[0].1,
+        times[1].1,
         out.join(",\n      ")
     )
 }
