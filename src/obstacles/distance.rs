@@ -195,8 +195,15 @@ impl LeafSet {
         for t in &self.tris[..self.len] {
             for p in t {
                 let l = node.axes.tr_mul(&(p - node.center));
-                lo = lo.inf(&l);
-                hi = hi.sup(&l);
+                // Plain comparisons: `f64::min`'s NaN handling costs a tenth of this bound.
+                for i in 0..3 {
+                    if l[i] < lo[i] {
+                        lo[i] = l[i];
+                    }
+                    if l[i] > hi[i] {
+                        hi[i] = l[i];
+                    }
+                }
             }
         }
         let mut s = 0.0;
