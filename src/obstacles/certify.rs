@@ -660,19 +660,27 @@ pub fn certify_motion(
             .collect()
     } else {
         let mut slots: Vec<Option<Marched>> = (0..stretches).map(|_| None).collect();
+        // Each thread takes the next stretch when done (stretches in contact cost many times
+        // the free ones; a fixed deal left one thread waiting).
+        let next = std::sync::atomic::AtomicUsize::new(0);
         std::thread::scope(|sc| {
             let ctx = &ctx;
             let bounds = &bounds;
-            let handles: Vec<_> = (0..threads)
-                .map(|t| {
-                    sc.spawn(move || {
-                        (t..stretches)
-                            .step_by(threads)
-                            .map(|k| (k, ctx.march(bounds[k], bounds[k + 1])))
-                            .collect::<Vec<_>>()
-                    })
-                })
-                .collect();
+            let next = &next;
+            let work = move || {
+                let mut done = Vec::new();
+                loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    if k >= stretches {
+                        break done;
+                    }
+                    done.push((k, ctx.march(bounds[k], bounds[k + 1])));
+                }
+            };
+            let handles: Vec<_> = (1..threads).map(|_| sc.spawn(work)).collect();
+            for (k, r) in work() {
+                slots[k] = Some(r);
+            }
             for h in handles {
                 for (k, r) in h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)) {
                     slots[k] = Some(r);
