@@ -12,7 +12,10 @@ use parry3d_f64::shape::ConvexPolyhedron;
 use varmotion::ErrorKind;
 use varmotion::kinematics::Body;
 use varmotion::motion::{Motion, SolveOptions, solve};
-use varmotion::obstacles::{MethodRan, Scene, SceneMethod, SceneOptions, solve_in_scene};
+use varmotion::obstacles::{
+    MethodRan, Scene, SceneMethod, SceneOptions, SceneReport, solve_in_scene,
+};
+use varmotion::optimize::IterationInfo;
 
 type Mesh = (Vec<[f64; 3]>, Vec<[u32; 3]>);
 
@@ -91,6 +94,38 @@ fn pillars() -> Setup {
     setup(&obs, q, t)
 }
 
+impl Setup {
+    /// `solve_in_scene` through the setup's keys with `method` and `clearance`.
+    fn solve(
+        &self,
+        opts: &SolveOptions,
+        method: SceneMethod,
+        clearance: f64,
+        progress: &mut dyn FnMut(&IterationInfo) -> bool,
+    ) -> varmotion::Result<(Motion, SceneReport)> {
+        solve_in_scene(
+            &self.body,
+            &self.scene,
+            &self.q,
+            &self.t,
+            None,
+            opts,
+            &options(method, clearance),
+            progress,
+        )
+    }
+
+    /// [`Setup::solve`] without progress reports.
+    fn run(
+        &self,
+        opts: &SolveOptions,
+        method: SceneMethod,
+        clearance: f64,
+    ) -> varmotion::Result<(Motion, SceneReport)> {
+        self.solve(opts, method, clearance, &mut |_| true)
+    }
+}
+
 fn options(method: SceneMethod, clearance: f64) -> SceneOptions {
     SceneOptions {
         method,
@@ -132,20 +167,12 @@ fn enclosing_ball_avoids_pillars_and_interpolates_the_keys() {
     assert!(free_poses == 0.0, "the unconstrained motion must collide");
 
     let mut radii = Vec::new();
-    let (m, r) = solve_in_scene(
-        &s.body,
-        &s.scene,
-        &s.q,
-        &s.t,
-        None,
-        &opts,
-        &options(SceneMethod::EnclosingBall, delta),
-        &mut |info| {
+    let (m, r) = s
+        .solve(&opts, SceneMethod::EnclosingBall, delta, &mut |info| {
             radii.push(info.blend_radius);
             true
-        },
-    )
-    .unwrap();
+        })
+        .unwrap();
     assert_eq!(r.method, MethodRan::EnclosingBall);
     assert_eq!(m.pose_count(), 300);
     // Independent checks at the poses and at 10 sub-steps between them.
@@ -211,17 +238,7 @@ fn far_obstacles_leave_the_unconstrained_motion_unchanged() {
     let opts = SolveOptions::default();
     let free = solve(&s.body, &s.q, &s.t, None, &opts, &mut |_| true).unwrap();
     for method in [SceneMethod::EnclosingBall, SceneMethod::Auto] {
-        let (m, r) = solve_in_scene(
-            &s.body,
-            &s.scene,
-            &s.q,
-            &s.t,
-            None,
-            &opts,
-            &options(method, 0.1),
-            &mut |_| true,
-        )
-        .unwrap();
+        let (m, r) = s.run(&opts, method, 0.1).unwrap();
         for (a, b) in m.translations().iter().zip(free.translations()) {
             for c in 0..3 {
                 assert!((a[c] - b[c]).abs() <= 1e-9, "{method:?}");
@@ -246,19 +263,7 @@ fn far_obstacles_leave_the_unconstrained_motion_unchanged() {
 #[test]
 fn auto_runs_the_obstacle_method_only_when_needed() {
     let s = pillars();
-    let run = |method| {
-        solve_in_scene(
-            &s.body,
-            &s.scene,
-            &s.q,
-            &s.t,
-            None,
-            &SolveOptions::default(),
-            &options(method, 0.02),
-            &mut |_| true,
-        )
-        .unwrap()
-    };
+    let run = |method| s.run(&SolveOptions::default(), method, 0.02).unwrap();
     let (m, r) = run(SceneMethod::Auto);
     let (mb, rb) = run(SceneMethod::EnclosingBall);
     assert_eq!(r.method, MethodRan::FullShape);
@@ -284,17 +289,9 @@ fn the_shorter_way_around_is_taken() {
     let q = vec![[1.0, 0.0, 0.0, 0.0]; 3];
     let t = vec![[-3.0, 0.0, 0.0], [-2.0, 0.2, 0.0], [3.0, 0.0, 0.0]];
     let s = setup(&[block], q, t);
-    let (m, r) = solve_in_scene(
-        &s.body,
-        &s.scene,
-        &s.q,
-        &s.t,
-        None,
-        &SolveOptions::default(),
-        &options(SceneMethod::EnclosingBall, 0.05),
-        &mut |_| true,
-    )
-    .unwrap();
+    let (m, r) = s
+        .run(&SolveOptions::default(), SceneMethod::EnclosingBall, 0.05)
+        .unwrap();
     // The block spans y ∈ [−1, 3]: around −y is shorter.
     let crossing = m
         .translations()
@@ -398,35 +395,15 @@ fn full_shape_lowers_the_enclosing_ball_energy() {
             cyclic,
             ..Default::default()
         };
-        let run = |method| {
-            solve_in_scene(
-                &s.body,
-                &s.scene,
-                &s.q,
-                &s.t,
-                None,
-                &opts,
-                &options(method, delta),
-                &mut |_| true,
-            )
-            .unwrap()
-        };
+        let run = |method| s.run(&opts, method, delta).unwrap();
         let (mb, rb) = run(SceneMethod::EnclosingBall);
         let mut radii = Vec::new();
-        let (mf, rf) = solve_in_scene(
-            &s.body,
-            &s.scene,
-            &s.q,
-            &s.t,
-            None,
-            &opts,
-            &options(SceneMethod::FullShape, delta),
-            &mut |info| {
+        let (mf, rf) = s
+            .solve(&opts, SceneMethod::FullShape, delta, &mut |info| {
                 radii.push(info.blend_radius);
                 true
-            },
-        )
-        .unwrap();
+            })
+            .unwrap();
         let fs = rf.full_shape.as_ref().expect("full shape ran");
         assert_eq!(rf.method, MethodRan::FullShape, "cyclic {cyclic}: {fs:?}");
         let (eb, ef) = (mb.report().energy_final, mf.report().energy_final);
@@ -480,19 +457,10 @@ fn obstacle_methods_report_progress_and_cancel_within_an_iteration() {
         (SceneMethod::FullShape, 200),
     ] {
         let mut calls = Vec::new();
-        let r = solve_in_scene(
-            &s.body,
-            &s.scene,
-            &s.q,
-            &s.t,
-            None,
-            &opts,
-            &options(method, 0.05),
-            &mut |info| {
-                calls.push((info.energy, info.blend_radius));
-                calls.len() < stop_at
-            },
-        );
+        let r = s.solve(&opts, method, 0.05, &mut |info| {
+            calls.push((info.energy, info.blend_radius));
+            calls.len() < stop_at
+        });
         let e = r.map(|_| ()).unwrap_err();
         assert_eq!(e.kind, ErrorKind::Cancelled, "{method:?}: {}", e.message);
         assert_eq!(calls.len(), stop_at, "{method:?}: called after cancelling");
@@ -539,18 +507,7 @@ fn window_narrower_than_the_ball_is_passed_by_the_full_shape_method() {
         sample_count: Some(101),
         ..Default::default()
     };
-    let run = |method| {
-        solve_in_scene(
-            &s.body,
-            &s.scene,
-            &s.q,
-            &s.t,
-            None,
-            &opts,
-            &options(method, delta),
-            &mut |_| true,
-        )
-    };
+    let run = |method| s.run(&opts, method, delta);
     let e = run(SceneMethod::EnclosingBall).map(|_| ()).unwrap_err();
     assert_eq!(e.kind, ErrorKind::Infeasible);
     let (m, r) = run(SceneMethod::Auto).unwrap();
@@ -606,17 +563,7 @@ fn full_shape_is_bitwise_identical_on_one_and_two_threads() {
     };
     let run = |threads| {
         set_distance_threads(Some(threads));
-        let r = solve_in_scene(
-            &s.body,
-            &s.scene,
-            &s.q,
-            &s.t,
-            None,
-            &opts,
-            &options(SceneMethod::FullShape, 0.05),
-            &mut |_| true,
-        )
-        .unwrap();
+        let r = s.run(&opts, SceneMethod::FullShape, 0.05).unwrap();
         set_distance_threads(None);
         r
     };
