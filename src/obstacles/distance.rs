@@ -574,28 +574,18 @@ impl Deepest<'_> {
 
     /// Full inside test of a point of `side` against the other solid (no early stop).
     fn inside_other(&self, side: Side, x: &V3) -> Option<Closest> {
-        match side {
-            Side::Body => {
-                let w = self.xf.apply(x);
-                let (lo, hi) = self.obs.aabb();
-                if (0..3).any(|i| w[i] < lo[i] || w[i] > hi[i]) {
-                    return None;
-                }
-                self.obs
-                    .closest(&w, f64::NEG_INFINITY, f64::INFINITY)
-                    .filter(|c| c.inside)
-            }
-            Side::Obstacle => {
-                let b = self.xf.inverse_apply(x);
-                let (lo, hi) = self.body.aabb();
-                if (0..3).any(|i| b[i] < lo[i] || b[i] > hi[i]) {
-                    return None;
-                }
-                self.body
-                    .closest(&b, f64::NEG_INFINITY, f64::INFINITY)
-                    .filter(|c| c.inside)
-            }
+        // The point in the other mesh's frame, and that mesh.
+        let (p, other) = match side {
+            Side::Body => (self.xf.apply(x), self.obs),
+            Side::Obstacle => (self.xf.inverse_apply(x), self.body),
+        };
+        let (lo, hi) = other.aabb();
+        if (0..3).any(|i| p[i] < lo[i] || p[i] > hi[i]) {
+            return None;
         }
+        other
+            .closest(&p, f64::NEG_INFINITY, f64::INFINITY)
+            .filter(|c| c.inside)
     }
 
     /// Measures every witness of `side`: inside vertices (flooded from the crossed edges and
