@@ -1552,6 +1552,19 @@ vm_status vm_path_key_indices(const struct vm_path *path,
                               size_t capacity);
 
 /**
+ * Evaluates the path at time `t`: the C² cubic spline through its points at their times
+ * (natural; periodic for cyclic paths), the curve whose clearance `vm_plan_path` certified
+ * (`certified` in `vm_plan_report`). It hits every point at its time exactly. Open paths:
+ * `t` must lie in the time range (`vm_path_time_range`); cyclic paths wrap `t` modulo the
+ * period. Writes x, y, z to `out_point[0..3]`.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (t not finite or out of range).
+ */
+vm_status vm_path_sample(const struct vm_path *path,
+                         double t,
+                         double *out_point);
+
+/**
  * Writes the path's time range: the first point's time and, for open paths, the last one;
  * for cyclic paths the time at which the path is back at its first point.
  *

@@ -267,3 +267,111 @@ fn errors_name_the_point() {
     let e = run(&[[-4.0, 0.0, 0.0], [4.0, 0.0, 0.0]], EnergyKind::E2, &bad);
     assert_eq!(e.kind, ErrorKind::InvalidArgument);
 }
+
+#[test]
+fn interpolant_is_the_certified_spline_through_the_points() {
+    let boxes = pillars();
+    let scene = scene_of(&boxes);
+    let pts = [[-4.0, 0.0, 0.0], [0.0, 1.5, 0.3], [4.0, 0.0, 0.0]];
+    let clearance = 0.2;
+    let curve = plan(&scene, &pts, clearance, 151);
+    assert!(curve.report.certified);
+    let spline = curve.interpolant().unwrap();
+    assert_eq!(
+        spline.time_range(),
+        (curve.times[0], curve.times[curve.times.len() - 1])
+    );
+    // Every point at its time, the keys exactly.
+    for (p, &t) in curve.points.iter().zip(&curve.times) {
+        assert_eq!(spline.sample(t).unwrap(), *p);
+    }
+    for (k, &i) in curve.key_indices.iter().enumerate() {
+        assert_eq!(spline.sample(curve.times[i]).unwrap(), pts[k]);
+    }
+    // Between the points: the independent natural spline, which keeps the clearance.
+    let per = 10;
+    let expected = spline_samples(&curve, per);
+    let mut k = 0;
+    for w in curve.times.windows(2) {
+        for s in 1..per {
+            let t = w[0] + (w[1] - w[0]) * (s as f64 / per as f64);
+            let p = spline.sample(t).unwrap();
+            for c in 0..3 {
+                assert!(
+                    (p[c] - expected[k][c]).abs() < 1e-9,
+                    "{p:?} vs {:?}",
+                    expected[k]
+                );
+            }
+            assert!(box_distance(&boxes, &p) >= clearance - 1e-9);
+            k += 1;
+        }
+    }
+    // Open paths reject times outside their range.
+    let (t0, t1) = spline.time_range();
+    for t in [t0 - 1e-6, t1 + 1e-6, f64::NAN] {
+        let e = spline.sample(t).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::InvalidArgument, "{t}");
+    }
+}
+
+#[test]
+fn cyclic_interpolant_wraps_and_closes_smoothly() {
+    let boxes: Boxes = vec![([0.4, 0.4, 2.0], [0.0, 0.0, 0.0])];
+    let scene = scene_of(&boxes);
+    let pts = [
+        [-2.0, 0.0, 0.0],
+        [0.0, 2.0, 0.0],
+        [2.0, 0.0, 0.0],
+        [0.0, -2.0, 0.5],
+    ];
+    let opts = PathOptions {
+        clearance: 0.1,
+        ..Default::default()
+    };
+    let curve = curve_among_obstacles(
+        &scene,
+        &pts,
+        None,
+        EnergyKind::E2,
+        true,
+        Some(120),
+        &opts,
+        &mut |_, _| true,
+    )
+    .unwrap();
+    let end = curve.period_end.expect("cyclic");
+    let spline = curve.interpolant().unwrap();
+    assert_eq!(spline.time_range(), (curve.times[0], end));
+    let t0 = curve.times[0];
+    let period = end - t0;
+    // Back at the first point at the period's end; wrapping by whole periods.
+    let first = spline.sample(end).unwrap();
+    let close = |a: [f64; 3], b: [f64; 3], tol: f64| (0..3).all(|c| (a[c] - b[c]).abs() <= tol);
+    assert!(close(first, curve.points[0], 1e-12), "{first:?}");
+    for t in [t0 + 0.3 * period, t0 + 0.77 * period] {
+        let a = spline.sample(t).unwrap();
+        assert!(close(a, spline.sample(t + 2.0 * period).unwrap(), 1e-9));
+        assert!(close(a, spline.sample(t - period).unwrap(), 1e-9));
+    }
+    // C¹ across the closing time: one-sided difference quotients agree.
+    let h = 1e-5 * period;
+    let (a, b, c) = (
+        spline.sample(end - h).unwrap(),
+        spline.sample(end).unwrap(),
+        spline.sample(t0 + h).unwrap(),
+    );
+    for k in 0..3 {
+        let (left, right) = ((b[k] - a[k]) / h, (c[k] - b[k]) / h);
+        assert!(
+            (left - right).abs() < 1e-3 * (1.0 + left.abs()),
+            "{left} vs {right}"
+        );
+    }
+    // Clearance along the closing interval too.
+    let last = curve.times[curve.times.len() - 1];
+    for s in 0..=20 {
+        let t = last + (end - last) * (s as f64 / 20.0);
+        assert!(box_distance(&boxes, &spline.sample(t).unwrap()) >= 0.1 - 1e-9);
+    }
+}

@@ -11,11 +11,13 @@ use super::{
 };
 use crate::error::Error;
 use crate::obstacles::Scene;
-use crate::obstacles::vcdpo::{PathOptions, PointCurve, curve_among_obstacles};
+use crate::obstacles::vcdpo::{PathInterpolant, PathOptions, PointCurve, curve_among_obstacles};
 
 /// A computed point path. Immutable; a `const vm_path *` may be shared by concurrent readers.
 pub struct vm_path {
     pub(crate) inner: PointCurve,
+    /// The certified C² spline through the points (`vm_path_sample`).
+    pub(crate) spline: PathInterpolant,
     pub(crate) energy: i32,
 }
 
@@ -185,8 +187,15 @@ pub unsafe extern "C" fn vm_plan_path(
                 ),
             ));
         }
+        let spline = curve.interpolant().map_err(|e| {
+            Error::internal(format!(
+                "the path's spline could not be built: {}",
+                e.message
+            ))
+        })?;
         let p = Box::new(vm_path {
             inner: curve,
+            spline,
             energy: super::motion::energy_id(cfg.options.energy),
         });
         // SAFETY: checked non-NULL above.
@@ -270,6 +279,36 @@ pub unsafe extern "C" fn vm_path_key_indices(
         let k = &p.inner.key_indices;
         // SAFETY: the caller guarantees `capacity` writable size_t.
         unsafe { copy_to_buffer(out, capacity, k.len(), "key indices", |i| k[i]) }
+    })
+}
+
+/// Evaluates the path at time `t`: the C² cubic spline through its points at their times
+/// (natural; periodic for cyclic paths), the curve whose clearance `vm_plan_path` certified
+/// (`certified` in `vm_plan_report`). It hits every point at its time exactly. Open paths:
+/// `t` must lie in the time range (`vm_path_time_range`); cyclic paths wrap `t` modulo the
+/// period. Writes x, y, z to `out_point[0..3]`.
+///
+/// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (t not finite or out of range).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vm_path_sample(
+    path: *const vm_path,
+    t: f64,
+    out_point: *mut f64,
+) -> vm_status {
+    guard(|| {
+        // SAFETY: live handle or NULL.
+        let p = unsafe { handle(path, "path")? };
+        if out_point.is_null() {
+            return Err(null_error("out_point"));
+        }
+        let x = p.spline.sample(t)?;
+        // SAFETY: non-NULL, and the caller guarantees 3 writable doubles.
+        unsafe {
+            for (k, v) in x.iter().enumerate() {
+                out_point.add(k).write(*v);
+            }
+        }
+        Ok(())
     })
 }
 

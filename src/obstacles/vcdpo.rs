@@ -565,6 +565,60 @@ pub struct PointCurve {
     pub report: PathReport,
 }
 
+impl PointCurve {
+    /// The C² cubic spline through the points at their times (natural; periodic for cyclic
+    /// curves): the curve the certificate covers ([`PathReport::certified`]).
+    ///
+    /// Errors: [`ErrorKind::InvalidArgument`] for a curve whose fields were edited into
+    /// something that has no spline (fewer than two points, times not increasing).
+    pub fn interpolant(&self) -> Result<PathInterpolant> {
+        let values: Vec<f64> = self.points.iter().flatten().copied().collect();
+        let spline = match self.period_end {
+            Some(end) => {
+                let mut knots = self.times.clone();
+                knots.push(end);
+                CubicSpline::periodic(&knots, &values, 3)?
+            }
+            None => CubicSpline::natural(&self.times, &values, 3)?,
+        };
+        Ok(PathInterpolant {
+            spline,
+            cyclic: self.period_end.is_some(),
+        })
+    }
+}
+
+/// The C² interpolant of a [`PointCurve`] ([`PointCurve::interpolant`]).
+#[derive(Debug, Clone)]
+pub struct PathInterpolant {
+    spline: CubicSpline,
+    cyclic: bool,
+}
+
+impl PathInterpolant {
+    /// The point at time `t`. Open curves reject `t` outside their time range; cyclic ones
+    /// wrap `t` modulo the period. Hits every point of the curve at its time.
+    pub fn sample(&self, t: f64) -> Result<[f64; 3]> {
+        if !t.is_finite() {
+            return Err(Error::invalid(format!("t = {t} is not finite")));
+        }
+        let (t0, t1) = self.spline.range();
+        if !self.cyclic && (t < t0 || t > t1) {
+            return Err(Error::invalid(format!(
+                "t = {t} is outside the path's time range [{t0}, {t1}]"
+            )));
+        }
+        let mut out = [0.0; 3];
+        self.spline.eval(t, &mut out);
+        Ok(out)
+    }
+
+    /// The time range: the first point's time and the last one's (cyclic: the period's end).
+    pub fn time_range(&self) -> (f64, f64) {
+        self.spline.range()
+    }
+}
+
 /// VCDPO (Alg. 6): the polyline of `sample_count` nodes (default 50 steps per key interval)
 /// through the key `points` at `times` (open: one per point, strictly increasing; cyclic: one
 /// more, when the curve is back at point 0; `None`: chord length from 0) minimising `energy`

@@ -3,8 +3,9 @@
  * and the automatic method (status, report, the clearance measured independently with
  * vm_scene_distance at every output pose and at 9 vm_motion_sample points between
  * consecutive poses, the keys, the progress callback's blend radius), vm_plan_path and its
- * accessors (buffers too small, a short vm_plan_report, the points checked with a point-box
- * distance computed here), and the error statuses.
+ * accessors (buffers too small, a short vm_plan_report, the points and 9 vm_path_sample
+ * points between consecutive ones checked with a point-box distance computed here), and
+ * the error statuses.
  */
 #include <math.h>
 #include <stddef.h>
@@ -318,6 +319,32 @@ static void check_path(const vm_scene *scene) {
   CHECK(r.blend_radius > 0.0);
   CHECK(r.distance_seconds <= r.seconds);
   CHECK(r.reserved == 0);
+
+  /* The certified spline through the points: it hits every point at its time and keeps
+   * the clearance between them (9 samples per interval, distance computed here); open
+   * paths reject times outside their range. */
+  {
+    double p[3], t_start = 0.0, t_end = 0.0, between = INFINITY;
+    CHECK_OK(vm_path_time_range(path, &t_start, &t_end));
+    for (i = 0; i < n; ++i) {
+      CHECK_OK(vm_path_sample(path, t[i], p));
+      CHECK(memcmp(p, &xyz[3 * i], 3 * sizeof(double)) == 0);
+      if (i + 1 < n) {
+        int s;
+        for (s = 1; s < 10; ++s) {
+          CHECK_OK(vm_path_sample(path, t[i] + (t[i + 1] - t[i]) * s / 10.0, p));
+          between = fmin(between, pillar_distance(p));
+        }
+      }
+    }
+    CHECK(between >= 0.08 - 1e-9);
+    CHECK(between >= r.certified_clearance - 1e-9);
+    CHECK(vm_path_sample(path, t_end + 1e-9, p) == VM_ERR_INVALID_ARGUMENT);
+    CHECK(vm_path_sample(path, t_start - 1e-9, p) == VM_ERR_INVALID_ARGUMENT);
+    CHECK(vm_path_sample(path, NAN, p) == VM_ERR_INVALID_ARGUMENT);
+    CHECK(vm_path_sample(NULL, t_start, p) == VM_ERR_NULL);
+    CHECK(vm_path_sample(path, t_start, NULL) == VM_ERR_NULL);
+  }
 
   /* The unconstrained spline (no scene) runs through a pillar and has energy_unconstrained. */
   CHECK_OK(vm_plan_path(NULL, points, 3, times, config, &straight));

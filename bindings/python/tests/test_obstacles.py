@@ -365,6 +365,23 @@ def test_plan_path_around_the_pillars(pillars) -> None:
     assert r.blend_radius > 0.0 and r.blend_radius == pytest.approx(min(radii), rel=1e-12)
     assert 0.0 <= r.distance_seconds <= r.seconds
     assert not path.points.flags.writeable
+    # The certified spline, evaluated by the library: the points at their times, the
+    # independent natural spline between them, errors outside the time range.
+    for i in range(len(path)):
+        np.testing.assert_array_equal(path.sample(path.times[i]), path.points[i])
+    between = [
+        a + (b - a) * s / 20 for a, b in zip(path.times[:-1], path.times[1:]) for s in range(1, 20)
+    ]
+    np.testing.assert_allclose(path.sample_many(between), along, atol=1e-9)
+    with pytest.raises(vm.InvalidArgumentError, match="outside"):
+        path.sample(5.0 + 1e-9)
+    with pytest.raises(vm.InvalidArgumentError):
+        path.sample(math.nan)
+    with path:
+        pass
+    assert path.closed and path.points.shape == (101, 3)  # copies outlive the handle
+    with pytest.raises(ValueError, match="closed"):
+        path.sample(0.0)
 
 
 def test_plan_path_cyclic_and_chord_times(pillars) -> None:
@@ -379,6 +396,14 @@ def test_plan_path_cyclic_and_chord_times(pillars) -> None:
     np.testing.assert_allclose(path.key_times, np.concatenate([[0], np.cumsum(chords)[:-1]]))
     assert path.time_range[1] == pytest.approx(chords.sum(), rel=1e-12)
     assert path.report.certified
+    # The periodic spline: back at the first point at the period's end, wrapping by periods,
+    # keeping the clearance on the closing interval too.
+    start, end = path.time_range
+    np.testing.assert_allclose(path.sample(end), path.points[0], atol=1e-12)
+    np.testing.assert_allclose(path.sample(start + 0.3 * (end - start)),
+                               path.sample(start + 1.3 * (end - start)), atol=1e-9)
+    closing = np.linspace(path.times[-1], end, 21)
+    assert box_distance(PILLARS, path.sample_many(closing)).min() >= clearance - 1e-9
 
 
 def test_plan_path_without_obstacles_is_the_unconstrained_spline() -> None:

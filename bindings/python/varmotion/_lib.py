@@ -595,6 +595,7 @@ def _declare_all(lib: ctypes.CDLL) -> None:
         lib, "vm_path_key_indices", vm_status, [path_p, size_p, c_size_t], errcheck=status
     )
     _declare(lib, "vm_path_time_range", vm_status, [path_p, d_p, d_p], errcheck=status)
+    _declare(lib, "vm_path_sample", vm_status, [path_p, c_double, d_p], errcheck=status)
     _declare(
         lib, "vm_path_report", vm_status, [path_p, POINTER(vm_plan_report)], errcheck=status
     )

@@ -13,6 +13,7 @@ import numpy.typing as npt
 from . import _lib
 from ._arrays import float_array, readonly
 from ._errors import VM_ERR_INTERNAL, VM_ERR_INVALID_ARGUMENT
+from ._handle import OwnedHandle
 from ._motion import ENERGY_NAMES, _name
 from ._scene import Scene
 from ._solve import _SIZE_MAX, ProgressCallback, _count, _Settings, _times
@@ -97,12 +98,16 @@ class PathReport:
         )
 
 
-class Path:
-    """A point path designed by :func:`plan_path` (copied out of a ``vm_path``, which is
-    released right away: a path holds no C object).
+class Path(OwnedHandle):
+    """A point path designed by :func:`plan_path`.
 
-    ``len(path)`` is the number of points.
+    ``len(path)`` is the number of points. The points, times, keys and report are copied out
+    of the library's ``vm_path``, which the path keeps for :meth:`sample` (the certified
+    spline through the points); release it with :meth:`close` or a ``with`` block (else when
+    the path is garbage-collected). The copied properties stay readable after that.
     """
+
+    _kind = "Path"
 
     _points: np.ndarray
     _times: np.ndarray
@@ -115,38 +120,28 @@ class Path:
         raise TypeError("paths are created by varmotion.plan_path(...)")
 
     @classmethod
-    def _wrap(
-        cls, handle: Any, keys: np.ndarray, key_times: Optional[np.ndarray], cyclic: bool
-    ) -> "Path":
+    def _wrap(cls, handle: Any, keys: np.ndarray, cyclic: bool) -> "Path":
         lib = _lib.LIB
-        try:
-            count = ctypes.c_size_t()
-            lib.vm_path_point_count(handle, ctypes.byref(count))
-            n = int(count.value)
-            points = np.zeros((n, 3), dtype=np.float64)
-            lib.vm_path_points(handle, _lib.as_double_p(points), 3 * n)
-            times = np.zeros(n, dtype=np.float64)
-            lib.vm_path_times(handle, _lib.as_double_p(times), n)
-            report = _lib.vm_plan_report()
-            report.struct_size = ctypes.sizeof(report)
-            lib.vm_path_report(handle, ctypes.byref(report))
-            _lib.check_written(report, "vm_plan_report")
-        finally:
-            lib.vm_path_free(handle)
-
         self = cls.__new__(cls)
+        self._adopt(handle, lib.vm_path_free)
+        count = ctypes.c_size_t()
+        lib.vm_path_point_count(handle, ctypes.byref(count))
+        n = int(count.value)
+        points = np.zeros((n, 3), dtype=np.float64)
+        lib.vm_path_points(handle, _lib.as_double_p(points), 3 * n)
+        times = np.zeros(n, dtype=np.float64)
+        lib.vm_path_times(handle, _lib.as_double_p(times), n)
+        start, end = ctypes.c_double(), ctypes.c_double()
+        lib.vm_path_time_range(handle, ctypes.byref(start), ctypes.byref(end))
+        report = _lib.vm_plan_report()
+        report.struct_size = ctypes.sizeof(report)
+        lib.vm_path_report(handle, ctypes.byref(report))
+        _lib.check_written(report, "vm_plan_report")
+
         self._points = readonly(points)
         self._times = readonly(times)
         self._key_indices = readonly(_key_indices(points, keys))
-        if not cyclic:
-            self._time_range = (float(times[0]), float(times[-1]))
-        elif key_times is not None:
-            self._time_range = (float(times[0]), float(key_times[-1]))
-        else:
-            # Chord-length times: the period is the closed key polygon's length, summed the
-            # way the library does (equal to its period end up to rounding).
-            closing = float(np.linalg.norm(keys[0] - keys[-1]))
-            self._time_range = (float(times[0]), float(times[self._key_indices[-1]]) + closing)
+        self._time_range = (float(start.value), float(end.value))
         self._report = PathReport._from_c(report)
         self._cyclic = bool(cyclic)
         return self
@@ -187,6 +182,33 @@ class Path:
     def report(self) -> PathReport:
         """The computation's :class:`PathReport`."""
         return self._report
+
+    def sample(self, t: float) -> np.ndarray:
+        """The point at time ``t`` on the C² cubic spline through the points at their times
+        (natural; periodic for cyclic paths) — the curve whose clearance :func:`plan_path`
+        certified. It hits every point at its time exactly. For open paths ``t`` must lie in
+        :attr:`time_range`; cyclic paths wrap ``t`` modulo the period.
+
+        Returns:
+            An array of shape ``(3,)``.
+
+        Raises:
+            InvalidArgumentError: ``t`` not finite, or out of range for an open path.
+            ValueError: the path is closed.
+        """
+        out = np.zeros(3, dtype=np.float64)
+        _lib.LIB.vm_path_sample(self._live(), float(t), _lib.as_double_p(out))
+        return out
+
+    def sample_many(self, times: npt.ArrayLike) -> np.ndarray:
+        """:meth:`sample` at every entry of ``times``: an array of shape ``(m, 3)``."""
+        ts = np.asarray(times, dtype=np.float64).reshape(-1)
+        handle = self._live()
+        out = np.zeros((ts.shape[0], 3), dtype=np.float64)
+        sample = _lib.LIB.vm_path_sample
+        for i, t in enumerate(ts):
+            sample(handle, float(t), _lib.as_double_p(out[i]))
+        return out
 
     def __len__(self) -> int:
         return int(self._times.shape[0])
@@ -320,6 +342,6 @@ def plan_path(
         call,
         out_type=_lib.vm_path,
         free=lib.vm_path_free,
-        wrap=lambda out: Path._wrap(out, keys, key_times, settings.cyclic),
+        wrap=lambda out: Path._wrap(out, keys, settings.cyclic),
     )
     return path
