@@ -12,7 +12,7 @@ import numpy.typing as npt
 
 from . import _lib
 from ._arrays import float_array, readonly
-from ._errors import VM_ERR_INTERNAL, VM_ERR_INVALID_ARGUMENT
+from ._errors import VM_ERR_INVALID_ARGUMENT
 from ._handle import OwnedHandle
 from ._motion import ENERGY_NAMES, _name
 from ._scene import Scene
@@ -120,7 +120,7 @@ class Path(OwnedHandle):
         raise TypeError("paths are created by varmotion.plan_path(...)")
 
     @classmethod
-    def _wrap(cls, handle: Any, keys: np.ndarray, cyclic: bool) -> "Path":
+    def _wrap(cls, handle: Any, key_count: int, cyclic: bool) -> "Path":
         lib = _lib.LIB
         self = cls.__new__(cls)
         self._adopt(handle, lib.vm_path_free)
@@ -131,6 +131,10 @@ class Path(OwnedHandle):
         lib.vm_path_points(handle, _lib.as_double_p(points), 3 * n)
         times = np.zeros(n, dtype=np.float64)
         lib.vm_path_times(handle, _lib.as_double_p(times), n)
+        keys = np.zeros(key_count, dtype=np.uintp)
+        lib.vm_path_key_indices(
+            handle, keys.ctypes.data_as(ctypes.POINTER(ctypes.c_size_t)), key_count
+        )
         start, end = ctypes.c_double(), ctypes.c_double()
         lib.vm_path_time_range(handle, ctypes.byref(start), ctypes.byref(end))
         report = _lib.vm_plan_report()
@@ -140,7 +144,7 @@ class Path(OwnedHandle):
 
         self._points = readonly(points)
         self._times = readonly(times)
-        self._key_indices = readonly(_key_indices(points, keys))
+        self._key_indices = readonly(keys.astype(np.intp))
         self._time_range = (float(start.value), float(end.value))
         self._report = PathReport._from_c(report)
         self._cyclic = bool(cyclic)
@@ -220,25 +224,6 @@ class Path(OwnedHandle):
             f"<varmotion.Path {kind}, {len(self)} points, {len(self._key_indices)} keys, "
             f"t in [{start:.6g}, {end:.6g}]>"
         )
-
-
-def _key_indices(points: np.ndarray, keys: np.ndarray) -> np.ndarray:
-    """The index of every key among the path's points: the library reproduces key points
-    exactly and in order, so each key is the first exactly equal point after the previous
-    key (the C API has no key-index query for paths)."""
-    out = np.zeros(keys.shape[0], dtype=np.intp)
-    start = 0
-    for k, key in enumerate(keys):
-        hits = np.flatnonzero(np.all(points[start:] == key, axis=1))
-        if hits.size == 0:
-            raise _lib.make_error(
-                VM_ERR_INTERNAL,
-                f"key point {k} = {key.tolist()} is not among the path's points after index "
-                f"{start}; please report this input as a bug",
-            )
-        out[k] = start + int(hits[0])
-        start = int(out[k]) + 1
-    return out
 
 
 def plan_path(
@@ -342,6 +327,6 @@ def plan_path(
         call,
         out_type=_lib.vm_path,
         free=lib.vm_path_free,
-        wrap=lambda out: Path._wrap(out, keys, settings.cyclic),
+        wrap=lambda out: Path._wrap(out, key_count, settings.cyclic),
     )
     return path
