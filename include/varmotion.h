@@ -6,10 +6,12 @@
  * - Status: every fallible call returns a vm_status (VM_OK = 0 on success) and writes its
  *   results through out-pointers. vm_last_error_message() then gives a human-readable message
  *   for the last failed call on the calling thread (which argument, index and value).
- * - Handles: vm_body, vm_scene, vm_config, vm_motion and vm_path are opaque. Each is created
- *   by a library function (vm_<thing>_new / _from_, vm_solve / vm_smooth_motion for motions,
- *   vm_plan_path for paths), owned by the caller, and released with vm_<thing>_free (NULL is
- *   a no-op). On any error every out-handle is set to NULL and nothing is allocated.
+ * - Handles: vm_body, vm_scene, vm_config, vm_motion, vm_path and vm_scene_file are opaque.
+ *   Each is created by a library function (vm_<thing>_new / _from_, vm_solve /
+ *   vm_smooth_motion for motions, vm_plan_path for paths, vm_scene_file_load / _parse for
+ *   JSON scene files, which also build bodies, scenes and configs), owned by the caller, and
+ *   released with vm_<thing>_free (NULL is a no-op). On any error every out-handle is set to
+ *   NULL and nothing is allocated.
  * - Arrays passed in are read during the call only and never retained; array lengths are
  *   element counts (a mesh of n vertices passes 3*n doubles).
  * - Output buffers are (buffer, capacity) pairs: query the count first; a capacity smaller
@@ -17,9 +19,9 @@
  * - Enums are passed as int32_t constants (VM_ENERGY_*, VM_METHOD_*, VM_SCHEME_*, VM_STEP_*);
  *   an unknown value is VM_ERR_INVALID_ARGUMENT.
  * - Growing structs (vm_mass_properties, vm_report, vm_progress, vm_plan_report,
- *   vm_distance_result, vm_point_distance) begin with struct_size: set it to sizeof(struct)
- *   before a call; the library writes only the fields that fit and sets struct_size to the
- *   number of bytes written. Appending fields never changes VM_ABI_VERSION.
+ *   vm_distance_result, vm_point_distance, vm_solve_settings) begin with struct_size: set it
+ *   to sizeof(struct) before a call; the library writes only the fields that fit and sets
+ *   struct_size to the number of bytes written. Appending fields never changes VM_ABI_VERSION.
  * - Curves on surfaces: vm_surface and vm_curve are opaque handles and vm_surface_report is a
  *   growing struct, with the same rules; points are 3 doubles (x, y, z) each, and the start
  *   polygon of vm_surface_curve is an int32_t VM_INITIAL_* constant.
@@ -358,6 +360,14 @@ typedef struct vm_path vm_path;
  * concurrent solves and distance queries.
  */
 typedef struct vm_scene vm_scene;
+
+/**
+ * A parsed JSON scene file: body and obstacle geometry (inline boxes, or mesh file paths
+ * resolved against the scene file's directory and read only when the body or the obstacles
+ * are built), key poses with optional times, and solve settings. Immutable; a
+ * `const vm_scene_file *` may be shared by concurrent calls.
+ */
+typedef struct vm_scene_file vm_scene_file;
 
 /**
  * A constraint surface in R³ (a sphere, a closed triangle mesh or an implicit surface).
@@ -803,6 +813,55 @@ typedef struct vm_point_distance {
    */
   uint32_t reserved;
 } vm_point_distance;
+
+/**
+ * The solve settings of a scene file (`vm_scene_file_settings`; a growing struct: set
+ * `struct_size = sizeof(vm_solve_settings)` before the call; the library writes the fields
+ * that fit and sets `struct_size` to the bytes written). Values the file leaves out have the
+ * defaults of the format (docs/scene-format.md), which are those of `vm_config_new`.
+ */
+typedef struct vm_solve_settings {
+  /**
+   * Size of this struct in bytes, set by the caller; on return the bytes written.
+   */
+  uint32_t struct_size;
+  /**
+   * `"method"`: `VM_METHOD_AUTO` (default), `VM_METHOD_CMD`, `VM_METHOD_VMD`,
+   * `VM_METHOD_ENCLOSING_BALL` or `VM_METHOD_FULL_SHAPE`.
+   */
+  int32_t method;
+  /**
+   * `"energy"`: `VM_ENERGY_E2` (default), `VM_ENERGY_E1`, `VM_ENERGY_E3` or
+   * `VM_ENERGY_TENSION` (scene files have no smoothing energy).
+   */
+  int32_t energy;
+  /**
+   * `"cyclic"`: 1 for a closed motion, 0 for an open one (default).
+   */
+  int32_t cyclic;
+  /**
+   * `"tension_weight"` w of `VM_ENERGY_TENSION` (1/time²); 0 for the other energies.
+   */
+  double tension_weight;
+  /**
+   * `"clearance"` δ ≥ 0 kept from the obstacles (world units; default 0).
+   */
+  double clearance;
+  /**
+   * `"samples"`: the total number of output poses, or 0 when the file gives none (the
+   * default of `VM_DEFAULT_SAMPLES_PER_INTERVAL` per key interval, +1 for open motions).
+   */
+  uint64_t sample_count;
+  /**
+   * Number of obstacles (`"obstacles"`; ids 0, 1, ... in file order).
+   */
+  uint32_t obstacle_count;
+  /**
+   * 1 when the keys carry times (`vm_scene_file_time_count` is then non-zero), 0 when the
+   * motion takes chord-length times.
+   */
+  int32_t has_times;
+} vm_solve_settings;
 
 /**
  * Implicit surface callback: writes `F(point)` to `*out_value` and `∇F(point)` (3 doubles)
@@ -1679,6 +1738,169 @@ vm_status vm_scene_point_distance(const struct vm_scene *scene,
  * Releases a scene. NULL is a no-op.
  */
 void vm_scene_free(struct vm_scene *scene);
+
+/**
+ * Reads and checks a JSON scene file (format: docs/scene-format.md; the same reader as the
+ * Rust `varmotion::io::scene_file::SceneFile::load` and the `solve` example). Mesh files the
+ * scene names are not read here but by `vm_scene_file_body`, `vm_scene_file_scene` and
+ * `vm_scene_file_solve`, relative to the scene file's directory.
+ *
+ * - `path`: NUL-terminated UTF-8 file path.
+ * - `out_file`: receives a new handle owned by the caller (release with
+ *   `vm_scene_file_free`); NULL on failure.
+ *
+ * Every error message starts with the path. Returns `VM_OK`, `VM_ERR_NULL`,
+ * `VM_ERR_INVALID_ARGUMENT` (path not UTF-8; file missing or unreadable: "cannot read the
+ * file"; invalid JSON, naming the line and column; an unknown key, a missing value, a value of
+ * the wrong type or out of range, naming its JSON path such as `keys[1].rotation`),
+ * `VM_ERR_INTERNAL`.
+ */
+vm_status vm_scene_file_load(const char *path,
+                             struct vm_scene_file **out_file);
+
+/**
+ * `vm_scene_file_load` for a scene document held in memory.
+ *
+ * - `json`: the NUL-terminated UTF-8 JSON text (read during the call only).
+ * - `path`: NUL-terminated UTF-8 name of the document: it starts every error message, and
+ *   relative mesh paths are resolved against its directory. NULL names the document
+ *   "(scene)" and resolves mesh paths against the current directory.
+ * - `out_file`: receives a new handle owned by the caller; NULL on failure.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL` (`json` or `out_file`), `VM_ERR_INVALID_ARGUMENT` (text or
+ * path not UTF-8, and the document errors of `vm_scene_file_load`), `VM_ERR_INTERNAL`.
+ */
+vm_status vm_scene_file_parse(const char *json,
+                              const char *path,
+                              struct vm_scene_file **out_file);
+
+/**
+ * Releases a scene file. NULL is a no-op. Handles built from it (body, scene, config,
+ * motions) stay valid: they own their contents.
+ */
+void vm_scene_file_free(struct vm_scene_file *file);
+
+/**
+ * Writes the file's solve settings into `*settings` (set `settings->struct_size` first; see
+ * `vm_solve_settings`). `vm_scene_file_config` turns the same settings into a `vm_config`.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (`struct_size` < 4).
+ */
+vm_status vm_scene_file_settings(const struct vm_scene_file *file,
+                                 struct vm_solve_settings *settings);
+
+/**
+ * Writes the number of key poses (`"keys"`, at least 2) to `*out_count`.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`.
+ */
+vm_status vm_scene_file_key_count(const struct vm_scene_file *file,
+                                  size_t *out_count);
+
+/**
+ * Copies the key poses into `out` (room for `capacity` poses; query the count with
+ * `vm_scene_file_key_count`), ready for `vm_solve`: rotations as unit quaternions
+ * (w, x, y, z) — quaternion arrays as written in the file, axis-angle rotations converted,
+ * a missing rotation the identity — and translations (a missing one is 0).
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
+ */
+vm_status vm_scene_file_keys(const struct vm_scene_file *file,
+                             struct vm_pose *out,
+                             size_t capacity);
+
+/**
+ * Writes the number of key times to `*out_count`, with `vm_solve`'s convention: 0 when the
+ * keys have no `"time"` (pass NULL times: chord length), `key_count` for an open motion,
+ * `key_count + 1` for a cyclic one (the last is the file's `"period_end"`, when the motion is
+ * back at key 0).
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`.
+ */
+vm_status vm_scene_file_time_count(const struct vm_scene_file *file,
+                                   size_t *out_count);
+
+/**
+ * Copies the key times (`vm_scene_file_time_count` of them, as `vm_solve` takes them) into
+ * `out` (room for `capacity` doubles). When the file gives no times nothing is written and
+ * `out` may be NULL.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
+ */
+vm_status vm_scene_file_key_times(const struct vm_scene_file *file,
+                                  double *out,
+                                  size_t capacity);
+
+/**
+ * Builds the body (`"body"`): an inline box, or the mesh file it names read as in
+ * `vm_body_from_file`; uniform density, validated as in `vm_body_from_mesh`. Mesh files are
+ * read on every call.
+ *
+ * - `out_body`: receives a new handle owned by the caller (release with `vm_body_free`);
+ *   NULL on failure.
+ *
+ * Error messages start with the scene file's path and `body:`. Returns `VM_OK`,
+ * `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (mesh file missing or unreadable, unknown
+ * extension), `VM_ERR_INVALID_MESH`, `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+ */
+vm_status vm_scene_file_body(const struct vm_scene_file *file,
+                             struct vm_body **out_body);
+
+/**
+ * Builds the obstacle scene (`"obstacles"`, ids 0, 1, ... in file order; an empty scene when
+ * the file has none): inline boxes, or mesh files read as in `vm_scene_add_obstacle_file`.
+ * Mesh files are read on every call. The scene can be extended with `vm_scene_add_obstacle`
+ * and is what `vm_motion_write_gltf` draws.
+ *
+ * - `out_scene`: receives a new handle owned by the caller (release with `vm_scene_free`);
+ *   NULL on failure.
+ *
+ * Error messages start with the scene file's path and `obstacles[i]:`. Returns `VM_OK`,
+ * `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (mesh file missing or unreadable, unknown
+ * extension), `VM_ERR_INVALID_MESH`, `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+ */
+vm_status vm_scene_file_scene(const struct vm_scene_file *file,
+                              struct vm_scene **out_scene);
+
+/**
+ * Creates a configuration with the file's settings (`vm_scene_file_settings`): method, energy
+ * (with its tension weight), cyclic flag, sample count and clearance; everything else as
+ * `vm_config_new` sets it (cubic scheme, iteration limit and tolerance, no progress
+ * callback). Change it with the `vm_config_set_*` setters before solving (keep the cyclic
+ * flag: the key times follow it).
+ *
+ * - `out_config`: receives a new handle owned by the caller (release with
+ *   `vm_config_free`); NULL on failure.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL`.
+ */
+vm_status vm_scene_file_config(const struct vm_scene_file *file,
+                               struct vm_config **out_config);
+
+/**
+ * Solves the scene file: builds its body and obstacles (reading mesh files, as
+ * `vm_scene_file_body` and `vm_scene_file_scene`) and runs `vm_solve` with its keys and key
+ * times. With `config = NULL` the file's own settings are used (`vm_scene_file_config`): the
+ * same motion as the Rust `SceneFile::solve` and the `solve` example. Pass a configuration
+ * from `vm_scene_file_config` to change settings first, e.g. a progress callback
+ * (`vm_config_set_progress`, which may cancel), the iteration limit or the method.
+ *
+ * - `file`: the scene file (shared, read only).
+ * - `config`: NULL, or the settings (shared, read only; its progress callback runs on this
+ *   thread). Its cyclic flag must be the file's.
+ * - `out_motion`: receives a new motion owned by the caller (release with `vm_motion_free`);
+ *   NULL on failure. Draw it with `vm_motion_write_gltf` and the scene of
+ *   `vm_scene_file_scene`.
+ *
+ * Returns `VM_OK`, `VM_ERR_NULL` (`file` or `out_motion`), the errors of
+ * `vm_scene_file_body` and `vm_scene_file_scene` (messages naming the scene file),
+ * `VM_ERR_INVALID_ARGUMENT` (a config whose cyclic flag differs from the file's, and the
+ * errors of `vm_solve`), `VM_ERR_KEY_COLLISION`, `VM_ERR_INFEASIBLE`, `VM_ERR_CANCELLED`,
+ * `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+ */
+vm_status vm_scene_file_solve(const struct vm_scene_file *file,
+                              const struct vm_config *config,
+                              struct vm_motion **out_motion);
 
 /**
  * Creates the sphere with `center` (3 doubles) and `radius`.

@@ -130,6 +130,23 @@ pub struct vm_config {
 }
 
 impl vm_config {
+    /// The configuration `vm_config_new` creates.
+    pub(crate) fn with_defaults() -> vm_config {
+        vm_config {
+            options: SolveOptions::default(),
+            method: VM_METHOD_AUTO,
+            clearance: 0.0,
+            scheme: VM_SCHEME_CUBIC,
+            bspline_degree: VM_DEFAULT_BSPLINE_DEGREE as usize,
+            bspline_knots: KnotKind::Uniform,
+            spline_tension: 0.0,
+            nu: Vec::new(),
+            subdivision_rounds: DEFAULT_SUBDIVISION_ROUNDS,
+            progress: None,
+            user_data: std::ptr::null_mut(),
+        }
+    }
+
     /// Rebuilds `options.scheme` from the scheme id and its parameters.
     fn sync_scheme(&mut self) {
         self.options.scheme = match self.scheme {
@@ -180,19 +197,7 @@ pub unsafe extern "C" fn vm_config_new(out_config: *mut *mut vm_config) -> vm_st
         if !unsafe { clear_out(out_config) } {
             return Err(null_error("out_config"));
         }
-        let c = Box::new(vm_config {
-            options: SolveOptions::default(),
-            method: VM_METHOD_AUTO,
-            clearance: 0.0,
-            scheme: VM_SCHEME_CUBIC,
-            bspline_degree: VM_DEFAULT_BSPLINE_DEGREE as usize,
-            bspline_knots: KnotKind::Uniform,
-            spline_tension: 0.0,
-            nu: Vec::new(),
-            subdivision_rounds: DEFAULT_SUBDIVISION_ROUNDS,
-            progress: None,
-            user_data: std::ptr::null_mut(),
-        });
+        let c = Box::new(vm_config::with_defaults());
         // SAFETY: checked non-NULL.
         unsafe { out_config.write(Box::into_raw(c)) };
         Ok(())

@@ -17,7 +17,7 @@ pub const VM_GLTF_GHOST_KEYS: u32 = 1;
 ///
 /// # Safety
 /// `path` NULL or a valid NUL-terminated string (header contract).
-unsafe fn path_arg<'a>(path: *const c_char, name: &str) -> Result<&'a str, Error> {
+pub(crate) unsafe fn path_arg<'a>(path: *const c_char, name: &str) -> Result<&'a str, Error> {
     if path.is_null() {
         return Err(null_error(name));
     }

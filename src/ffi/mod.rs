@@ -18,6 +18,7 @@ mod files;
 mod motion;
 mod path;
 mod scene;
+mod scene_file;
 mod surface;
 
 use std::cell::{Cell, RefCell};
@@ -33,6 +34,7 @@ pub use files::*;
 pub use motion::*;
 pub use path::*;
 pub use scene::*;
+pub use scene_file::*;
 pub use surface::*;
 
 /// Status code returned by every fallible call. Values are append-only.

@@ -337,71 +337,90 @@ pub unsafe extern "C" fn vm_solve(
         };
         let q: Vec<[f64; 4]> = k.iter().map(|p| p.rotation).collect();
         let t: Vec<[f64; 3]> = k.iter().map(|p| p.translation).collect();
-        let mut progress = progress_adapter(cfg);
-        let scene_opts = SceneOptions {
-            method: match cfg.method {
-                VM_METHOD_AUTO => SceneMethod::Auto,
-                VM_METHOD_ENCLOSING_BALL => SceneMethod::EnclosingBall,
-                VM_METHOD_FULL_SHAPE => SceneMethod::FullShape,
-                _ => SceneMethod::Unconstrained,
-            },
-            clearance: cfg.clearance,
-            ..Default::default()
-        };
-        let empty = Scene::new();
-        let s = scene.map_or(&empty, |s| &s.scene);
-        let (motion, r) = solve_in_scene(
+        let m = Box::new(solve_keys(
             &b.inner,
-            s,
+            scene.map(|s| &s.scene),
             &q,
             &t,
             times,
-            &cfg.options,
-            &scene_opts,
-            &mut progress,
-        )?;
-        let method = match r.method {
-            MethodRan::Cmd => VM_METHOD_CMD,
-            MethodRan::Vmd => VM_METHOD_VMD,
-            MethodRan::EnclosingBall => VM_METHOD_ENCLOSING_BALL,
-            MethodRan::FullShape => VM_METHOD_FULL_SHAPE,
-        };
-        let mut obstacle = ObstacleInfo::free(motion.report().energy_final);
-        obstacle.energy_unconstrained = r.energy_unconstrained;
-        obstacle.certified_clearance = r.certified_distance;
-        obstacle.distance_seconds = r.distance_seconds;
-        if let Some(ball) = &r.ball {
-            obstacle.blend_radius = ball.path.blend_radius;
-            obstacle.enclosing_radius = ball.radius;
-            obstacle.geodesic_intervals =
-                ball.path.geodesic_intervals.min(u32::MAX as usize) as u32;
-            if ball.path.geodesic_intervals > 0 {
-                obstacle.start = VM_START_GEODESIC;
-            }
-        }
-        if let (Some(fs), MethodRan::FullShape) = (&r.full_shape, r.method) {
-            obstacle.blend_radius = fs.blend_radius;
-            obstacle.start = if r.planner.is_some() {
-                VM_START_SAMPLING
-            } else {
-                VM_START_ENCLOSING_BALL
-            };
-        }
-        if let Some(p) = &r.planner {
-            obstacle.planner_samples = p.samples.min(u32::MAX as usize) as u32;
-        }
-        let m = Box::new(vm_motion {
-            method,
-            energy: energy_id(cfg.options.energy),
-            scheme: cfg.scheme,
-            certified: r.certified,
-            min_clearance: r.clearance.min_distance,
-            obstacle,
-            inner: motion,
-        });
+            cfg,
+        )?);
         // SAFETY: checked non-NULL above.
         unsafe { out_motion.write(Box::into_raw(m)) };
         Ok(())
+    })
+}
+
+/// Solves through the keys with `cfg` (the body of `vm_solve`, shared with
+/// `vm_scene_file_solve`): the motion handle's contents with the report's obstacle fields.
+pub(crate) fn solve_keys(
+    body: &crate::kinematics::Body,
+    scene: Option<&Scene>,
+    q: &[[f64; 4]],
+    t: &[[f64; 3]],
+    times: Option<&[f64]>,
+    cfg: &vm_config,
+) -> Result<vm_motion, Error> {
+    let mut progress = progress_adapter(cfg);
+    let scene_opts = SceneOptions {
+        method: match cfg.method {
+            VM_METHOD_AUTO => SceneMethod::Auto,
+            VM_METHOD_ENCLOSING_BALL => SceneMethod::EnclosingBall,
+            VM_METHOD_FULL_SHAPE => SceneMethod::FullShape,
+            _ => SceneMethod::Unconstrained,
+        },
+        clearance: cfg.clearance,
+        ..Default::default()
+    };
+    let empty = Scene::new();
+    let s = scene.unwrap_or(&empty);
+    let (motion, r) = solve_in_scene(
+        body,
+        s,
+        q,
+        t,
+        times,
+        &cfg.options,
+        &scene_opts,
+        &mut progress,
+    )?;
+    let method = match r.method {
+        MethodRan::Cmd => VM_METHOD_CMD,
+        MethodRan::Vmd => VM_METHOD_VMD,
+        MethodRan::EnclosingBall => VM_METHOD_ENCLOSING_BALL,
+        MethodRan::FullShape => VM_METHOD_FULL_SHAPE,
+    };
+    let mut obstacle = ObstacleInfo::free(motion.report().energy_final);
+    obstacle.energy_unconstrained = r.energy_unconstrained;
+    obstacle.certified_clearance = r.certified_distance;
+    obstacle.distance_seconds = r.distance_seconds;
+    if let Some(ball) = &r.ball {
+        obstacle.blend_radius = ball.path.blend_radius;
+        obstacle.enclosing_radius = ball.radius;
+        obstacle.geodesic_intervals = ball.path.geodesic_intervals.min(u32::MAX as usize) as u32;
+        if ball.path.geodesic_intervals > 0 {
+            obstacle.start = VM_START_GEODESIC;
+        }
+    }
+    if let (Some(fs), MethodRan::FullShape) = (&r.full_shape, r.method) {
+        obstacle.blend_radius = fs.blend_radius;
+        obstacle.start = if r.planner.is_some() {
+            VM_START_SAMPLING
+        } else {
+            VM_START_ENCLOSING_BALL
+        };
+    }
+    if let Some(p) = &r.planner {
+        obstacle.planner_samples = p.samples.min(u32::MAX as usize) as u32;
+    }
+    Ok(vm_motion {
+        method,
+        energy: energy_id(cfg.options.energy),
+        scheme: cfg.scheme,
+        certified: r.certified,
+        min_clearance: r.clearance.min_distance,
+        obstacle,
+        inner: motion,
     })
 }
 

@@ -522,20 +522,35 @@ impl SceneFile {
         })
     }
 
-    /// Builds the body and the obstacles (reading mesh files) and solves with
-    /// [`solve_in_scene`]. `progress` is the optimiser's callback (`false` cancels).
-    pub fn solve(&self, progress: &mut dyn FnMut(&IterationInfo) -> bool) -> Result<SolvedScene> {
+    /// Builds the body (reading its mesh file, if it names one). Errors keep their kind and
+    /// are prefixed with the scene file and `body`.
+    pub fn build_body(&self) -> Result<Body> {
         let file = self.path.display().to_string();
-        let (bv, bt) = self.body.mesh()?;
-        let body = Body::from_mesh(&bv, &bt)
-            .map_err(|e| Error::new(e.kind, format!("{file}: body: {}", e.message)))?;
+        let prefix = |e: Error| Error::new(e.kind, format!("{file}: body: {}", e.message));
+        let (bv, bt) = self.body.mesh().map_err(prefix)?;
+        Body::from_mesh(&bv, &bt).map_err(prefix)
+    }
+
+    /// Builds the obstacles (reading their mesh files), ids in file order. Errors keep their
+    /// kind and are prefixed with the scene file and `obstacles[i]`.
+    pub fn build_scene(&self) -> Result<crate::obstacles::Scene> {
+        let file = self.path.display().to_string();
         let mut scene = crate::obstacles::Scene::new();
         for (i, o) in self.obstacles.iter().enumerate() {
-            let (v, t) = o.mesh()?;
-            scene.add_obstacle(&v, &t).map_err(|e| {
-                Error::new(e.kind, format!("{file}: obstacles[{i}]: {}", e.message))
-            })?;
+            let prefix =
+                |e: Error| Error::new(e.kind, format!("{file}: obstacles[{i}]: {}", e.message));
+            let (v, t) = o.mesh().map_err(prefix)?;
+            scene.add_obstacle(&v, &t).map_err(prefix)?;
         }
+        Ok(scene)
+    }
+
+    /// Builds the body and the obstacles ([`SceneFile::build_body`],
+    /// [`SceneFile::build_scene`]) and solves with [`solve_in_scene`]. `progress` is the
+    /// optimiser's callback (`false` cancels).
+    pub fn solve(&self, progress: &mut dyn FnMut(&IterationInfo) -> bool) -> Result<SolvedScene> {
+        let body = self.build_body()?;
+        let scene = self.build_scene()?;
         let mut options = self.options.clone();
         let (method, scene_method) = method_options(self.method);
         options.method = method;

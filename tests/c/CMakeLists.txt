@@ -62,3 +62,10 @@ add_executable(files files.c)
 target_link_libraries(files PRIVATE varmotion::varmotion)
 varmotion_strict_target(files)
 varmotion_add_test(files files "${CMAKE_CURRENT_BINARY_DIR}")
+# JSON scene files: the pillars and cyclic scenes of examples/scenes loaded, read back, solved
+# (vm_solve from the built handles and vm_scene_file_solve) and checked; the file errors.
+add_executable(scene_file scene_file.c)
+target_link_libraries(scene_file PRIVATE varmotion::varmotion)
+varmotion_strict_target(scene_file)
+varmotion_add_test(scene_file scene_file "${PROJECT_SOURCE_DIR}/examples/scenes"
+                   "${CMAKE_CURRENT_BINARY_DIR}")
