@@ -107,6 +107,7 @@ def _header_struct_fields(name: str) -> list:
 
 _C_TYPES = {
     "uint32_t": ctypes.c_uint32,
+    "uint64_t": ctypes.c_uint64,
     "int32_t": ctypes.c_int32,
     "double": ctypes.c_double,
 }
@@ -123,6 +124,7 @@ _C_TYPES = {
         _lib.vm_plan_report,
         _lib.vm_distance_result,
         _lib.vm_point_distance,
+        _lib.vm_solve_settings,
     ],
     ids=lambda s: s.__name__,
 )

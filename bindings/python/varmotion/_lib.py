@@ -41,6 +41,7 @@ from ctypes import (
     c_size_t,
     c_uint8,
     c_uint32,
+    c_uint64,
     c_void_p,
 )
 from pathlib import Path
@@ -251,6 +252,27 @@ class vm_point_distance(Structure):
         ("gradient", c_double * 3),
         ("exact", c_int32),
         ("reserved", c_uint32),
+    ]
+
+
+class vm_scene_file(Structure):
+    """Opaque ``vm_scene_file`` (only ever used through a pointer; Python reads scene files
+    with its own reader, :func:`varmotion.load_scene`)."""
+
+
+class vm_solve_settings(Structure):
+    """``vm_solve_settings``: the solve settings of a scene file (a growing struct)."""
+
+    _fields_ = [
+        ("struct_size", c_uint32),
+        ("method", c_int32),
+        ("energy", c_int32),
+        ("cyclic", c_int32),
+        ("tension_weight", c_double),
+        ("clearance", c_double),
+        ("sample_count", c_uint64),
+        ("obstacle_count", c_uint32),
+        ("has_times", c_int32),
     ]
 
 
@@ -635,6 +657,35 @@ def _declare_all(lib: ctypes.CDLL) -> None:
     _declare(lib, "vm_scene_free", None, [scene_p])
     _declare(
         lib, "vm_scene_add_obstacle_file", vm_status, [scene_p, c_char_p, u32_p], errcheck=status
+    )
+
+    # Scene files (declared for completeness: the package reads them in Python).
+    file_p = POINTER(vm_scene_file)
+    _declare(lib, "vm_scene_file_load", vm_status, [c_char_p, POINTER(file_p)], errcheck=status)
+    _declare(
+        lib, "vm_scene_file_parse", vm_status, [c_char_p, c_char_p, POINTER(file_p)],
+        errcheck=status,
+    )
+    _declare(lib, "vm_scene_file_free", None, [file_p])
+    _declare(
+        lib, "vm_scene_file_settings", vm_status, [file_p, POINTER(vm_solve_settings)],
+        errcheck=status,
+    )
+    _declare(lib, "vm_scene_file_key_count", vm_status, [file_p, size_p], errcheck=status)
+    _declare(
+        lib, "vm_scene_file_keys", vm_status, [file_p, POINTER(vm_pose), c_size_t],
+        errcheck=status,
+    )
+    _declare(lib, "vm_scene_file_time_count", vm_status, [file_p, size_p], errcheck=status)
+    _declare(lib, "vm_scene_file_key_times", vm_status, [file_p, d_p, c_size_t], errcheck=status)
+    _declare(lib, "vm_scene_file_body", vm_status, [file_p, POINTER(body_p)], errcheck=status)
+    _declare(lib, "vm_scene_file_scene", vm_status, [file_p, POINTER(scene_p)], errcheck=status)
+    _declare(
+        lib, "vm_scene_file_config", vm_status, [file_p, POINTER(config_p)], errcheck=status
+    )
+    _declare(
+        lib, "vm_scene_file_solve", vm_status, [file_p, config_p, POINTER(motion_p)],
+        errcheck=status,
     )
 
     # Curves on surfaces.
