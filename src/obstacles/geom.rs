@@ -195,41 +195,21 @@ pub struct TriTri {
     pub q: V3,
 }
 
-/// A lower bound on the distance of `t` from the triangle in the plane through `o` with
-/// unit normal `n`: the smallest |signed distance| of its corners when all three lie strictly
-/// on one side (with that corner's index and its signed distance), else 0 and "straddling".
+/// Signed distances of the three corners of `t` from the plane through `o` with normal `n`,
+/// and a lower bound on the distance of `t` from that plane's triangle: the smallest
+/// |distance| when all three lie strictly on one side, else 0.
 #[inline]
-fn plane_bound(t: &[V3; 3], o: &V3, n: &V3) -> PlaneBound {
-    let s = [(t[0] - o).dot(n), (t[1] - o).dot(n), (t[2] - o).dot(n)];
-    let side = if s.iter().all(|&v| v > 0.0) {
-        1.0
-    } else if s.iter().all(|&v| v < 0.0) {
-        -1.0
+fn plane_bound(t: &[V3; 3], o: &V3, n: &V3) -> (f64, bool) {
+    let s0 = (t[0] - o).dot(n);
+    let s1 = (t[1] - o).dot(n);
+    let s2 = (t[2] - o).dot(n);
+    if s0 > 0.0 && s1 > 0.0 && s2 > 0.0 {
+        (s0.min(s1).min(s2), false)
+    } else if s0 < 0.0 && s1 < 0.0 && s2 < 0.0 {
+        (-(s0.max(s1).max(s2)), false)
     } else {
-        return PlaneBound {
-            bound: 0.0,
-            straddle: true,
-            corner: 0,
-            signed: 0.0,
-        };
-    };
-    let corner = (1..3).fold(0, |k, i| if side * s[i] < side * s[k] { i } else { k });
-    PlaneBound {
-        bound: side * s[corner],
-        straddle: false,
-        corner,
-        signed: s[corner],
+        (0.0, true)
     }
-}
-
-/// See [`plane_bound`].
-#[derive(Clone, Copy)]
-struct PlaneBound {
-    bound: f64,
-    straddle: bool,
-    /// The corner nearest the plane (when not straddling) and its signed distance.
-    corner: usize,
-    signed: f64,
 }
 
 /// Distance between the triangles `p` and `q` with unit normals `np`, `nq` (zero for
@@ -240,10 +220,8 @@ struct PlaneBound {
 /// distances, which is exact for disjoint triangles. A cheap plane bound rejects most pairs
 /// before that.
 pub fn triangle_distance(p: &[V3; 3], np: &V3, q: &[V3; 3], nq: &V3, upper: f64) -> Option<TriTri> {
-    let pb_p = plane_bound(p, &q[0], nq);
-    let pb_q = plane_bound(q, &p[0], np);
-    let (lb_p, straddle_p) = (pb_p.bound, pb_p.straddle);
-    let (lb_q, straddle_q) = (pb_q.bound, pb_q.straddle);
+    let (lb_p, straddle_p) = plane_bound(p, &q[0], nq);
+    let (lb_q, straddle_q) = plane_bound(q, &p[0], np);
     // A zero normal (degenerate triangle) gives all-zero distances: "straddling", bound 0.
     if lb_p.max(lb_q) >= upper {
         return None;
@@ -255,50 +233,19 @@ pub fn triangle_distance(p: &[V3; 3], np: &V3, q: &[V3; 3], nq: &V3, upper: f64)
     // √((s / |m|)² + h²). The sum matters when both are near `upper`: facing meshes a
     // clearance apart, where the plane bound alone passes every pair with overlapping shadows
     // and the slab alone every pair less than `upper` apart in the plane.
-    //
-    // Vertex over face: when `o` lies on one side of `t`'s plane and its corner nearest the
-    // plane projects into `t` (inside all three slabs), the distance is that corner's plane
-    // distance — every point of `o` is at least that far from the plane — and no feature pair
-    // needs evaluating. This is the common case of fine meshes facing each other.
     let upper2 = upper * upper;
-    let mut over_face: Option<TriTri> = None;
-    for (t, n, o, pb, o_is_p) in [(p, np, q, pb_q, false), (q, nq, p, pb_p, true)] {
-        let c = &o[pb.corner];
-        let mut inside = !pb.straddle;
+    for (t, n, o, h) in [(p, np, q, lb_q), (q, nq, p, lb_p)] {
         for k in 0..3 {
             let m = (t[(k + 1) % 3] - t[k]).cross(n);
-            let (a0, a1, a2) = (
-                (o[0] - t[k]).dot(&m),
-                (o[1] - t[k]).dot(&m),
-                (o[2] - t[k]).dot(&m),
-            );
-            let s = a0.min(a1).min(a2);
+            let s = (o[0] - t[k])
+                .dot(&m)
+                .min((o[1] - t[k]).dot(&m))
+                .min((o[2] - t[k]).dot(&m));
             let m2 = m.norm_squared();
-            let h = pb.bound;
             if s > 0.0 && s * s >= (upper2 - h * h) * m2 {
                 return None;
             }
-            inside = inside && [a0, a1, a2][pb.corner] <= 0.0;
         }
-        if inside && over_face.is_none() {
-            let foot = c - n * pb.signed;
-            over_face = Some(if o_is_p {
-                TriTri {
-                    distance: pb.bound,
-                    p: *c,
-                    q: foot,
-                }
-            } else {
-                TriTri {
-                    distance: pb.bound,
-                    p: foot,
-                    q: *c,
-                }
-            });
-        }
-    }
-    if over_face.is_some() {
-        return over_face;
     }
     if straddle_p && straddle_q {
         for k in 0..3 {
@@ -322,12 +269,6 @@ pub fn triangle_distance(p: &[V3; 3], np: &V3, q: &[V3; 3], nq: &V3, upper: f64)
             }
         }
     }
-    feature_distance(p, q, upper)
-}
-
-/// The smallest of the 9 edge–edge and 6 vertex–triangle distances below `upper` (the
-/// distance of disjoint triangles).
-fn feature_distance(p: &[V3; 3], q: &[V3; 3], upper: f64) -> Option<TriTri> {
     let mut best2 = upper * upper;
     let mut best: Option<(V3, V3)> = None;
     if !(upper.is_finite()) {
@@ -490,13 +431,6 @@ mod tests {
             if exact <= 0.0 {
                 continue;
             }
-            // The shortcuts (vertex over face) agree with all feature pairs.
-            let features = feature_distance(&p, &q, f64::INFINITY).unwrap().distance;
-            assert!(
-                (features - exact).abs() <= 1e-12 * (1.0 + exact),
-                "{features} vs {exact}"
-            );
-
             let found = triangle_distance(&p, &np, &q, &nq, exact * (1.0 + 1e-9))
                 .expect("a pair below the cut-off is never pruned");
             assert!((found.distance - exact).abs() <= 1e-12 * (1.0 + exact));
