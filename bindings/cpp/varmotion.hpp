@@ -6,6 +6,9 @@
 //   config.energy(VM_ENERGY_E2).method(VM_METHOD_VMD);
 //   varmotion::Motion motion = varmotion::solve(body, keys, config);
 //   for (const vm_pose& p : motion.poses()) { ... }
+//   auto file = varmotion::SceneFile::load("examples/scenes/pillars.json");
+//   varmotion::Motion solved = file.solve();                          // the file's settings
+//   varmotion::Path path = varmotion::plan_path({-2, 0, 0, 2, 0, 0}, config, &scene);
 //
 // Handles are move-only and released by their destructors. Every failing call throws
 // varmotion::Error, which carries the vm_status and the library's message. The wrapper adds no
@@ -14,6 +17,7 @@
 #ifndef VARMOTION_HPP
 #define VARMOTION_HPP
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -56,7 +60,15 @@ struct ConfigDeleter {
 struct MotionDeleter {
   void operator()(vm_motion* p) const noexcept { vm_motion_free(p); }
 };
+struct PathDeleter {
+  void operator()(vm_path* p) const noexcept { vm_path_free(p); }
+};
+struct SceneFileDeleter {
+  void operator()(vm_scene_file* p) const noexcept { vm_scene_file_free(p); }
+};
 }  // namespace detail
+
+class SceneFile;
 
 /// A rigid body (vm_body): its mass distribution and the metric it induces.
 class Body {
@@ -96,6 +108,7 @@ class Body {
   const vm_body* get() const noexcept { return handle_.get(); }
 
  private:
+  friend class SceneFile;
   explicit Body(vm_body* raw) : handle_(raw) {}
   std::unique_ptr<vm_body, detail::BodyDeleter> handle_;
 };
@@ -133,6 +146,8 @@ class Scene {
   const vm_scene* get() const noexcept { return handle_.get(); }
 
  private:
+  friend class SceneFile;
+  explicit Scene(vm_scene* raw) : handle_(raw) {}
   std::unique_ptr<vm_scene, detail::SceneDeleter> handle_;
 };
 
@@ -206,6 +221,8 @@ class Config {
   const vm_config* get() const noexcept { return handle_.get(); }
 
  private:
+  friend class SceneFile;
+  Config(vm_config* raw, bool cyclic) : handle_(raw), cyclic_(cyclic) {}
   std::unique_ptr<vm_config, detail::ConfigDeleter> handle_;
   bool cyclic_ = false;
 };
@@ -260,6 +277,7 @@ class Motion {
                       const std::vector<double>*);
   friend Motion smooth_motion(const Body&, const std::vector<vm_pose>&, const std::vector<bool>&,
                               const Config&, const std::vector<double>*);
+  friend class SceneFile;
   explicit Motion(vm_motion* raw) : handle_(raw) {}
   std::unique_ptr<vm_motion, detail::MotionDeleter> handle_;
 };
@@ -293,6 +311,152 @@ inline Motion smooth_motion(const Body& body, const std::vector<vm_pose>& poses,
                                  poses.size(), mask.data(), mask.size(), config.get(), &raw));
   return Motion(raw);
 }
+
+/// A point path among obstacles (vm_path, from plan_path).
+class Path {
+ public:
+  std::size_t size() const {
+    std::size_t n = 0;
+    detail::check(vm_path_point_count(handle_.get(), &n));
+    return n;
+  }
+  /// x, y, z per point; the key points exactly as given.
+  std::vector<double> points() const {
+    std::vector<double> out(3 * size());
+    detail::check(vm_path_points(handle_.get(), out.data(), out.size()));
+    return out;
+  }
+  std::vector<double> times() const {
+    std::vector<double> out(size());
+    detail::check(vm_path_times(handle_.get(), out.data(), out.size()));
+    return out;
+  }
+  /// Index of every key point among the points (as many as the keys given to plan_path).
+  std::vector<std::size_t> key_indices() const {
+    std::vector<std::size_t> out(key_count_);
+    detail::check(vm_path_key_indices(handle_.get(), out.data(), out.size()));
+    return out;
+  }
+  /// First time and last time (cyclic: the end of the period).
+  std::pair<double, double> time_range() const {
+    std::pair<double, double> r{};
+    detail::check(vm_path_time_range(handle_.get(), &r.first, &r.second));
+    return r;
+  }
+  /// The certified C² spline through the points at time t (vm_path_sample): x, y, z.
+  std::array<double, 3> sample(double t) const {
+    std::array<double, 3> p{};
+    detail::check(vm_path_sample(handle_.get(), t, p.data()));
+    return p;
+  }
+  vm_plan_report report() const {
+    vm_plan_report r{};
+    r.struct_size = sizeof r;
+    detail::check(vm_path_report(handle_.get(), &r));
+    return r;
+  }
+  const vm_path* get() const noexcept { return handle_.get(); }
+
+ private:
+  friend Path plan_path(const std::vector<double>&, const Config&, const Scene*,
+                        const std::vector<double>*);
+  Path(vm_path* raw, std::size_t key_count) : handle_(raw), key_count_(key_count) {}
+  std::unique_ptr<vm_path, detail::PathDeleter> handle_;
+  std::size_t key_count_;
+};
+
+/// Designs a point path through key points (vm_plan_path, VCDPO): `points` holds x, y, z per
+/// key point; `times`: nullptr for chord-length times, else one per point (+1 for cyclic).
+/// `scene` may be nullptr (then the unconstrained spline).
+inline Path plan_path(const std::vector<double>& points, const Config& config,
+                      const Scene* scene = nullptr, const std::vector<double>* times = nullptr) {
+  if (points.size() % 3 != 0) {
+    throw Error(VM_ERR_INVALID_ARGUMENT, "points must hold 3 numbers per point");
+  }
+  const std::size_t n = points.size() / 3;
+  if (times && times->size() != n + (config.is_cyclic() ? 1 : 0)) {
+    throw Error(VM_ERR_INVALID_ARGUMENT,
+                std::to_string(times->size()) + " times for " + std::to_string(n) +
+                    (config.is_cyclic() ? " points of a cyclic path (needs one more)" : " points"));
+  }
+  vm_path* raw = nullptr;
+  detail::check(vm_plan_path(scene ? scene->get() : nullptr, points.data(), n,
+                             times ? times->data() : nullptr, config.get(), &raw));
+  return Path(raw, n);
+}
+
+/// A JSON scene file (vm_scene_file; docs/scene-format.md): its body, obstacles, keys and
+/// solver settings, read and checked by the library's reader.
+class SceneFile {
+ public:
+  /// Reads `path` (mesh files it names are read later, by body(), scene() and solve()).
+  static SceneFile load(const std::string& path) {
+    vm_scene_file* raw = nullptr;
+    detail::check(vm_scene_file_load(path.c_str(), &raw));
+    return SceneFile(raw);
+  }
+  /// A scene document held in memory; `name` appears in messages and resolves mesh files.
+  static SceneFile parse(const std::string& json, const std::string& name = "") {
+    vm_scene_file* raw = nullptr;
+    detail::check(vm_scene_file_parse(json.c_str(), name.empty() ? nullptr : name.c_str(), &raw));
+    return SceneFile(raw);
+  }
+  vm_solve_settings settings() const {
+    vm_solve_settings s{};
+    s.struct_size = sizeof s;
+    detail::check(vm_scene_file_settings(handle_.get(), &s));
+    return s;
+  }
+  std::vector<vm_pose> keys() const {
+    std::size_t n = 0;
+    detail::check(vm_scene_file_key_count(handle_.get(), &n));
+    std::vector<vm_pose> out(n);
+    detail::check(vm_scene_file_keys(handle_.get(), out.data(), out.size()));
+    return out;
+  }
+  /// The key times as solve() takes them: empty (chord-length times), one per key, or one
+  /// more for cyclic motions (the period's end).
+  std::vector<double> key_times() const {
+    std::size_t n = 0;
+    detail::check(vm_scene_file_time_count(handle_.get(), &n));
+    std::vector<double> out(n);
+    detail::check(vm_scene_file_key_times(handle_.get(), n ? out.data() : nullptr, out.size()));
+    return out;
+  }
+  Body body() const {
+    vm_body* raw = nullptr;
+    detail::check(vm_scene_file_body(handle_.get(), &raw));
+    return Body(raw);
+  }
+  Scene scene() const {
+    vm_scene* raw = nullptr;
+    detail::check(vm_scene_file_scene(handle_.get(), &raw));
+    return Scene(raw);
+  }
+  /// A configuration with the file's settings, to adjust before solve(config).
+  Config config() const {
+    vm_config* raw = nullptr;
+    detail::check(vm_scene_file_config(handle_.get(), &raw));
+    return Config(raw, settings().cyclic != 0);
+  }
+  /// Builds the body and obstacles and solves with the file's settings (vm_scene_file_solve).
+  Motion solve() const {
+    vm_motion* raw = nullptr;
+    detail::check(vm_scene_file_solve(handle_.get(), nullptr, &raw));
+    return Motion(raw);
+  }
+  /// The same with `config` (e.g. from config() with a progress callback or another method).
+  Motion solve(const Config& config) const {
+    vm_motion* raw = nullptr;
+    detail::check(vm_scene_file_solve(handle_.get(), config.get(), &raw));
+    return Motion(raw);
+  }
+  const vm_scene_file* get() const noexcept { return handle_.get(); }
+
+ private:
+  explicit SceneFile(vm_scene_file* raw) : handle_(raw) {}
+  std::unique_ptr<vm_scene_file, detail::SceneFileDeleter> handle_;
+};
 
 }  // namespace varmotion
 

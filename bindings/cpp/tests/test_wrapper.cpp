@@ -1,9 +1,13 @@
 // Tests of varmotion.hpp: RAII handles, move semantics, exceptions carrying the status and
-// message, and a solve whose keys are interpolated.
+// message, a solve whose keys are interpolated, a point path around a box (its certified
+// spline sampled and checked against a point-box distance computed here) and scene files
+// (an in-memory document solved by the enclosing ball, its errors; argv[1]: the shipped
+// scenes directory, whose pillars.json is loaded).
 #include <varmotion.hpp>
 
 #include <cmath>
 #include <cstdio>
+#include <string>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -31,7 +35,124 @@ static void box(std::vector<double>& v, std::vector<std::uint32_t>& f) {
        2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5};
 }
 
-int main() {
+// Signed distance from p to the axis-aligned box with half extents h about c.
+static double box_distance(const double* p, const double* h, const double* c) {
+  double outside = 0.0, inside = -1e300;
+  for (int j = 0; j < 3; ++j) {
+    double q = std::fabs(p[j] - c[j]) - h[j];
+    if (q > 0) outside += q * q;
+    inside = std::fmax(inside, q);
+  }
+  return std::sqrt(outside) + std::fmin(inside, 0.0);
+}
+
+static void check_path(const varmotion::Scene& scene, const double* half, const double* center) {
+  // Key points on both sides of the box (at the origin): the straight path runs through it.
+  const std::vector<double> keys = {-2, 0, 0, 2, 0.05, 0};
+  varmotion::Config config;
+  config.clearance(0.1).sample_count(61);
+  varmotion::Path path = varmotion::plan_path(keys, config, &scene);
+  CHECK(path.size() == 61);
+  const std::vector<double> pts = path.points();
+  const std::vector<double> t = path.times();
+  const std::vector<std::size_t> k = path.key_indices();
+  CHECK(k.size() == 2 && k.front() == 0 && k.back() == 60);
+  for (std::size_t i = 0; i < k.size(); ++i) {
+    for (int j = 0; j < 3; ++j) CHECK(pts[3 * k[i] + j] == keys[3 * i + j]);
+  }
+  const vm_plan_report r = path.report();
+  CHECK(r.certified == 1 && r.certified_clearance >= 0.1 - 1e-12);
+  CHECK(r.geodesic_intervals == 1 && r.iterations > 0);  // the box was in the way
+  // The certified spline: the points at their times, the clearance between them.
+  double worst = 1e300;
+  for (std::size_t i = 0; i + 1 < t.size(); ++i) {
+    const std::array<double, 3> at = path.sample(t[i]);
+    for (int j = 0; j < 3; ++j) CHECK(at[j] == pts[3 * i + j]);
+    for (int s = 1; s < 10; ++s) {
+      const std::array<double, 3> p = path.sample(t[i] + (t[i + 1] - t[i]) * s / 10.0);
+      worst = std::fmin(worst, box_distance(p.data(), half, center));
+    }
+  }
+  CHECK(worst >= 0.1 - 1e-9);
+  try {
+    (void)path.sample(path.time_range().second + 1.0);
+    CHECK(false);
+  } catch (const varmotion::Error& e) {
+    CHECK(e.status() == VM_ERR_INVALID_ARGUMENT);
+  }
+  // Wrong counts are caught before the C call reads past the arrays.
+  try {
+    (void)varmotion::plan_path({0, 0, 0, 1, 1}, config, &scene);
+    CHECK(false);
+  } catch (const varmotion::Error& e) {
+    CHECK(e.status() == VM_ERR_INVALID_ARGUMENT);
+  }
+  std::vector<double> three = {0.0, 1.0, 2.0};
+  try {
+    (void)varmotion::plan_path(keys, config, &scene, &three);
+    CHECK(false);
+  } catch (const varmotion::Error& e) {
+    CHECK(e.status() == VM_ERR_INVALID_ARGUMENT);
+  }
+}
+
+static void check_scene_file(const char* scenes) {
+  // A plank between two keys on both sides of a pillar, solved by the enclosing ball.
+  const std::string doc = R"({
+    "version": 1,
+    "body": {"box": {"size": [1.0, 0.2, 0.2]}},
+    "obstacles": [{"box": {"size": [0.4, 0.4, 2.0], "center": [0, 0, 0]}}],
+    "keys": [{"translation": [-2, 0, 0]}, {"translation": [2, 0.1, 0]}],
+    "method": "enclosing_ball",
+    "clearance": 0.05,
+    "samples": 41
+  })";
+  varmotion::SceneFile file = varmotion::SceneFile::parse(doc, "plank.json");
+  const vm_solve_settings st = file.settings();
+  CHECK(st.method == VM_METHOD_ENCLOSING_BALL && st.energy == VM_ENERGY_E2);
+  CHECK(st.clearance == 0.05 && st.sample_count == 41 && st.obstacle_count == 1);
+  CHECK(st.cyclic == 0 && st.has_times == 0 && file.key_times().empty());
+  const std::vector<vm_pose> keys = file.keys();
+  CHECK(keys.size() == 2 && keys[1].translation[1] == 0.1 && keys[0].rotation[0] == 1.0);
+  varmotion::Motion motion = file.solve();
+  const vm_report r = motion.report();
+  CHECK(r.method == VM_METHOD_ENCLOSING_BALL && r.certified == 1);
+  CHECK(r.certified_clearance >= 0.05 - 1e-12 && motion.size() == 41);
+  // The same through the handles it gives: body, obstacles, config, keys.
+  varmotion::Body body = file.body();
+  varmotion::Scene scene = file.scene();
+  varmotion::Config config = file.config();
+  varmotion::Motion again = varmotion::solve(body, keys, config, &scene);
+  const std::vector<vm_pose> a = motion.poses(), b = again.poses();
+  CHECK(a.size() == b.size());
+  for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) {
+    for (int j = 0; j < 3; ++j) CHECK(a[i].translation[j] == b[i].translation[j]);
+  }
+  for (const vm_pose& p : a) CHECK(scene.distance(body, p) >= 0.05 - 1e-9);
+  // Errors carry the reader's message: the JSON path of a bad value.
+  try {
+    (void)varmotion::SceneFile::parse(R"({"version": 1, "body": {"box": {"size": [1, -1, 1]}},
+      "keys": [{"translation": [0, 0, 0]}, {"translation": [1, 0, 0]}]})",
+                                      "bad.json");
+    CHECK(false);
+  } catch (const varmotion::Error& e) {
+    CHECK(e.status() == VM_ERR_INVALID_ARGUMENT);
+    CHECK(std::string(e.what()).find("body.box.size") != std::string::npos);
+  }
+  try {
+    (void)varmotion::SceneFile::load("/nonexistent/scene.json");
+    CHECK(false);
+  } catch (const varmotion::Error& e) {
+    CHECK(e.status() == VM_ERR_INVALID_ARGUMENT);
+  }
+  if (scenes != nullptr) {
+    varmotion::SceneFile pillars = varmotion::SceneFile::load(std::string(scenes) + "/pillars.json");
+    CHECK(pillars.settings().obstacle_count == 5 && pillars.keys().size() == 2);
+    CHECK(pillars.scene().obstacle_count() == 5);
+  }
+}
+
+int main(int argc, char** argv) {
   std::vector<double> v;
   std::vector<std::uint32_t> f;
   box(v, f);
@@ -120,6 +241,10 @@ int main() {
   CHECK(std::fabs(scene.distance(body, apart) - 2.0) < 1e-12);
   vm_pose overlap = {{1, 0, 0, 0}, {0.1, 0, 0}};
   CHECK(scene.distance(body, overlap) < 0);
+
+  const double half[3] = {0.5, 0.25, 0.125}, center[3] = {0, 0, 0};
+  check_path(scene, half, center);
+  check_scene_file(argc > 1 ? argv[1] : nullptr);
 
   std::printf("%s (%d failures)\n", failures ? "FAILED" : "all C++ wrapper checks passed", failures);
   return failures ? 1 : 0;
