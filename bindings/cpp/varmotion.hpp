@@ -66,6 +66,12 @@ struct PathDeleter {
 struct SceneFileDeleter {
   void operator()(vm_scene_file* p) const noexcept { vm_scene_file_free(p); }
 };
+struct SurfaceDeleter {
+  void operator()(vm_surface* p) const noexcept { vm_surface_free(p); }
+};
+struct CurveDeleter {
+  void operator()(vm_curve* p) const noexcept { vm_curve_free(p); }
+};
 }  // namespace detail
 
 class SceneFile;
@@ -457,6 +463,133 @@ class SceneFile {
   explicit SceneFile(vm_scene_file* raw) : handle_(raw) {}
   std::unique_ptr<vm_scene_file, detail::SceneFileDeleter> handle_;
 };
+
+/// A 2-surface for curves on surfaces (vm_surface): a sphere, a closed triangle mesh or an
+/// implicit surface F(x) = 0 given by a C callback.
+class Surface {
+ public:
+  static Surface sphere(const std::array<double, 3>& center, double radius) {
+    vm_surface* raw = nullptr;
+    detail::check(vm_surface_new_sphere(center.data(), radius, &raw));
+    return Surface(raw);
+  }
+  static Surface mesh(const std::vector<double>& vertices, const std::vector<std::uint32_t>& triangles) {
+    if (vertices.size() % 3 != 0 || triangles.size() % 3 != 0) {
+      throw Error(VM_ERR_INVALID_ARGUMENT, "vertices and triangles must hold multiples of 3 numbers");
+    }
+    vm_surface* raw = nullptr;
+    detail::check(vm_surface_new_mesh(vertices.data(), vertices.size() / 3, triangles.data(),
+                                      triangles.size() / 3, &raw));
+    return Surface(raw);
+  }
+  /// `function` and `user_data` must outlive the surface (see vm_implicit_fn).
+  static Surface implicit(vm_implicit_fn function, void* user_data, double scale) {
+    vm_surface* raw = nullptr;
+    detail::check(vm_surface_new_implicit(function, user_data, scale, &raw));
+    return Surface(raw);
+  }
+  /// The closest point of the surface.
+  std::array<double, 3> project(const std::array<double, 3>& point) const {
+    std::array<double, 3> out{};
+    detail::check(vm_surface_project(handle_.get(), point.data(), out.data()));
+    return out;
+  }
+  const vm_surface* get() const noexcept { return handle_.get(); }
+
+ private:
+  explicit Surface(vm_surface* raw) : handle_(raw) {}
+  std::unique_ptr<vm_surface, detail::SurfaceDeleter> handle_;
+};
+
+/// A polygon on a surface (vm_curve, from curve_on_surface or smooth_curve).
+class Curve {
+ public:
+  std::size_t size() const {
+    std::size_t n = 0;
+    detail::check(vm_curve_point_count(handle_.get(), &n));
+    return n;
+  }
+  /// x, y, z per node (closed curves: without the closing node).
+  std::vector<double> points() const {
+    std::vector<double> out(3 * size());
+    detail::check(vm_curve_points(handle_.get(), out.data(), out.size()));
+    return out;
+  }
+  std::vector<double> params() const {
+    std::vector<double> out(size());
+    detail::check(vm_curve_params(handle_.get(), out.data(), out.size()));
+    return out;
+  }
+  std::pair<double, double> param_range() const {
+    std::pair<double, double> r{};
+    detail::check(vm_curve_param_range(handle_.get(), &r.first, &r.second));
+    return r;
+  }
+  std::vector<std::size_t> key_indices() const {
+    std::size_t n = 0;
+    detail::check(vm_curve_key_count(handle_.get(), &n));
+    std::vector<std::size_t> out(n);
+    detail::check(vm_curve_key_indices(handle_.get(), out.data(), out.size()));
+    return out;
+  }
+  vm_surface_report report() const {
+    vm_surface_report r{};
+    r.struct_size = sizeof r;
+    detail::check(vm_curve_report(handle_.get(), &r));
+    return r;
+  }
+  const vm_curve* get() const noexcept { return handle_.get(); }
+
+ private:
+  friend Curve curve_on_surface(const Surface&, const std::vector<double>&, const Config&,
+                                std::int32_t, const std::vector<double>*);
+  friend Curve smooth_curve(const Surface&, const std::vector<double>&, const std::vector<bool>&,
+                            const Config&, const std::vector<double>*);
+  explicit Curve(vm_curve* raw) : handle_(raw) {}
+  std::unique_ptr<vm_curve, detail::CurveDeleter> handle_;
+};
+
+namespace detail {
+inline void check_params(std::size_t points, const std::vector<double>* params, bool cyclic) {
+  if (params && params->size() != points + (cyclic ? 1 : 0)) {
+    throw Error(VM_ERR_INVALID_ARGUMENT,
+                std::to_string(params->size()) + " parameters for " + std::to_string(points) +
+                    (cyclic ? " points of a closed curve (needs one more)" : " points"));
+  }
+}
+}  // namespace detail
+
+/// The energy-minimizing polygon on `surface` through `points` (x, y, z each; vm_surface_curve).
+/// `initial`: VM_INITIAL_AUTO, VM_INITIAL_PROJECTED or VM_INITIAL_GEODESIC; `params`: nullptr
+/// for chord-length parameters, else one per point (+1 for closed curves).
+inline Curve curve_on_surface(const Surface& surface, const std::vector<double>& points,
+                              const Config& config, std::int32_t initial = VM_INITIAL_AUTO,
+                              const std::vector<double>* params = nullptr) {
+  if (points.size() % 3 != 0) {
+    throw Error(VM_ERR_INVALID_ARGUMENT, "points must hold 3 numbers per point");
+  }
+  detail::check_params(points.size() / 3, params, config.is_cyclic());
+  vm_curve* raw = nullptr;
+  detail::check(vm_surface_curve(surface.get(), points.data(), points.size() / 3,
+                                 params ? params->data() : nullptr, initial, config.get(), &raw));
+  return Curve(raw);
+}
+
+/// Smooths a polygon on `surface` (vm_surface_smooth_curve): points with `fixed[i]` stay put.
+inline Curve smooth_curve(const Surface& surface, const std::vector<double>& points,
+                          const std::vector<bool>& fixed, const Config& config,
+                          const std::vector<double>* params = nullptr) {
+  if (points.size() % 3 != 0 || fixed.size() != points.size() / 3) {
+    throw Error(VM_ERR_INVALID_ARGUMENT, "points must hold 3 numbers per point and fixed one per point");
+  }
+  detail::check_params(points.size() / 3, params, config.is_cyclic());
+  std::vector<std::uint8_t> mask(fixed.begin(), fixed.end());
+  vm_curve* raw = nullptr;
+  detail::check(vm_surface_smooth_curve(surface.get(), points.data(), points.size() / 3,
+                                        params ? params->data() : nullptr, mask.data(),
+                                        mask.size(), config.get(), &raw));
+  return Curve(raw);
+}
 
 }  // namespace varmotion
 

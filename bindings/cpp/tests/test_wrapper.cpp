@@ -2,7 +2,8 @@
 // message, a solve whose keys are interpolated, a point path around a box (its certified
 // spline sampled and checked against a point-box distance computed here) and scene files
 // (an in-memory document solved by the enclosing ball, its errors; argv[1]: the shipped
-// scenes directory, whose pillars.json is loaded).
+// scenes directory, whose pillars.json is loaded), and curves on the unit sphere (E1: the
+// great-circle arc at constant speed; smoothing keeps its fixed points).
 #include <varmotion.hpp>
 
 #include <cmath>
@@ -152,6 +153,42 @@ static void check_scene_file(const char* scenes) {
   }
 }
 
+static void check_surface_curve() {
+  // E1 on the unit sphere through two points: the great-circle arc at constant speed.
+  varmotion::Surface sphere = varmotion::Surface::sphere({0, 0, 0}, 1.0);
+  const std::array<double, 3> p = sphere.project({0, 0, 3});
+  CHECK(p[0] == 0 && p[1] == 0 && std::fabs(p[2] - 1.0) < 1e-15);
+  varmotion::Config config;
+  config.energy(VM_ENERGY_E1).sample_count(21).iterations(500, 1e-12);
+  const double c = std::sqrt(0.5);
+  const std::vector<double> ends = {1, 0, 0, c, c, 0};
+  varmotion::Curve arc = varmotion::curve_on_surface(sphere, ends, config);
+  CHECK(arc.size() == 21 && arc.report().converged == 1);
+  const std::vector<double> pts = arc.points();
+  const std::vector<std::size_t> k = arc.key_indices();
+  CHECK(k.size() == 2 && k[0] == 0 && k[1] == 20);
+  for (std::size_t i = 0; i < arc.size(); ++i) {
+    const double* x = &pts[3 * i];
+    const double angle = std::atan2(x[1], x[0]);  // along the equator, evenly (pi/4 / 20)
+    CHECK(std::fabs(std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) - 1.0) < 1e-12);
+    CHECK(std::fabs(x[2]) < 1e-9 && std::fabs(angle - 0.7853981633974483 * i / 20.0) < 1e-6);
+  }
+  // Smoothing keeps the fixed points and stays on the surface.
+  std::vector<bool> fixed(arc.size(), false);
+  fixed.front() = fixed.back() = true;
+  varmotion::Config sm;
+  sm.energy(VM_ENERGY_E2).iterations(3, 0.0);
+  varmotion::Curve smooth = varmotion::smooth_curve(sphere, pts, fixed, sm);
+  const std::vector<double> sp = smooth.points();
+  for (int j = 0; j < 3; ++j) CHECK(sp[j] == pts[j] && sp[60 + j] == pts[60 + j]);
+  try {
+    (void)varmotion::curve_on_surface(sphere, {1, 0, 0, 0, 0, 2}, config);  // off the sphere
+    CHECK(false);
+  } catch (const varmotion::Error& e) {
+    CHECK(e.status() == VM_ERR_INVALID_ARGUMENT);
+  }
+}
+
 int main(int argc, char** argv) {
   std::vector<double> v;
   std::vector<std::uint32_t> f;
@@ -245,6 +282,7 @@ int main(int argc, char** argv) {
   const double half[3] = {0.5, 0.25, 0.125}, center[3] = {0, 0, 0};
   check_path(scene, half, center);
   check_scene_file(argc > 1 ? argv[1] : nullptr);
+  check_surface_curve();
 
   std::printf("%s (%d failures)\n", failures ? "FAILED" : "all C++ wrapper checks passed", failures);
   return failures ? 1 : 0;
