@@ -18,6 +18,7 @@
 #define VARMOTION_HPP
 
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -89,6 +90,12 @@ class Body {
                                     triangles.size() / 3, &raw));
     return Body(raw);
   }
+  /// From a mesh file (OBJ, STL or PLY; vm_body_from_file).
+  static Body from_file(const std::string& path) {
+    vm_body* raw = nullptr;
+    detail::check(vm_body_from_file(path.c_str(), &raw));
+    return Body(raw);
+  }
   /// From weighted sample points (3 doubles each); empty weights mean unit weights.
   static Body from_points(const std::vector<double>& points, const std::vector<double>& weights = {}) {
     if (points.size() % 3 != 0 || (!weights.empty() && weights.size() != points.size() / 3)) {
@@ -143,6 +150,29 @@ class Scene {
     double d = 0;
     detail::check(vm_scene_distance(handle_.get(), body.get(), &pose, &d));
     return d;
+  }
+  /// Adds an obstacle from a mesh file (OBJ, STL or PLY) and returns its id.
+  std::uint32_t add_obstacle_file(const std::string& path) {
+    std::uint32_t id = 0;
+    detail::check(vm_scene_add_obstacle_file(handle_.get(), path.c_str(), &id));
+    return id;
+  }
+  /// The distance with the closest points, normal and obstacle (vm_scene_distance_ex); the
+  /// query may stop early at `max_distance` (then `exact` is 0).
+  vm_distance_result distance_info(const Body& body, const vm_pose& pose,
+                                   double max_distance = HUGE_VAL) const {
+    vm_distance_result r{};
+    r.struct_size = sizeof r;
+    detail::check(vm_scene_distance_ex(handle_.get(), body.get(), &pose, max_distance, &r));
+    return r;
+  }
+  /// Signed distance from a point, with the closest point and gradient (vm_scene_point_distance).
+  vm_point_distance point_distance(const std::array<double, 3>& point,
+                                   double max_distance = HUGE_VAL) const {
+    vm_point_distance r{};
+    r.struct_size = sizeof r;
+    detail::check(vm_scene_point_distance(handle_.get(), point.data(), max_distance, &r));
+    return r;
   }
   std::size_t obstacle_count() const {
     std::size_t n = 0;
@@ -275,6 +305,11 @@ class Motion {
     r.struct_size = sizeof r;
     detail::check(vm_motion_report(handle_.get(), &r));
     return r;
+  }
+  /// Writes the motion as a glTF 2.0 binary file (vm_motion_write_gltf); `scene` may be
+  /// nullptr; `flags`: VM_GLTF_GHOST_KEYS or 0.
+  void write_gltf(const std::string& path, const Scene* scene = nullptr, std::uint32_t flags = 0) const {
+    detail::check(vm_motion_write_gltf(handle_.get(), scene ? scene->get() : nullptr, path.c_str(), flags));
   }
   const vm_motion* get() const noexcept { return handle_.get(); }
 

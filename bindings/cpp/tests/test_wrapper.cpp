@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -239,6 +240,18 @@ int main(int argc, char** argv) {
   vm_pose mid = motion.sample(0.5 * (range.first + range.second));
   CHECK(std::isfinite(mid.translation[0]));
 
+  // glTF export: a binary glTF file (magic "glTF", version 2).
+  motion.write_gltf("cpp_wrapper_motion.glb", nullptr, VM_GLTF_GHOST_KEYS);
+  if (std::FILE* glb = std::fopen("cpp_wrapper_motion.glb", "rb")) {
+    unsigned char head[8] = {0};
+    CHECK(std::fread(head, 1, 8, glb) == 8);
+    std::fclose(glb);
+    CHECK(std::memcmp(head, "glTF", 4) == 0 && head[4] == 2);
+    std::remove("cpp_wrapper_motion.glb");
+  } else {
+    CHECK(false);
+  }
+
   // Moving transfers ownership; the moved-from handle is empty and its destructor harmless.
   varmotion::Motion moved = std::move(motion);
   CHECK(moved.size() == 101);
@@ -278,6 +291,16 @@ int main(int argc, char** argv) {
   CHECK(std::fabs(scene.distance(body, apart) - 2.0) < 1e-12);
   vm_pose overlap = {{1, 0, 0, 0}, {0.1, 0, 0}};
   CHECK(scene.distance(body, overlap) < 0);
+
+  // The closest points and normal, a point distance, both against the box computed here.
+  const vm_distance_result info = scene.distance_info(body, apart);
+  CHECK(info.exact == 1 && info.obstacle == 0 && std::fabs(info.signed_distance - 2.0) < 1e-12);
+  CHECK(std::fabs(info.normal[0] - 1.0) < 1e-12);
+  CHECK(std::fabs(info.point_on_body[0] - 2.5) < 1e-12 && std::fabs(info.point_on_obstacle[0] - 0.5) < 1e-12);
+  const vm_distance_result early = scene.distance_info(body, apart, 1.0);
+  CHECK(early.exact == 0 && early.signed_distance >= 1.0);
+  const vm_point_distance pd = scene.point_distance({0, 1.25, 0});
+  CHECK(std::fabs(pd.signed_distance - 1.0) < 1e-12 && std::fabs(pd.gradient[1] - 1.0) < 1e-12);
 
   const double half[3] = {0.5, 0.25, 0.125}, center[3] = {0, 0, 0};
   check_path(scene, half, center);
