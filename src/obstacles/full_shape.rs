@@ -755,9 +755,12 @@ const INITIAL_PAD_BODY: f64 = 1e-3;
 /// rounds only track the shrinking barrier.
 const ROUND_ENERGY_TOLERANCE: f64 = 1e-6;
 /// The same for the last round. With a sharp barrier the tangential residual of the poses
-/// in contact cannot be resolved (it stays near 1e-2), and the energy creeps down by 1e-9
-/// per iteration for hundreds of iterations; stopping there changes it in the 9th digit.
-const FINAL_ENERGY_TOLERANCE: f64 = 1e-8;
+/// in contact cannot be resolved (it stays near 0.2–1e-2), and the energy creeps down for
+/// hundreds of iterations — by 1e-9 per iteration, or by 2e-7 (measured on pillars.json with
+/// another tie-breaking of equal distances: 200 iterations to the limit for 3e-5 of E2, then
+/// a padded rerun, 0.6 s instead of 0.3 s). At 1e-6 the benchmark cases, pillars.json and
+/// window.json end at the same E2 to 7 digits as at 1e-8.
+const FINAL_ENERGY_TOLERANCE: f64 = 1e-6;
 
 /// The optimiser options of a round of VMDPO II.
 fn round_options(
