@@ -40,7 +40,7 @@
 //! projection's queries.
 //!
 //! **Schedule.** Blend radius from `0.25 r` to `1e-6 r` (÷10 per round), rounds ending when
-//! the energy drops by less than `1e-6` (last round `1e-8`) over 5 iterations, the line
+//! the energy drops by less than `1e-6` over 5 iterations (the last one too), the line
 //! search starting at most 8 times the last accepted step
 //! ([`OptimOptions::step_memory`](crate::optimize::OptimOptions::step_memory)), and a
 //! clearance pad of `1e-3 r` from the first round (poses gliding at exactly the clearance
