@@ -277,8 +277,20 @@ fn set_vs_tree(
         }
         let (c0, c1) = (node.index, node.index + 1);
         let cutoff = best.distance - tol;
-        let l0 = set.bound(&tree.nodes[c0 as usize], cutoff);
-        let l1 = set.bound(&tree.nodes[c1 as usize], cutoff);
+        // A leaf child keeps this node's bound: its own costs more (two closest points and
+        // six transforms) than the triangle tests it would save, whose plane and slab bounds
+        // reject cheaply (bench_contact_queries: −15% for box faces and edges at the
+        // clearance, −2..6% for corners and the bunny).
+        let child = |c: u32| {
+            let n = &tree.nodes[c as usize];
+            if n.is_leaf() {
+                lb
+            } else {
+                set.bound(n, cutoff)
+            }
+        };
+        let l0 = child(c0);
+        let l1 = child(c1);
         let (near, far) = if l0 <= l1 {
             ((c0, l0), (c1, l1))
         } else {
