@@ -24,6 +24,9 @@ use varmotion::shapes::box_mesh;
 
 const CLEARANCE: f64 = 0.05;
 
+/// Body poses (rotation, translation: body → world).
+type Poses = Vec<(Matrix3<f64>, Vector3<f64>)>;
+
 /// A small deterministic generator (xorshift) in [0, 1).
 struct Rng(u64);
 
@@ -41,13 +44,7 @@ fn rotation(axis: [f64; 3], angle: f64) -> Matrix3<f64> {
 }
 
 /// Poses of one family: `base` then a random small tilt, placed at the clearance + 0..1e-3.
-fn poses(
-    scene: &Scene,
-    body: &Body,
-    base: Matrix3<f64>,
-    count: usize,
-    rng: &mut Rng,
-) -> Vec<(Matrix3<f64>, Vector3<f64>)> {
+fn poses(scene: &Scene, body: &Body, base: Matrix3<f64>, count: usize, rng: &mut Rng) -> Poses {
     (0..count)
         .map(|_| {
             let axis = [rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5];
@@ -118,7 +115,7 @@ fn main() {
         ),
     ];
     let mut rng = Rng(0x2545_f491_4f6c_dd1d);
-    let mut sets: Vec<(&str, &Body, Vec<(Matrix3<f64>, Vector3<f64>)>)> = Vec::new();
+    let mut sets: Vec<(&str, &Body, Poses)> = Vec::new();
     for (name, base) in families {
         sets.push((name, &body, poses(&scene, &body, base, count, &mut rng)));
     }
