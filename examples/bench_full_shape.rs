@@ -1,6 +1,8 @@
 //! VMDPO II (the full-shape barrier manifold) benchmark, printed as JSON (targets, not tests).
 //! Run with `cargo run --release --example bench_full_shape [-- --poses N --runs R]`
-//! (`--quick`: the coarse meshes only; `--fine`: the fine ones only; `--cyclic`: closed
+//! (`--quick`: the coarse meshes only; `--fine`: the fine ones only; `--jitter N`: only the
+//! mean and spread of E2, iterations and seconds over N runs with the keys moved by up to
+//! 1e-6, coarse meshes or with `--fine` the fine ones, one thread; `--cyclic`: closed
 //! motions through the same keys; `BENCH_DEBUG=1` prints every iteration — blend radius,
 //! energy, residual, seconds — to stderr).
 //!
@@ -100,6 +102,11 @@ fn with_body(bv: Vec<[f64; 3]>, bt: Vec<[u32; 3]>, pillar_div: u32) -> Case {
 }
 
 fn run(c: &Case, poses: usize, threads: usize) -> (f64, Motion, SceneReport) {
+    run_jittered(c, poses, threads, 0)
+}
+
+/// [`run`] with the key translations moved by up to 1e-6 (deterministic per `seed`; 0: not).
+fn run_jittered(c: &Case, poses: usize, threads: usize, seed: u64) -> (f64, Motion, SceneReport) {
     let q = vec![
         quat([0.0, 0.0, 1.0], 0.0),
         quat([0.3, 1.0, 0.2], 1.2),
@@ -112,6 +119,16 @@ fn run(c: &Case, poses: usize, threads: usize) -> (f64, Motion, SceneReport) {
         [1.0, -1.3, -0.2],
         [3.0, 1.0, 0.0],
     ];
+    let mut t = t;
+    if seed > 0 {
+        let mut x = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+        for p in t.iter_mut().flatten() {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            *p += 1e-6 * ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5);
+        }
+    }
     let opts = SolveOptions {
         sample_count: Some(poses),
         cyclic: std::env::args().any(|a| a == "--cyclic"),
@@ -218,6 +235,35 @@ fn json(name: &str, c: &Case, poses: usize, runs: usize) -> String {
     )
 }
 
+/// E2, iterations and seconds over `seeds` runs with jittered keys (one thread): the spread
+/// the optimiser's sensitivity to rounding-level changes gives (a change of the distance
+/// code that only reports other equally near pairs moves single runs by this much).
+fn jitter_json(name: &str, c: &Case, poses: usize, seeds: u64) -> String {
+    let mut e2 = Vec::new();
+    let mut its = Vec::new();
+    let mut secs = Vec::new();
+    for seed in 1..=seeds {
+        let (s, m, r) = run_jittered(c, poses, 1, seed);
+        e2.push(m.report().energy_final);
+        its.push(r.full_shape.as_ref().map_or(0, |f| f.iterations) as f64);
+        secs.push(s);
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let (lo, hi) = e2
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    secs.sort_by(f64::total_cmp);
+    format!(
+        "  \"{name}_jitter\": {{\"seeds\": {seeds}, \"e2_mean\": {:.5}, \"e2_min\": {lo:.5}, \
+         \"e2_max\": {hi:.5}, \"iterations_mean\": {:.1}, \"seconds_median\": {:.3}}}",
+        mean(&e2),
+        mean(&its),
+        secs[secs.len() / 2],
+    )
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let poses = args
@@ -233,6 +279,23 @@ fn main() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(2);
     let quick = args.iter().any(|a| a == "--quick");
+    let jitter: u64 = args
+        .iter()
+        .position(|a| a == "--jitter")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
+    if jitter > 0 {
+        // Only the spread over jittered keys, on one thread.
+        let fine = args.iter().any(|a| a == "--fine");
+        let (name, c) = if fine {
+            ("fine", case(64, 14))
+        } else {
+            ("coarse", case(1, 1))
+        };
+        println!("{{\n{}\n}}", jitter_json(name, &c, poses, jitter));
+        return;
+    }
     let fine_only = args.iter().any(|a| a == "--fine");
     let mut parts = Vec::new();
     if !fine_only {
