@@ -4,7 +4,7 @@
 //! both BVHs with branch and bound. A node pair is bounded below by the largest of: the
 //! distance between each node's oriented box and the box enclosing the other node's box in
 //! its frame, each sphere to the other box, and the spheres. Once one side reaches a leaf, its
-//! triangles descend the other tree (bounded by box and triangle–sphere distances), and leaf
+//! triangles descend the other tree (bounded by box and triangle–sphere bounds), and leaf
 //! pairs are resolved by the exact [`triangle_distance`]. Pairs that cannot beat the best
 //! distance found so far are pruned. When the surfaces are disjoint the solids may still be
 //! nested; one containment test per connected component (pseudo-normal sign of its
@@ -40,7 +40,7 @@ use std::collections::BinaryHeap;
 use nalgebra::Matrix3;
 
 use super::bvh::{LEAF_SIZE, Node};
-use super::geom::{V3, closest_point_triangle, segment_crossing, triangle_distance};
+use super::geom::{V3, segment_crossing, triangle_distance};
 use super::shape::{Closest, LeafTri, MeshShape, PointShape};
 
 /// A rigid map body → world, `x ↦ R x + t`.
@@ -154,6 +154,11 @@ struct LeafSet {
     normals: [V3; LEAF_SIZE],
     ids: [u32; LEAF_SIZE],
     len: usize,
+    /// Per triangle: its unit normal and the unit outward normals of its edge slabs (in its
+    /// plane, `e × n / |e|`; zero for a degenerate triangle), and `dir · (a point of that
+    /// plane)` for each.
+    dirs: [[V3; 4]; LEAF_SIZE],
+    offs: [[f64; 4]; LEAF_SIZE],
 }
 
 impl LeafSet {
@@ -163,6 +168,8 @@ impl LeafSet {
             normals: [V3::zeros(); LEAF_SIZE],
             ids: [0; LEAF_SIZE],
             len: leaves.len().min(LEAF_SIZE),
+            dirs: [[V3::zeros(); 4]; LEAF_SIZE],
+            offs: [[0.0; 4]; LEAF_SIZE],
         };
         for (k, lt) in leaves.iter().take(LEAF_SIZE).enumerate() {
             for c in 0..3 {
@@ -170,21 +177,32 @@ impl LeafSet {
             }
             s.normals[k] = rotate(&lt.n);
             s.ids[k] = lt.id;
+            let (t, n) = (s.tris[k], s.normals[k]);
+            s.dirs[k][0] = n;
+            s.offs[k][0] = n.dot(&t[0]);
+            for j in 0..3 {
+                if let Some(m) = (t[(j + 1) % 3] - t[j]).cross(&n).try_normalize(0.0) {
+                    s.dirs[k][j + 1] = m;
+                    s.offs[k][j + 1] = m.dot(&t[j]);
+                }
+            }
         }
         s
     }
 
     /// Lower bound on the distance from these triangles to anything below `node`: the larger
-    /// of the smallest triangle–sphere distance and the distance from the node's box to the
-    /// triangles' enclosing box in its frame. Returns the sphere bound alone when it reaches
+    /// of the smallest triangle–sphere distance (from below) and the distance from the node's
+    /// box to the triangles' enclosing box in its frame. Returns the sphere bound alone when it reaches
     /// `cutoff` (the pair is pruned either way; the sphere bound prunes 6× as often as the
     /// box bound, which costs six point transforms).
     #[inline]
     fn bound(&self, node: &Node, cutoff: f64) -> f64 {
+        // The centre's distance to each triangle from below: its plane distance h and its
+        // largest distance g beyond an edge slab (orthogonal to the normal) give √(h² + g²)
+        // — exact over the face and the edges' strips, cheaper than the closest point.
         let mut sphere = f64::INFINITY;
-        for t in &self.tris[..self.len] {
-            let (x, _) = closest_point_triangle(&node.center, &t[0], &t[1], &t[2]);
-            sphere = sphere.min((x - node.center).norm());
+        for k in 0..self.len {
+            sphere = sphere.min(point_slab_bound(&self.dirs[k], &self.offs[k], &node.center));
         }
         let sphere = sphere - node.radius;
         if sphere >= cutoff {
@@ -215,6 +233,20 @@ impl LeafSet {
         }
         s.sqrt().max(sphere)
     }
+}
+
+/// A lower bound on the distance from `c` to a triangle given by its unit normal and unit
+/// edge-slab normals `d` with offsets `o` ([`LeafSet`]): √(h² + g²) with the plane distance
+/// h and the largest slab excess g ≥ 0 (orthogonal components of every `c − y`, y in the
+/// triangle). Exact where `c` projects into the triangle or beside one edge.
+#[inline]
+fn point_slab_bound(d: &[V3; 4], o: &[f64; 4], c: &V3) -> f64 {
+    let h = (d[0].dot(c) - o[0]).abs();
+    let g = (d[1].dot(c) - o[1])
+        .max(d[2].dot(c) - o[2])
+        .max(d[3].dot(c) - o[3])
+        .max(0.0);
+    (h * h + g * g).sqrt()
 }
 
 /// The best pair of a descent: distance, point on the leaf set, point on the tree, and the
@@ -864,5 +896,46 @@ pub(crate) fn points_pair(body: &PointShape, obs: &MeshShape, xf: &Xf, upper: f6
         Some(f) if f.distance <= 0.0 => PairResult::Touching(f),
         Some(f) if f.distance < upper => PairResult::Apart(f),
         _ => PairResult::Beyond,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::obstacles::geom::{closest_point_triangle, unit_normal};
+
+    /// The leaf sets' point bound never exceeds the true point–triangle distance, and equals
+    /// it where the point projects into the triangle.
+    #[test]
+    fn point_slab_bound_is_a_lower_bound() {
+        let mut seed = 0x853c_49e6_748f_ea9bu64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut exact_inside = 0;
+        for _ in 0..20_000 {
+            let t = [0, 1, 2].map(|_| V3::new(rnd(), rnd(), 0.2 * rnd()));
+            let n = unit_normal(&t[0], &t[1], &t[2]);
+            let leaf = LeafTri { v: t, n, id: 0 };
+            let set = LeafSet::new(std::slice::from_ref(&leaf), |p| *p, |v| *v);
+            let c = V3::new(2.0 * rnd(), 2.0 * rnd(), 2.0 * rnd());
+            let (x, _) = closest_point_triangle(&c, &t[0], &t[1], &t[2]);
+            let true_d = (x - c).norm();
+            let lb = point_slab_bound(&set.dirs[0], &set.offs[0], &c);
+            assert!(lb <= true_d * (1.0 + 1e-12) + 1e-12, "{lb} > {true_d}");
+            // Inside all three slabs: the plane distance is the distance.
+            let inside = (1..4).all(|j| set.dirs[0][j].dot(&c) - set.offs[0][j] <= 0.0);
+            if inside && n != V3::zeros() {
+                assert!(
+                    (lb - true_d).abs() <= 1e-12 * (1.0 + true_d),
+                    "{lb} vs {true_d}"
+                );
+                exact_inside += 1;
+            }
+        }
+        assert!(exact_inside > 200, "{exact_inside}");
     }
 }
