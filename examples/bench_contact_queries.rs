@@ -15,6 +15,9 @@
 //! count instructions instead (`valgrind --tool=callgrind`), this machine's seconds are
 //! noisy.
 
+#[path = "common/shared_meshes.rs"]
+mod shared_meshes;
+
 use std::time::Instant;
 
 use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
@@ -65,27 +68,8 @@ fn poses(scene: &Scene, body: &Body, base: Matrix3<f64>, count: usize, rng: &mut
 
 /// The Stanford bunny scaled to 0.7 m, if the shared meshes are there.
 fn bunny() -> Option<Body> {
-    let dir = std::env::var_os("VARMOTION_MESHES")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| {
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/meshes")
-        });
-    let m = varmotion::io::read_mesh(&dir.join("stanford_bunny_holes_filled.obj")).ok()?;
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in &m.vertices {
-        for i in 0..3 {
-            lo[i] = lo[i].min(p[i]);
-            hi[i] = hi[i].max(p[i]);
-        }
-    }
-    let extent = (0..3).map(|i| hi[i] - lo[i]).fold(0.0, f64::max);
-    let v: Vec<[f64; 3]> = m
-        .vertices
-        .iter()
-        .map(|p| [0, 1, 2].map(|i| (p[i] - 0.5 * (lo[i] + hi[i])) * 0.7 / extent))
-        .collect();
-    Body::from_mesh(&v, &m.triangles).ok()
+    let (v, t) = shared_meshes::bunny(0.7)?;
+    Body::from_mesh(&v, &t).ok()
 }
 
 fn main() {

@@ -25,6 +25,9 @@
 //! share (the field, the batched tangent-basis / projection / edge hooks, the certificate;
 //! the enclosing-ball start and the linear algebra stay on one thread).
 
+#[path = "common/shared_meshes.rs"]
+mod shared_meshes;
+
 use std::time::Instant;
 
 use varmotion::kinematics::Body;
@@ -51,36 +54,11 @@ fn case(body_div: u32, pillar_div: u32) -> Case {
     with_body(bv, bt, pillar_div)
 }
 
-/// The Stanford bunny (holes filled; `../shared/meshes` or `VARMOTION_MESHES`) scaled to a
-/// longest extent of 0.7 m about the origin, when the file is there.
+/// The Stanford bunny scaled to a longest extent of 0.7 m about the origin, when the shared
+/// meshes are there.
 fn bunny(pillar_div: u32) -> Option<Case> {
-    let dir = std::env::var_os("VARMOTION_MESHES")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| {
-            std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/meshes")
-        });
-    let m = varmotion::io::read_mesh(&dir.join("stanford_bunny_holes_filled.obj")).ok()?;
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in &m.vertices {
-        for i in 0..3 {
-            lo[i] = lo[i].min(p[i]);
-            hi[i] = hi[i].max(p[i]);
-        }
-    }
-    let extent = (0..3).map(|i| hi[i] - lo[i]).fold(0.0, f64::max);
-    let v = m
-        .vertices
-        .iter()
-        .map(|p| {
-            let mut q = [0.0; 3];
-            for i in 0..3 {
-                q[i] = (p[i] - 0.5 * (lo[i] + hi[i])) * 0.7 / extent;
-            }
-            q
-        })
-        .collect();
-    Some(with_body(v, m.triangles, pillar_div))
+    let (v, t) = shared_meshes::bunny(0.7)?;
+    Some(with_body(v, t, pillar_div))
 }
 
 fn with_body(bv: Vec<[f64; 3]>, bt: Vec<[u32; 3]>, pillar_div: u32) -> Case {

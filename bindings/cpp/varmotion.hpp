@@ -49,6 +49,16 @@ inline void check(vm_status status) {
     throw Error(status, vm_last_error_message());
   }
 }
+/// Throws for `values` (times or parameters; nullptr: none given) whose count is not
+/// `count`, or `count + 1` when `cyclic` (the closing value), before a C call reads them.
+inline void check_count(const std::vector<double>* values, std::size_t count, bool cyclic,
+                        const char* what, const char* of) {
+  if (values && values->size() != count + (cyclic ? 1 : 0)) {
+    throw Error(VM_ERR_INVALID_ARGUMENT,
+                std::to_string(values->size()) + " " + what + " for " + std::to_string(count) +
+                    " " + of + (cyclic ? " of a closed motion or curve (needs one more)" : ""));
+  }
+}
 struct BodyDeleter {
   void operator()(vm_body* p) const noexcept { vm_body_free(p); }
 };
@@ -327,11 +337,7 @@ class Motion {
 /// keys.size() times (open) or keys.size() + 1 (cyclic). `scene` may be nullptr.
 inline Motion solve(const Body& body, const std::vector<vm_pose>& keys, const Config& config,
                     const Scene* scene = nullptr, const std::vector<double>* times = nullptr) {
-  if (times && times->size() != keys.size() + (config.is_cyclic() ? 1 : 0)) {
-    throw Error(VM_ERR_INVALID_ARGUMENT,
-                std::to_string(times->size()) + " times for " + std::to_string(keys.size()) +
-                    (config.is_cyclic() ? " keys of a cyclic motion (needs one more)" : " keys"));
-  }
+  detail::check_count(times, keys.size(), config.is_cyclic(), "times", "keys");
   vm_motion* raw = nullptr;
   detail::check(vm_solve(body.get(), scene ? scene->get() : nullptr, keys.data(),
                          times ? times->data() : nullptr, keys.size(), config.get(), &raw));
@@ -343,9 +349,7 @@ inline Motion solve(const Body& body, const std::vector<vm_pose>& keys, const Co
 inline Motion smooth_motion(const Body& body, const std::vector<vm_pose>& poses,
                             const std::vector<bool>& fixed, const Config& config,
                             const std::vector<double>* times = nullptr) {
-  if (times && times->size() != poses.size() + (config.is_cyclic() ? 1 : 0)) {
-    throw Error(VM_ERR_INVALID_ARGUMENT, "wrong number of times for the poses");
-  }
+  detail::check_count(times, poses.size(), config.is_cyclic(), "times", "poses");
   std::vector<std::uint8_t> mask(fixed.begin(), fixed.end());
   vm_motion* raw = nullptr;
   detail::check(vm_smooth_motion(body.get(), poses.data(), times ? times->data() : nullptr,
@@ -415,11 +419,7 @@ inline Path plan_path(const std::vector<double>& points, const Config& config,
     throw Error(VM_ERR_INVALID_ARGUMENT, "points must hold 3 numbers per point");
   }
   const std::size_t n = points.size() / 3;
-  if (times && times->size() != n + (config.is_cyclic() ? 1 : 0)) {
-    throw Error(VM_ERR_INVALID_ARGUMENT,
-                std::to_string(times->size()) + " times for " + std::to_string(n) +
-                    (config.is_cyclic() ? " points of a cyclic path (needs one more)" : " points"));
-  }
+  detail::check_count(times, n, config.is_cyclic(), "times", "points");
   vm_path* raw = nullptr;
   detail::check(vm_plan_path(scene ? scene->get() : nullptr, points.data(), n,
                              times ? times->data() : nullptr, config.get(), &raw));
@@ -584,16 +584,6 @@ class Curve {
   std::unique_ptr<vm_curve, detail::CurveDeleter> handle_;
 };
 
-namespace detail {
-inline void check_params(std::size_t points, const std::vector<double>* params, bool cyclic) {
-  if (params && params->size() != points + (cyclic ? 1 : 0)) {
-    throw Error(VM_ERR_INVALID_ARGUMENT,
-                std::to_string(params->size()) + " parameters for " + std::to_string(points) +
-                    (cyclic ? " points of a closed curve (needs one more)" : " points"));
-  }
-}
-}  // namespace detail
-
 /// The energy-minimizing polygon on `surface` through `points` (x, y, z each; vm_surface_curve).
 /// `initial`: VM_INITIAL_AUTO, VM_INITIAL_PROJECTED or VM_INITIAL_GEODESIC; `params`: nullptr
 /// for chord-length parameters, else one per point (+1 for closed curves).
@@ -603,7 +593,7 @@ inline Curve curve_on_surface(const Surface& surface, const std::vector<double>&
   if (points.size() % 3 != 0) {
     throw Error(VM_ERR_INVALID_ARGUMENT, "points must hold 3 numbers per point");
   }
-  detail::check_params(points.size() / 3, params, config.is_cyclic());
+  detail::check_count(params, points.size() / 3, config.is_cyclic(), "parameters", "points");
   vm_curve* raw = nullptr;
   detail::check(vm_surface_curve(surface.get(), points.data(), points.size() / 3,
                                  params ? params->data() : nullptr, initial, config.get(), &raw));
@@ -617,7 +607,7 @@ inline Curve smooth_curve(const Surface& surface, const std::vector<double>& poi
   if (points.size() % 3 != 0 || fixed.size() != points.size() / 3) {
     throw Error(VM_ERR_INVALID_ARGUMENT, "points must hold 3 numbers per point and fixed one per point");
   }
-  detail::check_params(points.size() / 3, params, config.is_cyclic());
+  detail::check_count(params, points.size() / 3, config.is_cyclic(), "parameters", "points");
   std::vector<std::uint8_t> mask(fixed.begin(), fixed.end());
   vm_curve* raw = nullptr;
   detail::check(vm_surface_smooth_curve(surface.get(), points.data(), points.size() / 3,

@@ -908,13 +908,7 @@ mod tests {
     /// it where the point projects into the triangle.
     #[test]
     fn point_slab_bound_is_a_lower_bound() {
-        let mut seed = 0x853c_49e6_748f_ea9bu64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = crate::obstacles::geom::test_rng(0x853c_49e6_748f_ea9b);
         let mut exact_inside = 0;
         for _ in 0..20_000 {
             let t = [0, 1, 2].map(|_| V3::new(rnd(), rnd(), 0.2 * rnd()));

@@ -342,6 +342,17 @@ pub(crate) fn arc_length_samples(cum: &[f64], count: usize) -> Vec<(usize, f64)>
     out
 }
 
+/// A deterministic xorshift generator of numbers in [−1, 1) for the randomised unit tests.
+#[cfg(test)]
+pub(crate) fn test_rng(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -391,13 +402,7 @@ mod tests {
     /// the plane and slab bounds combine.
     #[test]
     fn pruning_keeps_every_pair_below_the_cutoff() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = test_rng(0x9e37_79b9_7f4a_7c15);
         let mut checked = 0;
         for case in 0..20_000 {
             // Nearly flat triangles in the xy-plane, as on facing fine meshes.
