@@ -37,7 +37,9 @@
 //! tenth of `η` ([`Scene::body_distance_within`]). Each node's last measurements (at its
 //! current pose and at the latest trial pose) are remembered between the optimiser's batch
 //! hooks, so the tangent bases and the edge checks after an accepted step reuse the
-//! projection's queries.
+//! projection's queries, and the projection seeds its exact queries with an upper bound
+//! from them: the node's last closest pair carried to the new pose (and, for the push out
+//! along the normal, the pair just measured carried along the push).
 //!
 //! **Schedule.** Blend radius from `0.25 r` to `1e-6 r` (÷10 per round), rounds ending when
 //! the energy drops by less than `1e-6` over 5 iterations (the last one too), the line
@@ -297,14 +299,26 @@ impl<'a> BarrierPoses<'a> {
     }
 
     /// Lower bound of the distance when it is at least `threshold` (field), else the exact
-    /// distance with the contact frame. Returns `(distance, frame)`.
-    fn distance(&self, pose: &Pose, threshold: f64) -> (f64, Option<(V3, V3)>) {
+    /// distance with the contact frame. Returns `(distance, frame)`. `seed`, when given, is
+    /// an upper bound of the distance believed valid (the distance of two surface points at
+    /// this pose): the exact query starts from it and prunes everything farther from the
+    /// first node pair on (measured on the 49k-triangle box: projections −12%; a query near
+    /// contact with a tight seed costs about half of one with a loose cut-off); should the
+    /// seed be too small after all, the query is repeated without it, so the distance never
+    /// depends on the seed (only which of equally near pairs is reported may).
+    fn distance(&self, pose: &Pose, threshold: f64, seed: Option<f64>) -> (f64, Option<(V3, V3)>) {
         let start = Instant::now();
         let (r, t) = pose.to_user(self.body);
         if let Some(lower) = self.field_lower(&r, &t, threshold, start) {
             return (lower, None);
         }
-        let d = self.scene.body_distance(self.body, &r, &t, threshold);
+        let mut d = match seed {
+            Some(u) if u < threshold => self.scene.body_distance(self.body, &r, &t, u),
+            _ => self.scene.body_distance(self.body, &r, &t, threshold),
+        };
+        if !d.exact && d.distance < threshold {
+            d = self.scene.body_distance(self.body, &r, &t, threshold);
+        }
         tally(true, start);
         if !d.exact {
             return (d.distance, None);
@@ -346,8 +360,8 @@ impl<'a> BarrierPoses<'a> {
         Some(lower)
     }
 
-    fn contact(&self, pose: &Pose, cutoff: f64) -> Contact {
-        let (d, frame) = self.distance(pose, self.clearance + cutoff);
+    fn contact(&self, pose: &Pose, cutoff: f64, seed: Option<f64>) -> Contact {
+        let (d, frame) = self.distance(pose, self.clearance + cutoff, seed);
         match frame {
             Some(f) => Contact {
                 s: d - self.clearance,
@@ -364,14 +378,14 @@ impl<'a> BarrierPoses<'a> {
 
     /// The offset distance `s = d − clearance` of a 12-vector pose (exact below `rho`).
     pub fn offset_distance(&self, x: &[f64]) -> f64 {
-        let s = self.contact(&pose_of(x), self.rho).s;
+        let s = self.contact(&pose_of(x), self.rho, None).s;
         self.flush();
         s
     }
 
     /// Lifts a rigid pose (12 numbers) onto the manifold: its 13th coordinate.
     pub fn lift(&self, x: &[f64]) -> f64 {
-        let h = profile(self.rho, self.contact(&pose_of(x), self.rho).s);
+        let h = profile(self.rho, self.contact(&pose_of(x), self.rho, None).s);
         self.flush();
         h
     }
@@ -439,7 +453,7 @@ impl<'a> BarrierPoses<'a> {
                 frame: None,
                 d: k.d,
             },
-            None => self.contact(&pose_of(x), self.rho),
+            None => self.contact(&pose_of(x), self.rho, None),
         };
         let Some((n, p)) = c.frame else {
             let mut b12 = [0.0; 72];
@@ -474,13 +488,35 @@ impl<'a> BarrierPoses<'a> {
         row[12] = tau2;
     }
 
-    fn project_inner(&self, y: &[f64], out: &mut [f64]) -> Result<Measured, ProjectionFailure> {
+    /// An upper bound of the distance at pose `to` from the contact `c` measured at pose
+    /// `from`: the distance of its two closest points with the body's point carried along
+    /// (both stay surface points), plus a rounding margin. `None` unless `c` is apart.
+    fn seed(&self, c: &Contact, from: &Pose, to: &Pose) -> Option<f64> {
+        let (n, pb) = c.frame?;
+        if !(c.d > 0.0) {
+            return None;
+        }
+        let po = pb - n * c.d;
+        let local = from.rotation.tr_mul(&(pb - from.translation));
+        let u = (to.rotation * local + to.translation - po).norm();
+        Some(u + SEED_MARGIN * (u + self.radius))
+    }
+
+    /// The projection of `y` (13 numbers) onto the manifold, with the measurement of the
+    /// node's previous pose when known (`hint`: it seeds the first exact query).
+    fn project_inner(
+        &self,
+        y: &[f64],
+        out: &mut [f64],
+        hint: Option<&Measured>,
+    ) -> Result<Measured, ProjectionFailure> {
         let mut a = [0.0; 12];
         self.rigid.project(&y[..12], &mut a)?;
         let z = y[12];
         let reach = self.rho + z.abs();
         let mut pose = pose_of(&a);
-        let c = self.contact(&pose, reach);
+        let seed = hint.and_then(|m| self.seed(&m.contact, &pose_of(&m.key), &pose));
+        let c = self.contact(&pose, reach, seed);
         let Some((mut n, _)) = c.frame else {
             if c.s < reach {
                 return Err(ProjectionFailure { margin: c.s });
@@ -498,8 +534,10 @@ impl<'a> BarrierPoses<'a> {
             if (s - aim).abs() <= self.slack {
                 break;
             }
+            let before = pose;
             pose.translation += n * (aim - s);
-            let q = self.contact(&pose, target + self.rho);
+            let seed = self.seed(&last, &before, &pose);
+            let q = self.contact(&pose, target + self.rho, seed);
             last = q;
             s = q.s;
             match q.frame {
@@ -544,7 +582,7 @@ impl Manifold for BarrierPoses<'_> {
         self.flush();
     }
     fn project(&self, y: &[f64], out: &mut [f64]) -> Result<(), ProjectionFailure> {
-        let r = self.project_inner(y, out).map(|_| ());
+        let r = self.project_inner(y, out, None).map(|_| ());
         self.flush();
         r
     }
@@ -622,7 +660,7 @@ impl Manifold for BarrierPoses<'_> {
                 let mut o = [0.0; 13];
                 let from = &x[13 * i..13 * i + 12];
                 let old = Self::known(&cache, i, from);
-                let ok = match self.project_inner(&y, &mut o) {
+                let ok = match self.project_inner(&y, &mut o, old.as_ref()) {
                     Ok(m) => {
                         let d_from = old.map(|m| m.contact.d);
                         let ok =
@@ -663,6 +701,11 @@ impl Manifold for BarrierPoses<'_> {
         true
     }
 }
+
+/// Relative rounding margin of a seeded exact query's upper bound ([`BarrierPoses::seed`]):
+/// far above the rounding of carrying a point between poses, far below any distance that
+/// matters, and cheap (the query explores pairs up to the seed).
+const SEED_MARGIN: f64 = 1e-9;
 
 /// Distance tolerance of the node-move and edge checks relative to their tunnelling
 /// allowance `η` (they only need lower bounds, see [`Scene::body_distance_within`]).
@@ -1089,4 +1132,72 @@ pub fn full_shape_motion(
     let mut motion = motion;
     motion.set_seconds(report.seconds);
     Ok((motion, report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::obstacles::geom::test_rng;
+    use crate::shapes::box_mesh;
+
+    /// A fine box body facing a fine pillar (the parallel faces make many near-minimal
+    /// triangle pairs, where a wrong seed would show).
+    fn setup() -> (Body, Scene) {
+        let (bv, bt) = box_mesh([0.35, 0.15, 0.1], [0.0; 3], 8);
+        let body = Body::from_mesh(&bv, &bt).expect("body");
+        let (pv, pt) = box_mesh([0.2, 0.2, 1.5], [0.0; 3], 6);
+        let mut scene = Scene::new();
+        scene.add_obstacle(&pv, &pt).expect("pillar");
+        (body, scene)
+    }
+
+    fn random_pose(rnd: &mut impl FnMut() -> f64, body: &Body, scene: &Scene) -> Pose {
+        loop {
+            let axis = nalgebra::Vector3::new(rnd(), rnd(), rnd());
+            let q = UnitQuaternion::from_scaled_axis(axis * 0.4);
+            let t = nalgebra::Vector3::new(0.55 + 0.05 * rnd(), 0.3 * rnd(), 0.5 * rnd());
+            let pose = Pose::from_user(body, &q, &t);
+            let (r, tu) = pose.to_user(body);
+            let d = scene.body_distance(body, &r, &tu, f64::INFINITY);
+            if d.distance > 1e-3 && d.distance < 0.1 {
+                return pose;
+            }
+        }
+    }
+
+    #[test]
+    fn seeds_bound_the_distance_and_never_change_it() {
+        let (body, scene) = setup();
+        let m = BarrierPoses::new(&scene, &body, None, 0.0, 0.0, 0.05);
+        let mut rnd = test_rng(0x2545_f491_4f6c_dd1d);
+        let mut seeded = 0;
+        for _ in 0..60 {
+            let from = random_pose(&mut rnd, &body, &scene);
+            let c = m.contact(&from, 0.2, None);
+            // A nearby pose: a small step of translation and rotation.
+            let mut to = from;
+            to.translation += nalgebra::Vector3::new(rnd(), rnd(), rnd()) * 0.01;
+            let turn = UnitQuaternion::from_scaled_axis(
+                nalgebra::Vector3::new(rnd(), rnd(), rnd()) * 0.02,
+            );
+            to.rotation = turn.to_rotation_matrix().into_inner() * to.rotation;
+            let exact = m.distance(&to, 1.0, None);
+            let seed = m
+                .seed(&c, &from, &to)
+                .expect("an apart contact gives a seed");
+            assert!(
+                seed >= exact.0,
+                "seed {seed} below the distance {}",
+                exact.0
+            );
+            // With the seed, too small a seed and none: the same distance.
+            for s in [Some(seed), Some(0.5 * exact.0), None] {
+                let d = m.distance(&to, 1.0, s);
+                assert_eq!(d.0, exact.0, "seed {s:?}");
+                assert!(d.1.is_some(), "a measured pair below the threshold");
+            }
+            seeded += 1;
+        }
+        assert_eq!(seeded, 60);
+    }
 }
