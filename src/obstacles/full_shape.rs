@@ -41,7 +41,8 @@
 //! from them: the node's last closest pair carried to the new pose (and, for the push out
 //! along the normal, the pair just measured carried along the push).
 //!
-//! **Schedule.** Blend radius from `0.25 r` to `1e-6 r` (÷10 per round), rounds ending when
+//! **Schedule.** Blend radius from `0.25 r` to `1e-6 r` (÷10 per round, the last step
+//! larger where a round would land within 5× of the end), rounds ending when
 //! the energy drops by less than `1e-6` over 5 iterations (the last one too), the line
 //! search starting at most 8 times the last accepted step
 //! ([`OptimOptions::step_memory`](crate::optimize::OptimOptions::step_memory)), and a

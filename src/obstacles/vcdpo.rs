@@ -39,6 +39,11 @@ use crate::optimize::{EnergyOperator, IterationInfo, OptimOptions, minimize};
 pub const ROUND_ITERATIONS: usize = 12;
 /// Factor by which the blend radius shrinks after each round.
 pub const RHO_FACTOR: f64 = 0.1;
+/// A next blend radius within this factor of the last one is the last one: a round at,
+/// say, `2.5 ρ_end` followed by one at `ρ_end` costs a round for nothing (measured on the
+/// full-shape benchmark, 0.25 r … 1e-6 r: 70 → 65 iterations, the same E2 to 7 digits over
+/// 5 jittered key sets; VMDPO I's rounds end exactly at its last radius and do not change).
+pub(crate) const RHO_SNAP: f64 = 5.0;
 /// Relative energy decrease over 5 iterations at which the last round stops: its points in
 /// contact sit in a bend of radius `RHO_END · scale`, where the tangential residual stalls
 /// (about 1e-6) while the energy no longer changes in its 12th digit.
@@ -266,14 +271,11 @@ pub(crate) fn round_options(optim: &OptimOptions, last: bool) -> OptimOptions {
     }
 }
 
-/// The next blend radius: [`RHO_FACTOR`] times `rho`, snapped to `end` once it gets there.
+/// The next blend radius: [`RHO_FACTOR`] times `rho`, snapped to `end` once it is within
+/// [`RHO_SNAP`] of it.
 pub(crate) fn next_blend_radius(rho: f64, end: f64) -> f64 {
     let next = rho * RHO_FACTOR;
-    if next <= end * (1.0 + 1e-9) {
-        end
-    } else {
-        next
-    }
+    if next <= end * RHO_SNAP { end } else { next }
 }
 
 /// Length scale of a node set: the diagonal of its bounding box (at least `floor`).
