@@ -357,6 +357,15 @@ pub(crate) fn test_rng(mut seed: u64) -> impl FnMut() -> f64 {
 mod tests {
     use super::*;
 
+    /// Whether the unit normal `n` of `t` is accurate enough for an inside test near
+    /// rounding: the sine of the angle at `t[0]` at least `1e-3` (the normal's direction is
+    /// then within about `1e-13` radians).
+    fn well_shaped(t: &[V3; 3], n: &V3) -> bool {
+        let (a, b) = (t[1] - t[0], t[2] - t[0]);
+        n.norm_squared() > 0.0
+            && a.cross(&b).norm_squared() >= 1e-6 * a.norm_squared() * b.norm_squared()
+    }
+
     fn v(x: f64, y: f64, z: f64) -> V3 {
         V3::new(x, y, z)
     }
@@ -394,6 +403,96 @@ mod tests {
         let r = triangle_distance(&p, &np, &q, &nq, f64::INFINITY).unwrap();
         assert!((r.distance - 1.0).abs() < 1e-15, "{}", r.distance);
         assert!(triangle_distance(&p, &np, &q, &nq, 0.9).is_none());
+    }
+
+    /// The triangle distance by all 15 features (9 edge–edge, 6 corner–triangle closest
+    /// points) and the six edge crossings, without bounds or shortcuts.
+    fn reference_distance(p: &[V3; 3], q: &[V3; 3]) -> f64 {
+        for k in 0..3 {
+            if segment_crossing(&p[k], &p[(k + 1) % 3], &q[0], &q[1], &q[2]).is_some()
+                || segment_crossing(&q[k], &q[(k + 1) % 3], &p[0], &p[1], &p[2]).is_some()
+            {
+                return 0.0;
+            }
+        }
+        let mut best = f64::INFINITY;
+        for i in 0..3 {
+            for j in 0..3 {
+                let (_, _, d2) =
+                    closest_segment_segment(&p[i], &p[(i + 1) % 3], &q[j], &q[(j + 1) % 3]);
+                best = best.min(d2);
+            }
+            let (x, _) = closest_point_triangle(&p[i], &q[0], &q[1], &q[2]);
+            best = best.min((p[i] - x).norm_squared());
+            let (x, _) = closest_point_triangle(&q[i], &p[0], &p[1], &p[2]);
+            best = best.min((q[i] - x).norm_squared());
+        }
+        best.sqrt()
+    }
+
+    /// The pruned evaluation equals the unpruned 15-feature one, and its points are on the
+    /// triangles at that distance: facing pairs (corners over faces), random pairs, crossing
+    /// pairs and degenerate triangles.
+    #[test]
+    fn triangle_distance_matches_all_features() {
+        let mut rnd = test_rng(0x51_7cc1_b727_220a);
+        let mut over_face = 0;
+        for case in 0..20_000 {
+            let mut p = [0, 1, 2].map(|_| V3::new(rnd(), rnd(), 0.1 * rnd()));
+            let shift = match case % 4 {
+                0 => V3::new(rnd(), rnd(), 0.2 + 0.05 * rnd()),
+                1 => V3::new(2.0 * rnd(), 2.0 * rnd(), 2.0 * rnd()),
+                2 => V3::new(0.3 * rnd(), 0.3 * rnd(), 0.05 * rnd()),
+                _ => V3::new(rnd(), rnd(), 0.5 * rnd()),
+            };
+            let mut q = [0, 1, 2].map(|_| shift + V3::new(rnd(), rnd(), 0.1 * rnd()) * 0.7);
+            if case % 97 == 0 {
+                p[2] = p[0] + (p[1] - p[0]) * 0.3; // a sliver of zero area
+            }
+            if case % 89 == 0 {
+                q[1] = q[0];
+            }
+            let (np, nq) = (
+                unit_normal(&p[0], &p[1], &p[2]),
+                unit_normal(&q[0], &q[1], &q[2]),
+            );
+            let r = triangle_distance(&p, &np, &q, &nq, f64::INFINITY).expect("no cut-off");
+            let reference = reference_distance(&p, &q);
+            assert!(
+                (r.distance - reference).abs() <= 1e-12 * (1.0 + reference),
+                "case {case}: {} vs {reference}",
+                r.distance
+            );
+            assert!(((r.p - r.q).norm() - r.distance).abs() <= 1e-12 * (1.0 + reference));
+            // The points lie on their triangles: in the plane and inside the three edge
+            // slabs (checked directly; closest_point_triangle itself is off by up to ~1e-12
+            // on slivers). Degenerate triangles have no reliable plane.
+            fn off_triangle(x: &V3, t: &[V3; 3], n: &V3) -> f64 {
+                let mut off = (x - t[0]).dot(n).abs();
+                for k in 0..3 {
+                    let m = (t[(k + 1) % 3] - t[k]).cross(n).normalize();
+                    off = off.max((x - t[k]).dot(&m));
+                }
+                off
+            }
+            if well_shaped(&p, &np) && well_shaped(&q, &nq) {
+                assert!(
+                    off_triangle(&r.p, &p, &np) <= 1e-12 && off_triangle(&r.q, &q, &nq) <= 1e-12,
+                    "case {case}"
+                );
+            }
+            // A corner strictly over the other's face: the case the plane distance decides.
+            let inside = |x: &V3, t: &[V3; 3], n: &V3| {
+                (0..3).all(|k| (x - t[k]).dot(&(t[(k + 1) % 3] - t[k]).cross(n)) < -1e-9)
+            };
+            if r.distance > 0.0
+                && ((q.contains(&r.q) && inside(&r.p, &p, &np))
+                    || (p.contains(&r.p) && inside(&r.q, &q, &nq)))
+            {
+                over_face += 1;
+            }
+        }
+        assert!(over_face > 1000, "{over_face}");
     }
 
     /// The pruning bounds never reject a pair below the cut-off: with a cut-off just above
