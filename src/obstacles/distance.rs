@@ -40,7 +40,7 @@ use std::collections::BinaryHeap;
 use nalgebra::Matrix3;
 
 use super::bvh::{LEAF_SIZE, Node};
-use super::geom::{V3, segment_crossing, triangle_distance};
+use super::geom::{V3, segment_crossing, triangle_distance, triangle_distance_slabs};
 use super::shape::{Closest, LeafTri, MeshShape, PointShape};
 
 /// A rigid map body → world, `x ↦ R x + t`.
@@ -284,9 +284,10 @@ fn set_vs_tree(
         if node.is_leaf() {
             for lt in &tree.leaves[node.index as usize..(node.index + node.count) as usize] {
                 for k in 0..set.len {
-                    if let Some(r) = triangle_distance(
+                    if let Some(r) = triangle_distance_slabs(
                         &set.tris[k],
                         &set.normals[k],
+                        Some((&set.dirs[k], &set.offs[k])),
                         &lt.v,
                         &lt.n,
                         best.distance - tol,

@@ -220,6 +220,22 @@ fn plane_bound(t: &[V3; 3], o: &V3, n: &V3) -> (f64, bool) {
 /// distances, which is exact for disjoint triangles. A cheap plane bound rejects most pairs
 /// before that.
 pub fn triangle_distance(p: &[V3; 3], np: &V3, q: &[V3; 3], nq: &V3, upper: f64) -> Option<TriTri> {
+    triangle_distance_slabs(p, np, None, q, nq, upper)
+}
+
+/// [`triangle_distance`] with the unit edge-slab normals of `p` and their offsets given
+/// (`p_slabs[k + 1] · x ≤ p_offs[k + 1]` inside edge `k`, from `p[k]` to `p[k + 1]`; entry 0
+/// is the face normal), as [`super::distance`]'s leaf sets keep them: the slab bound of `p`
+/// then needs three dot products per edge instead of a cross product and its norm.
+#[inline]
+pub(crate) fn triangle_distance_slabs(
+    p: &[V3; 3],
+    np: &V3,
+    p_slabs: Option<(&[V3; 4], &[f64; 4])>,
+    q: &[V3; 3],
+    nq: &V3,
+    upper: f64,
+) -> Option<TriTri> {
     let (lb_p, straddle_p) = plane_bound(p, &q[0], nq);
     let (lb_q, straddle_q) = plane_bound(q, &p[0], np);
     // A zero normal (degenerate triangle) gives all-zero distances: "straddling", bound 0.
@@ -234,7 +250,25 @@ pub fn triangle_distance(p: &[V3; 3], np: &V3, q: &[V3; 3], nq: &V3, upper: f64)
     // clearance apart, where the plane bound alone passes every pair with overlapping shadows
     // and the slab alone every pair less than `upper` apart in the plane.
     let upper2 = upper * upper;
-    for (t, n, o, h) in [(p, np, q, lb_q), (q, nq, p, lb_p)] {
+    if let Some((dirs, offs)) = p_slabs {
+        let reach2 = upper2 - lb_q * lb_q;
+        for k in 1..4 {
+            let s = dirs[k]
+                .dot(&q[0])
+                .min(dirs[k].dot(&q[1]))
+                .min(dirs[k].dot(&q[2]))
+                - offs[k];
+            if s > 0.0 && s * s >= reach2 {
+                return None;
+            }
+        }
+    }
+    let sides: &[(&[V3; 3], &V3, &[V3; 3], f64)] = if p_slabs.is_some() {
+        &[(q, nq, p, lb_p)]
+    } else {
+        &[(p, np, q, lb_q), (q, nq, p, lb_p)]
+    };
+    for &(t, n, o, h) in sides {
         for k in 0..3 {
             let m = (t[(k + 1) % 3] - t[k]).cross(n);
             let s = (o[0] - t[k])
