@@ -200,11 +200,15 @@ impl LeafSet {
         // The centre's distance to each triangle from below: its plane distance h and its
         // largest distance g beyond an edge slab (orthogonal to the normal) give √(h² + g²)
         // — exact over the face and the edges' strips, cheaper than the closest point.
-        let mut sphere = f64::INFINITY;
+        // (Squared, one square root for the smallest.)
+        let mut sphere2 = f64::INFINITY;
         for k in 0..self.len {
-            sphere = sphere.min(point_slab_bound(&self.dirs[k], &self.offs[k], &node.center));
+            let b2 = point_slab_bound2(&self.dirs[k], &self.offs[k], &node.center);
+            if b2 < sphere2 {
+                sphere2 = b2;
+            }
         }
-        let sphere = sphere - node.radius;
+        let sphere = sphere2.sqrt() - node.radius;
         if sphere >= cutoff {
             return sphere;
         }
@@ -239,14 +243,20 @@ impl LeafSet {
 /// edge-slab normals `d` with offsets `o` ([`LeafSet`]): √(h² + g²) with the plane distance
 /// h and the largest slab excess g ≥ 0 (orthogonal components of every `c − y`, y in the
 /// triangle). Exact where `c` projects into the triangle or beside one edge.
-#[inline]
+#[cfg(test)]
 fn point_slab_bound(d: &[V3; 4], o: &[f64; 4], c: &V3) -> f64 {
-    let h = (d[0].dot(c) - o[0]).abs();
+    point_slab_bound2(d, o, c).sqrt()
+}
+
+/// The square of [`point_slab_bound`].
+#[inline]
+fn point_slab_bound2(d: &[V3; 4], o: &[f64; 4], c: &V3) -> f64 {
+    let h = d[0].dot(c) - o[0];
     let g = (d[1].dot(c) - o[1])
         .max(d[2].dot(c) - o[2])
         .max(d[3].dot(c) - o[3])
         .max(0.0);
-    (h * h + g * g).sqrt()
+    h * h + g * g
 }
 
 /// The best pair of a descent: distance, point on the leaf set, point on the tree, and the
