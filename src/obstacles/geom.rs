@@ -199,26 +199,43 @@ pub struct TriTri {
 /// and a lower bound on the distance of `t` from that plane's triangle: the smallest
 /// |distance| when all three lie strictly on one side, else 0.
 #[inline]
-fn plane_bound(t: &[V3; 3], o: &V3, n: &V3) -> (f64, bool) {
-    let s0 = (t[0] - o).dot(n);
-    let s1 = (t[1] - o).dot(n);
-    let s2 = (t[2] - o).dot(n);
-    if s0 > 0.0 && s1 > 0.0 && s2 > 0.0 {
-        (s0.min(s1).min(s2), false)
-    } else if s0 < 0.0 && s1 < 0.0 && s2 < 0.0 {
-        (-(s0.max(s1).max(s2)), false)
+fn plane_bound(t: &[V3; 3], o: &V3, n: &V3) -> ([f64; 3], f64, bool) {
+    let s = [(t[0] - o).dot(n), (t[1] - o).dot(n), (t[2] - o).dot(n)];
+    if s[0] > 0.0 && s[1] > 0.0 && s[2] > 0.0 {
+        (s, s[0].min(s[1]).min(s[2]), false)
+    } else if s[0] < 0.0 && s[1] < 0.0 && s[2] < 0.0 {
+        (s, -(s[0].max(s[1]).max(s[2])), false)
     } else {
-        (0.0, true)
+        (s, 0.0, true)
     }
+}
+
+/// One side of the slab bound: (0 for `p`, 1 for `q`; the triangle; its normal; the other
+/// triangle; the other's plane bound).
+type SlabSide<'a> = (usize, &'a [V3; 3], &'a V3, &'a [V3; 3], f64);
+
+/// Whether the unit normal `n` of `t` is accurate enough for an inside test and a plane
+/// distance at rounding level: the sine of the angle at `t[0]` at least `1e-3` (the normal's
+/// direction is then within about `1e-13` radians). Slivers and degenerate triangles (zero
+/// normal) are not.
+#[inline]
+fn well_shaped(t: &[V3; 3], n: &V3) -> bool {
+    let (a, b) = (t[1] - t[0], t[2] - t[0]);
+    n.norm_squared() > 0.0
+        && a.cross(&b).norm_squared() >= 1e-6 * a.norm_squared() * b.norm_squared()
 }
 
 /// Distance between the triangles `p` and `q` with unit normals `np`, `nq` (zero for
 /// degenerate triangles), if it is below `upper`; `None` otherwise.
 ///
 /// Intersecting triangles have distance 0 (found by segment–triangle crossings of the six
-/// edges); otherwise the distance is the smallest of the 9 edge–edge and 6 vertex–triangle
-/// distances, which is exact for disjoint triangles. A cheap plane bound rejects most pairs
-/// before that.
+/// edges). Disjoint triangles have a closest pair on two edges or a corner over the inside
+/// of the other triangle (a closest point on the other's boundary makes an edge–edge pair,
+/// the corner being an end of its own edges): the distance is the smallest of the 9
+/// edge–edge distances and the plane distances of the corners that project into the other
+/// triangle, which the signs of the edge-slab bound below tell (slivers, whose normals are
+/// not accurate enough for that, take the corner's closest point on the triangle). The
+/// plane and slab bounds reject most pairs before that.
 pub fn triangle_distance(p: &[V3; 3], np: &V3, q: &[V3; 3], nq: &V3, upper: f64) -> Option<TriTri> {
     triangle_distance_slabs(p, np, None, q, nq, upper)
 }
@@ -236,8 +253,8 @@ pub(crate) fn triangle_distance_slabs(
     nq: &V3,
     upper: f64,
 ) -> Option<TriTri> {
-    let (lb_p, straddle_p) = plane_bound(p, &q[0], nq);
-    let (lb_q, straddle_q) = plane_bound(q, &p[0], np);
+    let (hp, lb_p, straddle_p) = plane_bound(p, &q[0], nq);
+    let (hq, lb_q, straddle_q) = plane_bound(q, &p[0], np);
     // A zero normal (degenerate triangle) gives all-zero distances: "straddling", bound 0.
     if lb_p.max(lb_q) >= upper {
         return None;
@@ -250,34 +267,46 @@ pub(crate) fn triangle_distance_slabs(
     // clearance apart, where the plane bound alone passes every pair with overlapping shadows
     // and the slab alone every pair less than `upper` apart in the plane.
     let upper2 = upper * upper;
+    // `outside[side][v]`: corner `v` of the other triangle lies beyond an edge slab of
+    // triangle `side` (0: p, 1: q), so it does not project into it.
+    let mut outside = [[false; 3]; 2];
     if let Some((dirs, offs)) = p_slabs {
         let reach2 = upper2 - lb_q * lb_q;
         for k in 1..4 {
-            let s = dirs[k]
-                .dot(&q[0])
-                .min(dirs[k].dot(&q[1]))
-                .min(dirs[k].dot(&q[2]))
-                - offs[k];
+            let d = [
+                dirs[k].dot(&q[0]) - offs[k],
+                dirs[k].dot(&q[1]) - offs[k],
+                dirs[k].dot(&q[2]) - offs[k],
+            ];
+            let s = d[0].min(d[1]).min(d[2]);
             if s > 0.0 && s * s >= reach2 {
                 return None;
             }
+            for v in 0..3 {
+                outside[0][v] |= d[v] > 0.0;
+            }
         }
     }
-    let sides: &[(&[V3; 3], &V3, &[V3; 3], f64)] = if p_slabs.is_some() {
-        &[(q, nq, p, lb_p)]
+    let sides: &[SlabSide] = if p_slabs.is_some() {
+        &[(1, q, nq, p, lb_p)]
     } else {
-        &[(p, np, q, lb_q), (q, nq, p, lb_p)]
+        &[(0, p, np, q, lb_q), (1, q, nq, p, lb_p)]
     };
-    for &(t, n, o, h) in sides {
+    for &(side, t, n, o, h) in sides {
         for k in 0..3 {
             let m = (t[(k + 1) % 3] - t[k]).cross(n);
-            let s = (o[0] - t[k])
-                .dot(&m)
-                .min((o[1] - t[k]).dot(&m))
-                .min((o[2] - t[k]).dot(&m));
+            let d = [
+                (o[0] - t[k]).dot(&m),
+                (o[1] - t[k]).dot(&m),
+                (o[2] - t[k]).dot(&m),
+            ];
+            let s = d[0].min(d[1]).min(d[2]);
             let m2 = m.norm_squared();
             if s > 0.0 && s * s >= (upper2 - h * h) * m2 {
                 return None;
+            }
+            for v in 0..3 {
+                outside[side][v] |= d[v] > 0.0;
             }
         }
     }
@@ -308,6 +337,40 @@ pub(crate) fn triangle_distance_slabs(
     if !(upper.is_finite()) {
         best2 = f64::INFINITY;
     }
+    // Corners over the other face (the usual closest pair of facing meshes), then the edges.
+    let shaped = [well_shaped(p, np), well_shaped(q, nq)];
+    for v in 0..3 {
+        // q's corner v over p.
+        let c = if !shaped[0] {
+            let (x, _) = closest_point_triangle(&q[v], &p[0], &p[1], &p[2]);
+            Some(((q[v] - x).norm_squared(), x))
+        } else if !outside[0][v] {
+            Some((hq[v] * hq[v], q[v] - np * hq[v]))
+        } else {
+            None
+        };
+        if let Some((d2, x)) = c
+            && d2 < best2
+        {
+            best2 = d2;
+            best = Some((x, q[v]));
+        }
+        // p's corner v over q.
+        let c = if !shaped[1] {
+            let (x, _) = closest_point_triangle(&p[v], &q[0], &q[1], &q[2]);
+            Some(((p[v] - x).norm_squared(), x))
+        } else if !outside[1][v] {
+            Some((hp[v] * hp[v], p[v] - nq * hp[v]))
+        } else {
+            None
+        };
+        if let Some((d2, x)) = c
+            && d2 < best2
+        {
+            best2 = d2;
+            best = Some((p[v], x));
+        }
+    }
     for i in 0..3 {
         let (p1, q1) = (&p[i], &p[(i + 1) % 3]);
         for j in 0..3 {
@@ -317,20 +380,6 @@ pub(crate) fn triangle_distance_slabs(
                 best2 = d2;
                 best = Some((c1, c2));
             }
-        }
-    }
-    for i in 0..3 {
-        let (x, _) = closest_point_triangle(&p[i], &q[0], &q[1], &q[2]);
-        let d2 = (p[i] - x).norm_squared();
-        if d2 < best2 {
-            best2 = d2;
-            best = Some((p[i], x));
-        }
-        let (x, _) = closest_point_triangle(&q[i], &p[0], &p[1], &p[2]);
-        let d2 = (q[i] - x).norm_squared();
-        if d2 < best2 {
-            best2 = d2;
-            best = Some((x, q[i]));
         }
     }
     best.map(|(a, b)| TriTri {
@@ -390,15 +439,6 @@ pub(crate) fn test_rng(mut seed: u64) -> impl FnMut() -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Whether the unit normal `n` of `t` is accurate enough for an inside test near
-    /// rounding: the sine of the angle at `t[0]` at least `1e-3` (the normal's direction is
-    /// then within about `1e-13` radians).
-    fn well_shaped(t: &[V3; 3], n: &V3) -> bool {
-        let (a, b) = (t[1] - t[0], t[2] - t[0]);
-        n.norm_squared() > 0.0
-            && a.cross(&b).norm_squared() >= 1e-6 * a.norm_squared() * b.norm_squared()
-    }
 
     fn v(x: f64, y: f64, z: f64) -> V3 {
         V3::new(x, y, z)
@@ -464,9 +504,10 @@ mod tests {
         best.sqrt()
     }
 
-    /// The pruned evaluation equals the unpruned 15-feature one, and its points are on the
-    /// triangles at that distance: facing pairs (corners over faces), random pairs, crossing
-    /// pairs and degenerate triangles.
+    /// The evaluation from corner-over-face plane distances and edge pairs, pruned by the
+    /// bounds, equals the unpruned 15-feature one, with and without precomputed slabs, and
+    /// its points are on the triangles at that distance: facing pairs (corners over faces),
+    /// random pairs, crossing pairs, slivers and degenerate triangles.
     #[test]
     fn triangle_distance_matches_all_features() {
         let mut rnd = test_rng(0x51_7cc1_b727_220a);
@@ -492,6 +533,18 @@ mod tests {
             );
             let r = triangle_distance(&p, &np, &q, &nq, f64::INFINITY).expect("no cut-off");
             let reference = reference_distance(&p, &q);
+            // The same with p's unit slab normals given, as the leaf sets pass them.
+            let mut dirs = [np, V3::zeros(), V3::zeros(), V3::zeros()];
+            let mut offs = [np.dot(&p[0]), 0.0, 0.0, 0.0];
+            for j in 0..3 {
+                if let Some(m) = (p[(j + 1) % 3] - p[j]).cross(&np).try_normalize(0.0) {
+                    dirs[j + 1] = m;
+                    offs[j + 1] = m.dot(&p[j]);
+                }
+            }
+            let rs = triangle_distance_slabs(&p, &np, Some((&dirs, &offs)), &q, &nq, f64::INFINITY)
+                .expect("no cut-off");
+            assert!((rs.distance - reference).abs() <= 1e-12 * (1.0 + reference));
             assert!(
                 (r.distance - reference).abs() <= 1e-12 * (1.0 + reference),
                 "case {case}: {} vs {reference}",
