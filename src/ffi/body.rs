@@ -4,7 +4,7 @@ use std::mem::offset_of;
 
 use nalgebra::{Rotation3, UnitQuaternion};
 
-use super::{clear_out, guard, guard_void, handle, null_error, slice_arg, vm_status, write_sized};
+use super::{guard, guard_void, handle, new_handle, null_error, slice_arg, vm_status, write_sized};
 use crate::error::Error;
 use crate::kinematics::Body;
 
@@ -122,18 +122,14 @@ pub unsafe extern "C" fn vm_body_from_mesh(
     triangle_count: usize,
     out_body: *mut *mut vm_body,
 ) -> vm_status {
-    guard(|| {
-        // SAFETY: `out_body` is either NULL or writable (header contract).
-        if !unsafe { clear_out(out_body) } {
-            return Err(null_error("out_body"));
-        }
+    let build = || {
         // SAFETY: pointer validity for the counts is the caller's contract.
         let (v, t) = unsafe { mesh_args(vertices, vertex_count, triangles, triangle_count)? };
         let body = Body::from_mesh(v, t)?;
-        // SAFETY: checked non-NULL above.
-        unsafe { out_body.write(Box::into_raw(Box::new(vm_body { inner: body }))) };
-        Ok(())
-    })
+        Ok(vm_body { inner: body })
+    };
+    // SAFETY: `out_body` is NULL or writable (header contract).
+    unsafe { new_handle(out_body, "out_body", build) }
 }
 
 /// Creates a body from weighted sample points (the thesis' point model, sect. 2.2).
@@ -152,11 +148,7 @@ pub unsafe extern "C" fn vm_body_from_points(
     weights: *const f64,
     out_body: *mut *mut vm_body,
 ) -> vm_status {
-    guard(|| {
-        // SAFETY: `out_body` is either NULL or writable.
-        if !unsafe { clear_out(out_body) } {
-            return Err(null_error("out_body"));
-        }
+    let build = || {
         if point_count.checked_mul(3).is_none() {
             return Err(Error::invalid(format!(
                 "point_count = {point_count}: 3 × point_count overflows size_t"
@@ -176,10 +168,10 @@ pub unsafe extern "C" fn vm_body_from_points(
             Some(unsafe { slice_arg(weights, point_count, "weights")? })
         };
         let body = Body::from_points(p, w)?;
-        // SAFETY: checked non-NULL above.
-        unsafe { out_body.write(Box::into_raw(Box::new(vm_body { inner: body }))) };
-        Ok(())
-    })
+        Ok(vm_body { inner: body })
+    };
+    // SAFETY: `out_body` is NULL or writable (header contract).
+    unsafe { new_handle(out_body, "out_body", build) }
 }
 
 /// Writes the body's mass properties into `*props` (set `props->struct_size` first).

@@ -2,7 +2,7 @@
 
 use std::ffi::c_void;
 
-use super::{clear_out, guard, guard_void, handle_mut, null_error, vm_status};
+use super::{guard, guard_void, handle_mut, new_handle, vm_status};
 use crate::curves::{DEFAULT_SUBDIVISION_ROUNDS, KnotKind, MAX_SUBDIVISION_ROUNDS, Scheme};
 use crate::error::{Error, ErrorKind};
 use crate::motion::{Method, SolveOptions};
@@ -192,16 +192,9 @@ pub const VM_DEFAULT_SAMPLES_PER_INTERVAL: u32 = 50;
 /// Returns `VM_OK`, `VM_ERR_NULL`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_config_new(out_config: *mut *mut vm_config) -> vm_status {
-    guard(|| {
-        // SAFETY: NULL or writable.
-        if !unsafe { clear_out(out_config) } {
-            return Err(null_error("out_config"));
-        }
-        let c = Box::new(vm_config::with_defaults());
-        // SAFETY: checked non-NULL.
-        unsafe { out_config.write(Box::into_raw(c)) };
-        Ok(())
-    })
+    let build = || Ok(vm_config::with_defaults());
+    // SAFETY: `out_config` is NULL or writable (header contract).
+    unsafe { new_handle(out_config, "out_config", build) }
 }
 
 /// Releases a configuration. NULL is a no-op.

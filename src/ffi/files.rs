@@ -4,7 +4,7 @@ use std::ffi::{CStr, c_char};
 
 use super::motion::vm_motion;
 use super::scene::vm_scene;
-use super::{clear_out, guard, handle, handle_mut, null_error, vm_body, vm_status};
+use super::{guard, handle, handle_mut, new_handle, null_error, vm_body, vm_status};
 use crate::error::Error;
 use crate::export::{GltfOptions, write_glb};
 use crate::kinematics::Body;
@@ -57,18 +57,14 @@ pub unsafe extern "C" fn vm_body_from_file(
     path: *const c_char,
     out_body: *mut *mut vm_body,
 ) -> vm_status {
-    guard(|| {
-        // SAFETY: `out_body` is either NULL or writable (header contract).
-        if !unsafe { clear_out(out_body) } {
-            return Err(null_error("out_body"));
-        }
+    let build = || {
         // SAFETY: NULL or a NUL-terminated string (contract).
         let p = unsafe { path_arg(path, "path")? };
         let body = Body::from_file(p)?;
-        // SAFETY: checked non-NULL above.
-        unsafe { out_body.write(Box::into_raw(Box::new(vm_body { inner: body }))) };
-        Ok(())
-    })
+        Ok(vm_body { inner: body })
+    };
+    // SAFETY: `out_body` is NULL or writable (header contract).
+    unsafe { new_handle(out_body, "out_body", build) }
 }
 
 /// Adds the closed triangle mesh in a mesh file (world coordinates) as an obstacle: the file

@@ -287,6 +287,32 @@ pub(crate) unsafe fn handle_mut<'a, T>(ptr: *mut T, name: &str) -> Result<&'a mu
     unsafe { ptr.as_mut() }.ok_or_else(|| null_error(name))
 }
 
+/// Runs the body of a constructor (any function with an out-handle) inside [`guard`]: a NULL
+/// `out` is `VM_ERR_NULL` ("`name` is NULL") before anything else is looked at; otherwise
+/// `*out` is set to NULL, `build` runs, and only when it succeeds is the boxed value written
+/// to `*out` (the caller releases it with the matching `_free`). On an error or a caught
+/// panic `*out` stays NULL and the message is the thread's last error, as for every call.
+///
+/// # Safety
+/// A non-NULL `out` must be valid for writing one pointer.
+pub(crate) unsafe fn new_handle<T>(
+    out: *mut *mut T,
+    name: &str,
+    build: impl FnOnce() -> Result<T, Error>,
+) -> vm_status {
+    guard(|| {
+        if out.is_null() {
+            return Err(null_error(name));
+        }
+        // SAFETY: non-NULL; writable by the caller's contract (the header's).
+        unsafe { out.write(std::ptr::null_mut()) };
+        let value = build()?;
+        // SAFETY: as above.
+        unsafe { out.write(Box::into_raw(Box::new(value))) };
+        Ok(())
+    })
+}
+
 /// Clears an out-handle to NULL (if the out-pointer itself is non-NULL) so that it is NULL on
 /// every failure path, and returns whether it was non-NULL.
 ///

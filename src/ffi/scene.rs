@@ -6,7 +6,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 use super::body::mesh_args;
 use super::{
-    clear_out, guard, guard_void, handle, handle_mut, null_error, slice_arg, vm_body, vm_pose,
+    guard, guard_void, handle, handle_mut, new_handle, null_error, slice_arg, vm_body, vm_pose,
     vm_status, write_out, write_sized,
 };
 use crate::error::Error;
@@ -101,18 +101,13 @@ const POINT_FIELDS: &[usize] = &[
 /// Returns `VM_OK`, `VM_ERR_NULL`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_scene_new(out_scene: *mut *mut vm_scene) -> vm_status {
-    guard(|| {
-        // SAFETY: NULL or writable.
-        if !unsafe { clear_out(out_scene) } {
-            return Err(null_error("out_scene"));
-        }
-        let s = Box::new(vm_scene {
+    let build = || {
+        Ok(vm_scene {
             scene: Scene::new(),
-        });
-        // SAFETY: checked non-NULL.
-        unsafe { out_scene.write(Box::into_raw(s)) };
-        Ok(())
-    })
+        })
+    };
+    // SAFETY: `out_scene` is NULL or writable (header contract).
+    unsafe { new_handle(out_scene, "out_scene", build) }
 }
 
 /// Adds an obstacle: a closed, consistently oriented triangle mesh with non-zero volume in
