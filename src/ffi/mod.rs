@@ -3,8 +3,9 @@
 //! failed call. This module and its children are the only places with `unsafe`.
 //!
 //! Conventions (see the header's preamble): fallible calls return `vm_status`; out-handles are
-//! set to NULL on entry and written only on success; enums arrive as `int32_t` and unknown
-//! values are `VM_ERR_INVALID_ARGUMENT`; growing structs start with `struct_size`.
+//! set to NULL on entry and written only on success (every constructor goes through
+//! `new_handle`); enums arrive as `int32_t` and unknown values are `VM_ERR_INVALID_ARGUMENT`;
+//! growing structs start with `struct_size`.
 
 #![allow(non_camel_case_types)]
 // The pointer contract of every exported function is stated once in the header's preamble
@@ -311,20 +312,6 @@ pub(crate) unsafe fn new_handle<T>(
         unsafe { out.write(Box::into_raw(Box::new(value))) };
         Ok(())
     })
-}
-
-/// Clears an out-handle to NULL (if the out-pointer itself is non-NULL) so that it is NULL on
-/// every failure path, and returns whether it was non-NULL.
-///
-/// # Safety
-/// A non-NULL `out` must be valid for writing one pointer.
-pub(crate) unsafe fn clear_out<T>(out: *mut *mut T) -> bool {
-    if out.is_null() {
-        return false;
-    }
-    // SAFETY: non-NULL and writable by the caller's contract.
-    unsafe { out.write(std::ptr::null_mut()) };
-    true
 }
 
 /// Copies the first `struct_size` bytes (rounded down to whole fields, given by `field_ends`)

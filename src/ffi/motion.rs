@@ -8,7 +8,7 @@ use super::config::{
 };
 use super::scene::vm_scene;
 use super::{
-    clear_out, copy_to_buffer, guard, guard_void, handle, null_error, slice_arg, vm_body,
+    copy_to_buffer, guard, guard_void, handle, new_handle, null_error, slice_arg, vm_body,
     vm_status, write_out, write_sized,
 };
 use crate::error::{Error, ErrorKind};
@@ -300,11 +300,7 @@ pub unsafe extern "C" fn vm_solve(
     config: *const vm_config,
     out_motion: *mut *mut vm_motion,
 ) -> vm_status {
-    guard(|| {
-        // SAFETY: NULL or writable.
-        if !unsafe { clear_out(out_motion) } {
-            return Err(null_error("out_motion"));
-        }
+    let build = || {
         // SAFETY: live handles or NULL (contract).
         let b = unsafe { handle(body, "body")? };
         // SAFETY: as above.
@@ -337,18 +333,10 @@ pub unsafe extern "C" fn vm_solve(
         };
         let q: Vec<[f64; 4]> = k.iter().map(|p| p.rotation).collect();
         let t: Vec<[f64; 3]> = k.iter().map(|p| p.translation).collect();
-        let m = Box::new(solve_keys(
-            &b.inner,
-            scene.map(|s| &s.scene),
-            &q,
-            &t,
-            times,
-            cfg,
-        )?);
-        // SAFETY: checked non-NULL above.
-        unsafe { out_motion.write(Box::into_raw(m)) };
-        Ok(())
-    })
+        solve_keys(&b.inner, scene.map(|s| &s.scene), &q, &t, times, cfg)
+    };
+    // SAFETY: `out_motion` is NULL or writable (header contract).
+    unsafe { new_handle(out_motion, "out_motion", build) }
 }
 
 /// Solves through the keys with `cfg` (the body of `vm_solve`, shared with
@@ -491,11 +479,7 @@ pub unsafe extern "C" fn vm_smooth_motion(
     config: *const vm_config,
     out_motion: *mut *mut vm_motion,
 ) -> vm_status {
-    guard(|| {
-        // SAFETY: NULL or writable.
-        if !unsafe { clear_out(out_motion) } {
-            return Err(null_error("out_motion"));
-        }
+    let build = || {
         // SAFETY: live handles or NULL (contract).
         let b = unsafe { handle(body, "body")? };
         // SAFETY: as above.
@@ -553,7 +537,7 @@ pub unsafe extern "C" fn vm_smooth_motion(
         let tr: Vec<[f64; 3]> = p.iter().map(|x| x.translation).collect();
         let mut progress = progress_adapter(cfg);
         let motion = smooth(&b.inner, &q, &tr, t, &fixed, &cfg.options, &mut progress)?;
-        let m = Box::new(vm_motion {
+        Ok(vm_motion {
             method: VM_METHOD_VMD,
             energy: energy_id(cfg.options.energy),
             scheme: -1,
@@ -561,11 +545,10 @@ pub unsafe extern "C" fn vm_smooth_motion(
             min_clearance: f64::INFINITY,
             obstacle: ObstacleInfo::free(motion.report().energy_final),
             inner: motion,
-        });
-        // SAFETY: checked non-NULL above.
-        unsafe { out_motion.write(Box::into_raw(m)) };
-        Ok(())
-    })
+        })
+    };
+    // SAFETY: `out_motion` is NULL or writable (header contract).
+    unsafe { new_handle(out_motion, "out_motion", build) }
 }
 
 /// Writes the number of output poses to `*out_count`.

@@ -6,7 +6,7 @@ use super::config::vm_config;
 use super::motion::progress_adapter;
 use super::scene::vm_scene;
 use super::{
-    clear_out, copy_to_buffer, guard, guard_void, handle, null_error, slice_arg, vm_status,
+    copy_to_buffer, guard, guard_void, handle, new_handle, null_error, slice_arg, vm_status,
     write_out, write_sized,
 };
 use crate::error::Error;
@@ -121,11 +121,7 @@ pub unsafe extern "C" fn vm_plan_path(
     config: *const vm_config,
     out_path: *mut *mut vm_path,
 ) -> vm_status {
-    guard(|| {
-        // SAFETY: NULL or writable.
-        if !unsafe { clear_out(out_path) } {
-            return Err(null_error("out_path"));
-        }
+    let build = || {
         // SAFETY: live handle or NULL (contract).
         let cfg = unsafe { handle(config, "config")? };
         if point_count == 0 {
@@ -193,15 +189,14 @@ pub unsafe extern "C" fn vm_plan_path(
                 e.message
             ))
         })?;
-        let p = Box::new(vm_path {
+        Ok(vm_path {
             inner: curve,
             spline,
             energy: super::motion::energy_id(cfg.options.energy),
-        });
-        // SAFETY: checked non-NULL above.
-        unsafe { out_path.write(Box::into_raw(p)) };
-        Ok(())
-    })
+        })
+    };
+    // SAFETY: `out_path` is NULL or writable (header contract).
+    unsafe { new_handle(out_path, "out_path", build) }
 }
 
 /// Writes the number of points of the path to `*out_count`.

@@ -13,8 +13,8 @@ use super::files::path_arg;
 use super::motion::{energy_id, solve_keys, vm_motion};
 use super::scene::vm_scene;
 use super::{
-    clear_out, copy_to_buffer, guard, guard_void, handle, null_error, vm_body, vm_pose, vm_status,
-    write_out, write_sized,
+    copy_to_buffer, guard, guard_void, handle, new_handle, vm_body, vm_pose, vm_status, write_out,
+    write_sized,
 };
 use crate::error::Error;
 use crate::io::scene_file::{MethodName, SceneFile, method_options};
@@ -93,15 +93,6 @@ fn file_config(f: &SceneFile) -> vm_config {
     c
 }
 
-/// Writes a new scene-file handle to `out` (checked non-NULL by the caller).
-///
-/// # Safety
-/// `out` non-NULL and writable.
-unsafe fn write_file(out: *mut *mut vm_scene_file, inner: SceneFile) {
-    // SAFETY: the caller checked `out` non-NULL; writable by the header contract.
-    unsafe { out.write(Box::into_raw(Box::new(vm_scene_file { inner }))) };
-}
-
 /// Reads and checks a JSON scene file (format: docs/scene-format.md; the same reader as the
 /// Rust `varmotion::io::scene_file::SceneFile::load` and the `solve` example). Mesh files the
 /// scene names are not read here but by `vm_scene_file_body`, `vm_scene_file_scene` and
@@ -121,18 +112,14 @@ pub unsafe extern "C" fn vm_scene_file_load(
     path: *const c_char,
     out_file: *mut *mut vm_scene_file,
 ) -> vm_status {
-    guard(|| {
-        // SAFETY: `out_file` is either NULL or writable (header contract).
-        if !unsafe { clear_out(out_file) } {
-            return Err(null_error("out_file"));
-        }
+    let build = || {
         // SAFETY: NULL or a NUL-terminated string (contract).
         let p = unsafe { path_arg(path, "path")? };
         let f = SceneFile::load(p)?;
-        // SAFETY: checked non-NULL above.
-        unsafe { write_file(out_file, f) };
-        Ok(())
-    })
+        Ok(vm_scene_file { inner: f })
+    };
+    // SAFETY: `out_file` is NULL or writable (header contract).
+    unsafe { new_handle(out_file, "out_file", build) }
 }
 
 /// `vm_scene_file_load` for a scene document held in memory.
@@ -151,11 +138,7 @@ pub unsafe extern "C" fn vm_scene_file_parse(
     path: *const c_char,
     out_file: *mut *mut vm_scene_file,
 ) -> vm_status {
-    guard(|| {
-        // SAFETY: `out_file` is either NULL or writable (header contract).
-        if !unsafe { clear_out(out_file) } {
-            return Err(null_error("out_file"));
-        }
+    let build = || {
         // SAFETY: NULL or a NUL-terminated string (contract).
         let text = unsafe { path_arg(json, "json")? };
         let name = if path.is_null() {
@@ -165,10 +148,10 @@ pub unsafe extern "C" fn vm_scene_file_parse(
             unsafe { path_arg(path, "path")? }
         };
         let f = SceneFile::parse(text, Path::new(name))?;
-        // SAFETY: checked non-NULL above.
-        unsafe { write_file(out_file, f) };
-        Ok(())
-    })
+        Ok(vm_scene_file { inner: f })
+    };
+    // SAFETY: `out_file` is NULL or writable (header contract).
+    unsafe { new_handle(out_file, "out_file", build) }
 }
 
 /// Releases a scene file. NULL is a no-op. Handles built from it (body, scene, config,
@@ -313,18 +296,14 @@ pub unsafe extern "C" fn vm_scene_file_body(
     file: *const vm_scene_file,
     out_body: *mut *mut vm_body,
 ) -> vm_status {
-    guard(|| {
-        // SAFETY: NULL or writable.
-        if !unsafe { clear_out(out_body) } {
-            return Err(null_error("out_body"));
-        }
+    let build = || {
         // SAFETY: live handle or NULL.
         let f = &unsafe { handle(file, "file")? }.inner;
         let body = f.build_body()?;
-        // SAFETY: checked non-NULL above.
-        unsafe { out_body.write(Box::into_raw(Box::new(vm_body { inner: body }))) };
-        Ok(())
-    })
+        Ok(vm_body { inner: body })
+    };
+    // SAFETY: `out_body` is NULL or writable (header contract).
+    unsafe { new_handle(out_body, "out_body", build) }
 }
 
 /// Builds the obstacle scene (`"obstacles"`, ids 0, 1, ... in file order; an empty scene when
@@ -343,18 +322,14 @@ pub unsafe extern "C" fn vm_scene_file_scene(
     file: *const vm_scene_file,
     out_scene: *mut *mut vm_scene,
 ) -> vm_status {
-    guard(|| {
-        // SAFETY: NULL or writable.
-        if !unsafe { clear_out(out_scene) } {
-            return Err(null_error("out_scene"));
-        }
+    let build = || {
         // SAFETY: live handle or NULL.
         let f = &unsafe { handle(file, "file")? }.inner;
         let scene = f.build_scene()?;
-        // SAFETY: checked non-NULL above.
-        unsafe { out_scene.write(Box::into_raw(Box::new(vm_scene { scene }))) };
-        Ok(())
-    })
+        Ok(vm_scene { scene })
+    };
+    // SAFETY: `out_scene` is NULL or writable (header contract).
+    unsafe { new_handle(out_scene, "out_scene", build) }
 }
 
 /// Creates a configuration with the file's settings (`vm_scene_file_settings`): method, energy
@@ -372,18 +347,13 @@ pub unsafe extern "C" fn vm_scene_file_config(
     file: *const vm_scene_file,
     out_config: *mut *mut vm_config,
 ) -> vm_status {
-    guard(|| {
-        // SAFETY: NULL or writable.
-        if !unsafe { clear_out(out_config) } {
-            return Err(null_error("out_config"));
-        }
+    let build = || {
         // SAFETY: live handle or NULL.
         let f = &unsafe { handle(file, "file")? }.inner;
-        let c = Box::new(file_config(f));
-        // SAFETY: checked non-NULL above.
-        unsafe { out_config.write(Box::into_raw(c)) };
-        Ok(())
-    })
+        Ok(file_config(f))
+    };
+    // SAFETY: `out_config` is NULL or writable (header contract).
+    unsafe { new_handle(out_config, "out_config", build) }
 }
 
 /// Solves the scene file: builds its body and obstacles (reading mesh files, as
@@ -411,11 +381,7 @@ pub unsafe extern "C" fn vm_scene_file_solve(
     config: *const vm_config,
     out_motion: *mut *mut vm_motion,
 ) -> vm_status {
-    guard(|| {
-        // SAFETY: NULL or writable.
-        if !unsafe { clear_out(out_motion) } {
-            return Err(null_error("out_motion"));
-        }
+    let build = || {
         // SAFETY: live handle or NULL.
         let f = &unsafe { handle(file, "file")? }.inner;
         let own;
@@ -438,18 +404,17 @@ pub unsafe extern "C" fn vm_scene_file_solve(
         }
         let body = f.build_body()?;
         let scene = f.build_scene()?;
-        let m = Box::new(solve_keys(
+        solve_keys(
             &body,
             Some(&scene),
             &f.quaternions,
             &f.translations,
             f.times.as_deref(),
             cfg,
-        )?);
-        // SAFETY: checked non-NULL above.
-        unsafe { out_motion.write(Box::into_raw(m)) };
-        Ok(())
-    })
+        )
+    };
+    // SAFETY: `out_motion` is NULL or writable (header contract).
+    unsafe { new_handle(out_motion, "out_motion", build) }
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@ use std::mem::offset_of;
 use super::config::{VM_ENERGY_E1, VM_ENERGY_E2, VM_ENERGY_E3, VM_ENERGY_TENSION, vm_config};
 use super::motion::progress_adapter;
 use super::{
-    clear_out, copy_to_buffer, guard, guard_void, handle, null_error, slice_arg, vm_status,
+    copy_to_buffer, guard, guard_void, handle, new_handle, null_error, slice_arg, vm_status,
     write_out, write_sized,
 };
 use crate::error::{Error, ErrorKind};
@@ -119,11 +119,6 @@ const CURVE_REPORT_FIELDS: &[usize] = &[
     offset_of!(vm_surface_report, seconds) + 8,
 ];
 
-fn new_surface(out: *mut *mut vm_surface, s: Box<dyn Surface>) {
-    // SAFETY: the caller checked `out` non-NULL (clear_out) before building the surface.
-    unsafe { out.write(Box::into_raw(Box::new(vm_surface { inner: s }))) };
-}
-
 fn read3(p: *const f64, name: &str) -> Result<[f64; 3], Error> {
     // SAFETY: the caller guarantees 3 readable doubles at `p` (header contract).
     let s = unsafe { slice_arg(p, 3, name)? };
@@ -143,15 +138,14 @@ pub unsafe extern "C" fn vm_surface_new_sphere(
     radius: f64,
     out_surface: *mut *mut vm_surface,
 ) -> vm_status {
-    guard(|| {
-        // SAFETY: NULL or writable.
-        if !unsafe { clear_out(out_surface) } {
-            return Err(null_error("out_surface"));
-        }
+    let build = || {
         let c = read3(center, "center")?;
-        new_surface(out_surface, Box::new(Sphere::new(c, radius)?));
-        Ok(())
-    })
+        Ok(vm_surface {
+            inner: Box::new(Sphere::new(c, radius)?),
+        })
+    };
+    // SAFETY: `out_surface` is NULL or writable (header contract).
+    unsafe { new_handle(out_surface, "out_surface", build) }
 }
 
 /// Creates a surface from a closed triangle mesh. Projection is the closest point on the mesh;
@@ -181,11 +175,7 @@ pub unsafe extern "C" fn vm_surface_new_mesh(
     triangle_count: usize,
     out_surface: *mut *mut vm_surface,
 ) -> vm_status {
-    guard(|| {
-        // SAFETY: NULL or writable.
-        if !unsafe { clear_out(out_surface) } {
-            return Err(null_error("out_surface"));
-        }
+    let build = || {
         let nv = vertex_count
             .checked_mul(3)
             .ok_or_else(|| Error::invalid("vertex_count * 3 overflows"))?;
@@ -199,9 +189,12 @@ pub unsafe extern "C" fn vm_surface_new_mesh(
         let t = unsafe { slice_arg(triangles, nt, "triangles")? };
         let v: Vec<[f64; 3]> = v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
         let t: Vec<[u32; 3]> = t.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-        new_surface(out_surface, Box::new(MeshSurface::new(&v, &t)?));
-        Ok(())
-    })
+        Ok(vm_surface {
+            inner: Box::new(MeshSurface::new(&v, &t)?),
+        })
+    };
+    // SAFETY: `out_surface` is NULL or writable (header contract).
+    unsafe { new_handle(out_surface, "out_surface", build) }
 }
 
 /// The C callback and its user data, called from the threads that use the surface.
@@ -259,17 +252,14 @@ pub unsafe extern "C" fn vm_surface_new_implicit(
     scale: f64,
     out_surface: *mut *mut vm_surface,
 ) -> vm_status {
-    guard(|| {
-        // SAFETY: NULL or writable.
-        if !unsafe { clear_out(out_surface) } {
-            return Err(null_error("out_surface"));
-        }
+    let build = || {
         let f = function.ok_or_else(|| null_error("function"))?;
         let cb = CCallback { f, user_data };
         let s = ImplicitSurface::new(Box::new(move |p: &[f64; 3]| cb.call(p)), scale)?;
-        new_surface(out_surface, Box::new(s));
-        Ok(())
-    })
+        Ok(vm_surface { inner: Box::new(s) })
+    };
+    // SAFETY: `out_surface` is NULL or writable (header contract).
+    unsafe { new_handle(out_surface, "out_surface", build) }
 }
 
 /// Writes the point of the surface closest to `point` (3 doubles) to `out_point` (3 doubles).
@@ -377,16 +367,6 @@ unsafe fn points_and_params<'a>(
     Ok((pts, t))
 }
 
-fn finish(out: *mut *mut vm_curve, curve: SurfaceCurve, energy: i32) {
-    // SAFETY: checked non-NULL by the caller (clear_out).
-    unsafe {
-        out.write(Box::into_raw(Box::new(vm_curve {
-            inner: curve,
-            energy,
-        })))
-    };
-}
-
 /// Computes the energy-minimizing polygon on a surface through given points (thesis sect.
 /// 4.2.5, Figs. 4.10–4.13): E1 gives geodesics at constant speed, E2 tangentially cubic
 /// splines (Thm. 4), tension and E3 likewise.
@@ -429,11 +409,7 @@ pub unsafe extern "C" fn vm_surface_curve(
     config: *const vm_config,
     out_curve: *mut *mut vm_curve,
 ) -> vm_status {
-    guard(|| {
-        // SAFETY: NULL or writable.
-        if !unsafe { clear_out(out_curve) } {
-            return Err(null_error("out_curve"));
-        }
+    let build = || {
         // SAFETY: live handles or NULL (contract).
         let s = unsafe { handle(surface, "surface")? };
         // SAFETY: as above.
@@ -453,9 +429,10 @@ pub unsafe extern "C" fn vm_surface_curve(
         let (pts, t) = unsafe { points_and_params(points, point_count, params, o.cyclic)? };
         let mut progress = progress_adapter(cfg);
         let c = spline_on_surface(s.inner.as_ref(), &pts, t, &o, &mut progress)?;
-        finish(out_curve, c, energy);
-        Ok(())
-    })
+        Ok(vm_curve { inner: c, energy })
+    };
+    // SAFETY: `out_curve` is NULL or writable (header contract).
+    unsafe { new_handle(out_curve, "out_curve", build) }
 }
 
 /// Smooths (fairs) a polygon on a surface (thesis Remark 4.7, Fig. 4.12): the points marked
@@ -492,11 +469,7 @@ pub unsafe extern "C" fn vm_surface_smooth_curve(
     config: *const vm_config,
     out_curve: *mut *mut vm_curve,
 ) -> vm_status {
-    guard(|| {
-        // SAFETY: NULL or writable.
-        if !unsafe { clear_out(out_curve) } {
-            return Err(null_error("out_curve"));
-        }
+    let build = || {
         // SAFETY: live handles or NULL (contract).
         let s = unsafe { handle(surface, "surface")? };
         // SAFETY: as above.
@@ -526,9 +499,10 @@ pub unsafe extern "C" fn vm_surface_smooth_curve(
         }
         let mut progress = progress_adapter(cfg);
         let c = smooth_on_surface(s.inner.as_ref(), &pts, t, &fixed, &o, &mut progress)?;
-        finish(out_curve, c, energy);
-        Ok(())
-    })
+        Ok(vm_curve { inner: c, energy })
+    };
+    // SAFETY: `out_curve` is NULL or writable (header contract).
+    unsafe { new_handle(out_curve, "out_curve", build) }
 }
 
 /// Writes the number of polygon nodes to `*out_count` (closed curves: without the closing
