@@ -269,6 +269,27 @@ pub(crate) unsafe fn copy_to_buffer<T>(
     Ok(())
 }
 
+/// Copies the poses given as rotations `q` and translations `t` (`q.len()` of them) into the
+/// caller's `vm_pose` buffer, as [`copy_to_buffer`] (`what` names them in the message).
+///
+/// # Safety
+/// As for [`copy_to_buffer`].
+pub(crate) unsafe fn copy_poses(
+    out: *mut vm_pose,
+    capacity: usize,
+    q: &[[f64; 4]],
+    t: &[[f64; 3]],
+    what: &str,
+) -> Result<(), Error> {
+    // SAFETY: forwarded contract: `capacity` writable poses behind a non-NULL `out`.
+    unsafe {
+        copy_to_buffer(out, capacity, q.len(), what, |i| vm_pose {
+            rotation: q[i],
+            translation: t[i],
+        })
+    }
+}
+
 /// Borrows a handle, failing with `VM_ERR_NULL` on NULL.
 ///
 /// # Safety

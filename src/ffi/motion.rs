@@ -8,8 +8,8 @@ use super::config::{
 };
 use super::scene::vm_scene;
 use super::{
-    copy_to_buffer, guard, guard_void, handle, new_handle, null_error, slice_arg, vm_body,
-    vm_status, write_out, write_sized,
+    copy_poses, copy_to_buffer, guard, guard_void, handle, new_handle, null_error, slice_arg,
+    vm_body, vm_status, write_out, write_sized,
 };
 use crate::error::{Error, ErrorKind};
 use crate::motion::{Motion, smooth};
@@ -583,12 +583,7 @@ pub unsafe extern "C" fn vm_motion_poses(
         let m = unsafe { handle(motion, "motion")? };
         let (q, t) = (m.inner.quaternions(), m.inner.translations());
         // SAFETY: the caller guarantees `capacity` writable poses.
-        unsafe {
-            copy_to_buffer(out, capacity, q.len(), "poses", |i| vm_pose {
-                rotation: q[i],
-                translation: t[i],
-            })
-        }
+        unsafe { copy_poses(out, capacity, q, t, "poses") }
     })
 }
 

@@ -13,8 +13,8 @@ use super::files::path_arg;
 use super::motion::{energy_id, solve_keys, vm_motion};
 use super::scene::vm_scene;
 use super::{
-    copy_to_buffer, guard, guard_void, handle, new_handle, vm_body, vm_pose, vm_status, write_out,
-    write_sized,
+    copy_poses, copy_to_buffer, guard, guard_void, handle, new_handle, vm_body, vm_pose, vm_status,
+    write_out, write_sized,
 };
 use crate::error::Error;
 use crate::io::scene_file::{MethodName, SceneFile, method_options};
@@ -228,14 +228,8 @@ pub unsafe extern "C" fn vm_scene_file_keys(
     guard(|| {
         // SAFETY: live handle or NULL.
         let f = &unsafe { handle(file, "file")? }.inner;
-        let (q, t) = (&f.quaternions, &f.translations);
         // SAFETY: the caller guarantees `capacity` writable poses.
-        unsafe {
-            copy_to_buffer(out, capacity, q.len(), "keys", |i| vm_pose {
-                rotation: q[i],
-                translation: t[i],
-            })
-        }
+        unsafe { copy_poses(out, capacity, &f.quaternions, &f.translations, "keys") }
     })
 }
 
