@@ -3,8 +3,9 @@
 //! failed call. This module and its children are the only places with `unsafe`.
 //!
 //! Conventions (see the header's preamble): fallible calls return `vm_status`; out-handles are
-//! set to NULL on entry and written only on success; enums arrive as `int32_t` and unknown
-//! values are `VM_ERR_INVALID_ARGUMENT`; growing structs start with `struct_size`.
+//! set to NULL on entry and written only on success (every constructor goes through
+//! `new_handle`); enums arrive as `int32_t` and unknown values are `VM_ERR_INVALID_ARGUMENT`;
+//! growing structs start with `struct_size`.
 
 #![allow(non_camel_case_types)]
 // The pointer contract of every exported function is stated once in the header's preamble
@@ -268,6 +269,27 @@ pub(crate) unsafe fn copy_to_buffer<T>(
     Ok(())
 }
 
+/// Copies the poses given as rotations `q` and translations `t` (`q.len()` of them) into the
+/// caller's `vm_pose` buffer, as [`copy_to_buffer`] (`what` names them in the message).
+///
+/// # Safety
+/// As for [`copy_to_buffer`].
+pub(crate) unsafe fn copy_poses(
+    out: *mut vm_pose,
+    capacity: usize,
+    q: &[[f64; 4]],
+    t: &[[f64; 3]],
+    what: &str,
+) -> Result<(), Error> {
+    // SAFETY: forwarded contract: `capacity` writable poses behind a non-NULL `out`.
+    unsafe {
+        copy_to_buffer(out, capacity, q.len(), what, |i| vm_pose {
+            rotation: q[i],
+            translation: t[i],
+        })
+    }
+}
+
 /// Borrows a handle, failing with `VM_ERR_NULL` on NULL.
 ///
 /// # Safety
@@ -287,18 +309,30 @@ pub(crate) unsafe fn handle_mut<'a, T>(ptr: *mut T, name: &str) -> Result<&'a mu
     unsafe { ptr.as_mut() }.ok_or_else(|| null_error(name))
 }
 
-/// Clears an out-handle to NULL (if the out-pointer itself is non-NULL) so that it is NULL on
-/// every failure path, and returns whether it was non-NULL.
+/// Runs the body of a constructor (any function with an out-handle) inside [`guard`]: a NULL
+/// `out` is `VM_ERR_NULL` ("`name` is NULL") before anything else is looked at; otherwise
+/// `*out` is set to NULL, `build` runs, and only when it succeeds is the boxed value written
+/// to `*out` (the caller releases it with the matching `_free`). On an error or a caught
+/// panic `*out` stays NULL and the message is the thread's last error, as for every call.
 ///
 /// # Safety
 /// A non-NULL `out` must be valid for writing one pointer.
-pub(crate) unsafe fn clear_out<T>(out: *mut *mut T) -> bool {
-    if out.is_null() {
-        return false;
-    }
-    // SAFETY: non-NULL and writable by the caller's contract.
-    unsafe { out.write(std::ptr::null_mut()) };
-    true
+pub(crate) unsafe fn new_handle<T>(
+    out: *mut *mut T,
+    name: &str,
+    build: impl FnOnce() -> Result<T, Error>,
+) -> vm_status {
+    guard(|| {
+        if out.is_null() {
+            return Err(null_error(name));
+        }
+        // SAFETY: non-NULL; writable by the caller's contract (the header's).
+        unsafe { out.write(std::ptr::null_mut()) };
+        let value = build()?;
+        // SAFETY: as above.
+        unsafe { out.write(Box::into_raw(Box::new(value))) };
+        Ok(())
+    })
 }
 
 /// Copies the first `struct_size` bytes (rounded down to whole fields, given by `field_ends`)
