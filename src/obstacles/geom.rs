@@ -219,7 +219,7 @@ type SlabSide<'a> = (usize, &'a [V3; 3], &'a V3, &'a [V3; 3], f64);
 /// direction is then within about `1e-13` radians). Slivers and degenerate triangles (zero
 /// normal) are not.
 #[inline]
-fn well_shaped(t: &[V3; 3], n: &V3) -> bool {
+pub(crate) fn well_shaped(t: &[V3; 3], n: &V3) -> bool {
     let (a, b) = (t[1] - t[0], t[2] - t[0]);
     n.norm_squared() > 0.0
         && a.cross(&b).norm_squared() >= 1e-6 * a.norm_squared() * b.norm_squared()
@@ -237,10 +237,14 @@ fn well_shaped(t: &[V3; 3], n: &V3) -> bool {
 /// not accurate enough for that, take the corner's closest point on the triangle). The
 /// plane and slab bounds reject most pairs before that.
 pub fn triangle_distance(p: &[V3; 3], np: &V3, q: &[V3; 3], nq: &V3, upper: f64) -> Option<TriTri> {
-    triangle_distance_slabs(p, np, None, q, nq, upper)
+    let planar = |t: &[V3; 3], n: &V3| if well_shaped(t, n) { *n } else { V3::zeros() };
+    triangle_distance_slabs(p, &planar(p, np), None, q, &planar(q, nq), upper)
 }
 
-/// [`triangle_distance`] with the unit edge-slab normals of `p` and their offsets given
+/// [`triangle_distance`] for normals that are zero unless the triangle is
+/// [`well_shaped`] (the plane and slab bounds and the inside test need accurate normals;
+/// [`super::shape::LeafTri`] keeps them so), with the unit edge-slab normals of `p` and their
+/// offsets given
 /// (`p_slabs[k + 1] · x ≤ p_offs[k + 1]` inside edge `k`, from `p[k]` to `p[k + 1]`; entry 0
 /// is the face normal), as [`super::distance`]'s leaf sets keep them: the slab bound of `p`
 /// then needs three dot products per edge instead of a cross product and its norm.
@@ -338,7 +342,7 @@ pub(crate) fn triangle_distance_slabs(
         best2 = f64::INFINITY;
     }
     // Corners over the other face (the usual closest pair of facing meshes), then the edges.
-    let shaped = [well_shaped(p, np), well_shaped(q, nq)];
+    let shaped = [np.norm_squared() > 0.0, nq.norm_squared() > 0.0];
     for v in 0..3 {
         // q's corner v over p.
         let c = if !shaped[0] {
@@ -370,6 +374,16 @@ pub(crate) fn triangle_distance_slabs(
             best2 = d2;
             best = Some((p[v], x));
         }
+    }
+    // The plane bounds are lower bounds of the distance: a corner over the face at the
+    // larger one is a closest pair (facing meshes: the usual case), no edge pair is closer.
+    let lb = lb_p.max(lb_q);
+    if best.is_some() && best2 <= lb * lb {
+        return best.map(|(a, b)| TriTri {
+            distance: best2.sqrt(),
+            p: a,
+            q: b,
+        });
     }
     for i in 0..3 {
         let (p1, q1) = (&p[i], &p[(i + 1) % 3]);
@@ -533,7 +547,28 @@ mod tests {
             );
             let r = triangle_distance(&p, &np, &q, &nq, f64::INFINITY).expect("no cut-off");
             let reference = reference_distance(&p, &q);
-            // The same with p's unit slab normals given, as the leaf sets pass them.
+            // Never pruned below a cut-off just above it (degenerate triangles included,
+            // whose computed normals are noise).
+            if reference > 0.0 {
+                assert!(
+                    triangle_distance(&p, &np, &q, &nq, reference * (1.0 + 1e-9)).is_some(),
+                    "case {case}: pruned"
+                );
+            }
+            // The same with p's unit slab normals given, as the leaf sets pass them (and
+            // their normals: zero unless well shaped).
+            let (np, nq) = (
+                if well_shaped(&p, &np) {
+                    np
+                } else {
+                    V3::zeros()
+                },
+                if well_shaped(&q, &nq) {
+                    nq
+                } else {
+                    V3::zeros()
+                },
+            );
             let mut dirs = [np, V3::zeros(), V3::zeros(), V3::zeros()];
             let mut offs = [np.dot(&p[0]), 0.0, 0.0, 0.0];
             for j in 0..3 {

@@ -12,9 +12,21 @@ use crate::error::{Error, ErrorKind, Result};
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct LeafTri {
     pub v: [V3; 3],
+    /// The unit normal, zero for degenerate triangles and slivers whose normal is not
+    /// accurate to rounding ([`super::geom::well_shaped`]): the distance engine's plane and
+    /// slab bounds and its corner-over-face test rely on it, and skip those triangles.
     pub n: V3,
     /// Index of the triangle in [`MeshShape::triangles`].
     pub id: u32,
+}
+
+/// `n` when the triangle is well shaped, else zero (see [`LeafTri::n`]).
+fn planar_normal(t: &[V3; 3], n: &V3) -> V3 {
+    if super::geom::well_shaped(t, n) {
+        *n
+    } else {
+        V3::zeros()
+    }
 }
 
 /// A closed, consistently oriented triangle mesh prepared for distance queries.
@@ -238,13 +250,14 @@ impl MeshShape {
         let mut leaves: Vec<LeafTri> = try_with_capacity(nt, "mesh hierarchy")?;
         for &i in &order {
             let t = tris[i as usize];
+            let tri = [
+                verts[t[0] as usize],
+                verts[t[1] as usize],
+                verts[t[2] as usize],
+            ];
             leaves.push(LeafTri {
-                v: [
-                    verts[t[0] as usize],
-                    verts[t[1] as usize],
-                    verts[t[2] as usize],
-                ],
-                n: normals[i as usize],
+                v: tri,
+                n: planar_normal(&tri, &normals[i as usize]),
                 id: i,
             });
         }
