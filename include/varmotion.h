@@ -1400,7 +1400,8 @@ vm_status vm_motion_write_gltf(const struct vm_motion *motion,
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (fewer than 2 keys, non-finite
  * value, quaternion norm off, times not increasing, equal consecutive keys with NULL times,
  * sample count too small, fewer keys than a clamped B-spline's degree + 1 or than E3 needs
- * (3, open), a ν count other than 0, 1 or `key_count`), `VM_ERR_KEY_COLLISION` (a key
+ * (3, open), a ν count other than 0, 1 or `key_count`, a smoothing weight too small for the
+ * motion: its system numerically singular), `VM_ERR_KEY_COLLISION` (a key
  * within the clearance of an obstacle or overlapping it), `VM_ERR_INFEASIBLE` (see the
  * methods above; the message says where and how close), `VM_ERR_CANCELLED`,
  * `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
@@ -1440,7 +1441,8 @@ vm_status vm_solve(const struct vm_body *body,
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (too few poses or fixed poses,
  * `mask_len` not `count`, a mask value other than 0/1, non-finite value, quaternion norm
- * off, times not increasing or of the wrong count, equal consecutive poses with NULL times),
+ * off, times not increasing or of the wrong count, equal consecutive poses with NULL times,
+ * a smoothing weight too small for the motion: its system numerically singular),
  * `VM_ERR_CANCELLED`, `VM_ERR_LIMIT` (more than `VM_MAX_SAMPLE_COUNT` poses),
  * `VM_ERR_INTERNAL`.
  */

@@ -242,7 +242,7 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
             }
         }
         r.copy_from_slice(&v);
-        k_mat.factor()?;
+        factor_system(&mut k_mat, op)?;
         k_mat.solve_in_place(&mut v, 1);
         let tt: f64 = v.iter().zip(&r).map(|(a, b)| a * b).sum::<f64>().max(0.0);
         let tnorm = tt.sqrt();
@@ -604,6 +604,25 @@ pub fn unconstrained_minimizer_with_targets(
     unconstrained_minimizer_with(op, targets, &pat, x, dim)
 }
 
+/// Factorises a system of `op`'s energy. With a data term (the smoothing energy) the system
+/// is positive definite only through the data weights: when they are tiny against the
+/// energy's stencils (a small μ with many poses), rounding leaves it singular and the
+/// factorisation meets a non-positive pivot. That is the input's doing, an invalid argument;
+/// without a data term a failure stays an internal error.
+fn factor_system(m: &mut BandedSpd, op: &EnergyOperator) -> Result<()> {
+    m.factor().map_err(|e| {
+        if op.has_data() && e.kind == ErrorKind::Internal {
+            Error::invalid(format!(
+                "the smoothing weight μ is too small for this motion: the smoothing energy's \
+                 system is numerically singular with it ({}); use a larger μ or fewer poses",
+                e.message
+            ))
+        } else {
+            e
+        }
+    })
+}
+
 fn unconstrained_minimizer_with(
     op: &EnergyOperator,
     targets: Option<&[f64]>,
@@ -636,7 +655,7 @@ fn unconstrained_minimizer_with(
             }
         }
     }
-    dff.factor()?;
+    factor_system(&mut dff, op)?;
     dff.solve_in_place(&mut rhs, dim);
     for (k, &i) in pat.free.iter().enumerate() {
         x[i * dim..(i + 1) * dim].copy_from_slice(&rhs[k * dim..(k + 1) * dim]);
