@@ -1815,8 +1815,9 @@ vm_status vm_scene_file_key_count(const struct vm_scene_file *file,
 /**
  * Copies the key poses into `out` (room for `capacity` poses; query the count with
  * `vm_scene_file_key_count`), ready for `vm_solve`: rotations as unit quaternions
- * (w, x, y, z) — quaternion arrays as written in the file, axis-angle rotations converted,
- * a missing rotation the identity — and translations (a missing one is 0).
+ * (w, x, y, z) — quaternion arrays as written in the file (norm 1 within
+ * `VM_QUATERNION_NORM_TOLERANCE`, checked when the file is read), axis-angle rotations
+ * converted, a missing rotation the identity — and translations (a missing one is 0).
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
  */

@@ -2,11 +2,15 @@
 //! on 2026-12-15, with the inputs built in code:
 //!
 //! - a small smoothing weight made the smoothing energy's system numerically singular and
-//!   `vm_solve` failed with `VM_ERR_INTERNAL` (now `VM_ERR_INVALID_ARGUMENT` saying the weight is too small).
+//!   `vm_solve` failed with `VM_ERR_INTERNAL` (now `VM_ERR_INVALID_ARGUMENT` saying the weight is too small);
+//! - scene files: key quaternions of any norm and negative tension weights were accepted
+//!   (the format says unit within 1e-6 and ≥ 0), an axis whose squared components overflow
+//!   gave a non-unit quaternion, and the not-UTF-8 message of `vm_scene_file_parse` did not
+//!   start with the document's name.
 
 mod common;
 
-use std::ffi::CStr;
+use std::ffi::{CStr, c_char};
 use std::ptr;
 
 use common::five_keys;
@@ -119,4 +123,133 @@ fn a_smoothing_weight_too_small_to_resolve_is_an_invalid_argument_not_internal()
             }
         }
     }
+}
+
+/// Parses `json` (NUL appended) named `name` (NUL appended; `None`: NULL).
+fn parse(json: &[u8], name: Option<&str>) -> (vm_status, *mut vm_scene_file, String) {
+    let mut text = json.to_vec();
+    text.push(0);
+    let name = name.map(|n| format!("{n}\0"));
+    let mut f = ptr::dangling_mut();
+    // SAFETY: NUL-terminated text and name, writable out-pointer.
+    let s = unsafe {
+        vm_scene_file_parse(
+            text.as_ptr() as *const c_char,
+            name.as_ref()
+                .map_or(ptr::null(), |n| n.as_ptr() as *const c_char),
+            &mut f,
+        )
+    };
+    (s, f, message())
+}
+
+fn scene_with_rotation(rotation: &str) -> String {
+    format!(
+        r#"{{"body": {{"box": {{"size": [1, 0.5, 0.25], "rotation": [2, 0, 0, 0]}}}},
+            "keys": [{{}}, {{"translation": [3, 0, 0], "rotation": {rotation}}}]}}"#
+    )
+}
+
+fn keys_of(f: *const vm_scene_file) -> Vec<vm_pose> {
+    let mut n = 0;
+    // SAFETY: live handle, buffer of the queried count.
+    unsafe {
+        assert_eq!(vm_scene_file_key_count(f, &mut n), VM_OK);
+        let mut k = vec![vm_pose::default(); n];
+        assert_eq!(vm_scene_file_keys(f, k.as_mut_ptr(), n), VM_OK);
+        k
+    }
+}
+
+#[test]
+fn scene_file_key_quaternions_must_have_unit_norm() {
+    for q in [
+        "[2, 0, 0, 0]",
+        "[0.5, 0.5, 0.5, 0.4]",
+        "[0, 0, 0, 0]",
+        "[1e200, 0, 0, 0]",
+    ] {
+        let (s, f, msg) = parse(scene_with_rotation(q).as_bytes(), Some("s.json"));
+        assert_eq!(s, VM_ERR_INVALID_ARGUMENT, "{q} parsed");
+        assert!(f.is_null());
+        assert!(
+            msg.starts_with("s.json: keys[1].rotation: expected a unit quaternion"),
+            "{msg}"
+        );
+    }
+    // Within the tolerance: kept as written (vm_solve normalises it); the box's [2, 0, 0, 0]
+    // is normalised when its mesh is built.
+    let q = [1.0 + 5e-7, 0.0, 0.0, 0.0];
+    let (s, f, msg) = parse(scene_with_rotation(&format!("{q:?}")).as_bytes(), None);
+    assert_eq!(s, VM_OK, "{msg}");
+    assert_eq!(keys_of(f)[1].rotation, q);
+    let mut body = ptr::null_mut();
+    // SAFETY: live handle; freed once.
+    unsafe {
+        assert_eq!(vm_scene_file_body(f, &mut body), VM_OK, "{}", message());
+        vm_body_free(body);
+        vm_scene_file_free(f);
+    }
+}
+
+#[test]
+fn scene_file_axis_angle_rotations_about_huge_and_tiny_axes_are_unit() {
+    let c45 = std::f64::consts::FRAC_PI_4.cos();
+    for (axis, want) in [
+        // The plain norm overflows (was the quaternion (cos 45°, 0, 0, 0)).
+        ("[1e300, 0, 0]", [c45, c45, 0.0, 0.0]),
+        ("[1e200, 1e200, 0]", [c45, 0.5, 0.5, 0.0]),
+        // The plain norm underflows to 0 (was "the axis is zero").
+        ("[0, 0, 1e-170]", [c45, 0.0, 0.0, c45]),
+        ("[0, 5e-324, 0]", [c45, 0.0, c45, 0.0]),
+    ] {
+        let rot = format!(r#"{{"axis": {axis}, "degrees": 90}}"#);
+        let (s, f, msg) = parse(scene_with_rotation(&rot).as_bytes(), None);
+        assert_eq!(s, VM_OK, "{axis}: {msg}");
+        let q = keys_of(f)[1].rotation;
+        for k in 0..4 {
+            assert!((q[k] - want[k]).abs() < 1e-15, "{axis}: {q:?} vs {want:?}");
+        }
+        // SAFETY: live handle.
+        unsafe { vm_scene_file_free(f) };
+    }
+    let (s, f, msg) = parse(
+        scene_with_rotation(r#"{"axis": [0, 0, 0], "radians": 1}"#).as_bytes(),
+        None,
+    );
+    assert_eq!(s, VM_ERR_INVALID_ARGUMENT);
+    assert!(f.is_null());
+    assert!(
+        msg.contains("keys[1].rotation.axis: the axis is zero"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn scene_file_tension_weight_must_be_non_negative() {
+    let doc = r#"{"body": {"box": {"size": [1, 1, 1]}}, "keys": [{}, {"translation": [1, 0, 0]}],
+                  "energy": "tension", "tension_weight": -2.5}"#;
+    let (s, f, msg) = parse(doc.as_bytes(), Some("t.json"));
+    assert_eq!(s, VM_ERR_INVALID_ARGUMENT);
+    assert!(f.is_null());
+    assert_eq!(msg, "t.json: tension_weight: must be non-negative");
+    let (s, f, msg) = parse(doc.replace("-2.5", "0").as_bytes(), Some("t.json"));
+    assert_eq!(s, VM_OK, "{msg}");
+    // SAFETY: live handle.
+    unsafe { vm_scene_file_free(f) };
+}
+
+#[test]
+fn scene_file_parse_messages_start_with_the_documents_name() {
+    let text = b"{\"body\": \"\xff\"}";
+    let (s, f, msg) = parse(text, Some("dir/doc.json"));
+    assert_eq!(s, VM_ERR_INVALID_ARGUMENT);
+    assert!(f.is_null());
+    assert!(
+        msg.starts_with("dir/doc.json: the JSON text is not valid UTF-8"),
+        "{msg}"
+    );
+    let (s, _, msg) = parse(text, None);
+    assert_eq!(s, VM_ERR_INVALID_ARGUMENT);
+    assert!(msg.starts_with("(scene): "), "{msg}");
 }

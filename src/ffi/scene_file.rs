@@ -1,7 +1,7 @@
 //! JSON scene files (docs/scene-format.md) from C: the parsed document as a handle, its body,
 //! obstacles, solver settings and keys as the library's usual handles and arrays, and a solve.
 
-use std::ffi::c_char;
+use std::ffi::{CStr, c_char};
 use std::mem::offset_of;
 use std::path::Path;
 
@@ -156,14 +156,19 @@ pub unsafe extern "C" fn vm_scene_file_parse(
         if !unsafe { clear_out(out_file) } {
             return Err(null_error("out_file"));
         }
-        // SAFETY: NULL or a NUL-terminated string (contract).
-        let text = unsafe { path_arg(json, "json")? };
+        if json.is_null() {
+            return Err(null_error("json"));
+        }
         let name = if path.is_null() {
             "(scene)"
         } else {
             // SAFETY: a NUL-terminated string (contract).
             unsafe { path_arg(path, "path")? }
         };
+        // SAFETY: non-NULL and NUL-terminated (contract).
+        let text = unsafe { CStr::from_ptr(json) }.to_str().map_err(|e| {
+            Error::invalid(format!("{name}: the JSON text is not valid UTF-8: {e}"))
+        })?;
         let f = SceneFile::parse(text, Path::new(name))?;
         // SAFETY: checked non-NULL above.
         unsafe { write_file(out_file, f) };
@@ -232,8 +237,9 @@ pub unsafe extern "C" fn vm_scene_file_key_count(
 
 /// Copies the key poses into `out` (room for `capacity` poses; query the count with
 /// `vm_scene_file_key_count`), ready for `vm_solve`: rotations as unit quaternions
-/// (w, x, y, z) — quaternion arrays as written in the file, axis-angle rotations converted,
-/// a missing rotation the identity — and translations (a missing one is 0).
+/// (w, x, y, z) — quaternion arrays as written in the file (norm 1 within
+/// `VM_QUATERNION_NORM_TOLERANCE`, checked when the file is read), axis-angle rotations
+/// converted, a missing rotation the identity — and translations (a missing one is 0).
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
 #[unsafe(no_mangle)]

@@ -26,6 +26,7 @@ use serde_json::{Map, Value};
 
 use crate::error::{Error, Result};
 use crate::kinematics::Body;
+use crate::motion::discretize::QUATERNION_NORM_TOLERANCE;
 use crate::motion::{Method, Motion, SolveOptions};
 use crate::obstacles::{SceneMethod, SceneOptions, SceneReport, solve_in_scene};
 use crate::optimize::{EnergyKind, IterationInfo};
@@ -238,7 +239,25 @@ impl Ctx<'_> {
         }
         Ok(out)
     }
+    /// A key's rotation: a quaternion array of norm 1 within [`QUATERNION_NORM_TOLERANCE`]
+    /// (as written), or an axis and an angle (converted).
     fn rotation(&self, v: &Value, at: &str) -> Result<[f64; 4]> {
+        let q = self.any_rotation(v, at)?;
+        let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
+        if !((norm - 1.0).abs() <= QUATERNION_NORM_TOLERANCE) {
+            return Err(self.err(
+                at,
+                format!(
+                    "expected a unit quaternion (norm 1 within {QUATERNION_NORM_TOLERANCE:e}), \
+                     got {v}"
+                ),
+            ));
+        }
+        Ok(q)
+    }
+    /// A rotation as [`Ctx::rotation`] reads it, but a quaternion array of any norm (a
+    /// box's rotation is normalised when its mesh is built).
+    fn any_rotation(&self, v: &Value, at: &str) -> Result<[f64; 4]> {
         if v.is_array() {
             return self.vec::<4>(v, at);
         }
@@ -256,10 +275,20 @@ impl Ctx<'_> {
             }
         };
         let a = Vector3::from(axis);
-        if !(a.norm() > 0.0) {
-            return Err(self.err(&format!("{at}.axis"), "the axis is zero"));
-        }
-        let q = UnitQuaternion::from_axis_angle(&Unit::new_normalize(a), angle);
+        let n = a.norm();
+        // An axis whose squared components overflow or underflow is scaled first (its
+        // plain norm would be infinite or zero: a zero axis, or a rotation about one).
+        let unit = if (1e-150..=1e150).contains(&n) {
+            a / n
+        } else {
+            let m = a.amax();
+            if !(m > 0.0) {
+                return Err(self.err(&format!("{at}.axis"), "the axis is zero"));
+            }
+            let b = a / m;
+            b / b.norm()
+        };
+        let q = UnitQuaternion::from_axis_angle(&Unit::new_unchecked(unit), angle);
         Ok([q.w, q.i, q.j, q.k])
     }
     fn shape(&self, v: &Value, at: &str, dir: &Path) -> Result<ShapeSpec> {
@@ -287,7 +316,7 @@ impl Ctx<'_> {
                     None => [0.0; 3],
                 };
                 let rotation = match bm.get("rotation") {
-                    Some(r) => self.rotation(r, &format!("{at}.rotation"))?,
+                    Some(r) => self.any_rotation(r, &format!("{at}.rotation"))?,
                     None => [1.0, 0.0, 0.0, 0.0],
                 };
                 Ok(ShapeSpec::Box(BoxSpec {
@@ -464,6 +493,9 @@ impl SceneFile {
             .get("tension_weight")
             .map(|v| ctx.number(v, "tension_weight"))
             .transpose()?;
+        if weight.is_some_and(|w| w < 0.0) {
+            return Err(ctx.err("tension_weight", "must be non-negative"));
+        }
         let energy = match top.get("energy") {
             None => {
                 if weight.is_some() {

@@ -346,6 +346,8 @@ ERRORS: List[Tuple[str, Any, str]] = [
     ("translation", bad(keys=[{}, {"translation": [1, 2]}]), "keys[1].translation: expected an array of 3 numbers, got [1,2]"),
     ("rotation type", bad(keys=[{}, {"rotation": 90}]), "keys[1].rotation: expected an object"),
     ("quaternion", bad(keys=[{}, {"rotation": [1, 0, 0]}]), "keys[1].rotation: expected an array of 4 numbers, got [1,0,0]"),
+    ("quaternion norm", bad(keys=[{}, {"rotation": [2, 0, 0, 0]}]), "keys[1].rotation: expected a unit quaternion (norm 1 within 1e-6), got [2,0,0,0]"),
+    ("quaternion norm float", bad(keys=[{}, {"rotation": [0.5, 0.5, 0.5, 0.4]}]), "keys[1].rotation: expected a unit quaternion (norm 1 within 1e-6), got [0.5,0.5,0.5,0.4]"),
     ("axis missing", bad(keys=[{}, {"rotation": {"degrees": 90}}]), 'keys[1].rotation: an axis-angle rotation needs "axis"'),
     ("angle both", bad(keys=[{}, {"rotation": {"axis": [0, 0, 1], "degrees": 90, "radians": 1}}]), 'keys[1].rotation: give exactly one of "degrees" and "radians"'),
     ("angle none", bad(keys=[{}, {"rotation": {"axis": [0, 0, 1]}}]), 'keys[1].rotation: give exactly one of "degrees" and "radians"'),
@@ -363,6 +365,7 @@ ERRORS: List[Tuple[str, Any, str]] = [
     ("weight without tension", bad(energy="e2", tension_weight=1), 'tension_weight: only used with "energy": "tension"'),
     ("weight alone", bad(tension_weight=1), 'tension_weight: only used with "energy": "tension"'),
     ("weight type", bad(energy="tension", tension_weight="1"), 'tension_weight: expected a number, got "1"'),
+    ("weight negative", bad(energy="tension", tension_weight=-2.5), "tension_weight: must be non-negative"),
     ("method", bad(method="rrt"), 'method: method "rrt" is not one of "auto", "cmd", "vmd", "enclosing-ball", "full-shape"'),
     ("method type", bad(method=["vmd"]), "method: expected a string"),
     ("clearance", bad(clearance=-0.5), "clearance: must be non-negative"),
@@ -391,6 +394,18 @@ def test_error_messages_equal_the_rust_reader(cli: Path, tmp_path: Path) -> None
         with pytest.raises(vm.InvalidArgumentError) as raised:
             vm.load_scene(path)
         assert raised.value.message == cli_error(cli, path), name
+
+
+def test_axes_whose_squares_overflow_or_underflow_give_unit_quaternions(tmp_path: Path) -> None:
+    c45 = math.cos(math.pi / 4)
+    for axis, want in [
+        ([1e300, 0, 0], [c45, c45, 0, 0]),
+        ([0, 0, 1e-170], [c45, 0, 0, c45]),
+        ([0, 5e-324, 0], [c45, 0, c45, 0]),
+    ]:
+        doc = bad(keys=[{}, {"translation": [1, 0, 0], "rotation": {"axis": axis, "degrees": 90}}])
+        q = vm.load_scene(write(tmp_path / "axis.json", doc)).quaternions[1]
+        assert np.allclose(q, want, rtol=0, atol=1e-15), (axis, q)
 
 
 @pytest.mark.parametrize(

@@ -162,8 +162,8 @@ class SceneFile:
             empty when the file has none).
         body_shape: where the body came from (:class:`BoxShape` or :class:`MeshShape`).
         obstacle_shapes: the obstacles' shapes, in order.
-        quaternions: ``(k, 4)`` key rotations (w, x, y, z), as the file gives them (the solve
-            checks the norm).
+        quaternions: ``(k, 4)`` key rotations (w, x, y, z), as the file gives them (norm 1
+            within 1e-6, checked by the reader).
         translations: ``(k, 3)`` key translations.
         times: ``None`` (chord-length times) or the key times, with ``period_end`` appended
             for a cyclic motion (as :func:`varmotion.solve` takes them).
@@ -254,6 +254,17 @@ class _Context:
         return [self.number(x, f"{at}[{i}]") for i, x in enumerate(value)]
 
     def rotation(self, value: Any, at: str) -> List[float]:
+        """A key's rotation: a quaternion of norm 1 within 1e-6 (as written) or axis-angle."""
+        q = self.any_rotation(value, at)
+        w, x, y, z = q
+        if not abs(math.sqrt(w * w + x * x + y * y + z * z) - 1.0) <= 1e-6:
+            raise self.err(
+                at, f"expected a unit quaternion (norm 1 within 1e-6), got {_show(value)}"
+            )
+        return q
+
+    def any_rotation(self, value: Any, at: str) -> List[float]:
+        """A rotation, but a quaternion of any norm (a box's is normalised for its mesh)."""
         if isinstance(value, list):
             return self.vec(value, 4, at)
         m = self.object(value, at, ("axis", "degrees", "radians"))
@@ -268,8 +279,13 @@ class _Context:
             raise self.err(at, 'give exactly one of "degrees" and "radians"')
         x, y, z = axis
         norm = math.sqrt(x * x + y * y + z * z)
-        if not norm > 0.0:
-            raise self.err(f"{at}.axis", "the axis is zero")
+        if not 1e-150 <= norm <= 1e150:
+            # Squares that overflow or underflow: scale the axis first, as the Rust reader.
+            m = max(abs(x), abs(y), abs(z))
+            if not m > 0.0:
+                raise self.err(f"{at}.axis", "the axis is zero")
+            x, y, z = x / m, y / m, z / m
+            norm = math.sqrt(x * x + y * y + z * z)
         s, c = math.sin(angle / 2.0), math.cos(angle / 2.0)
         return [c, x / norm * s, y / norm * s, z / norm * s]
 
@@ -291,7 +307,7 @@ class _Context:
                     raise self.err(f"{at}.size[{i}]", "must be positive")
             center = self.vec(b["center"], 3, f"{at}.center") if "center" in b else [0.0] * 3
             rotation = (
-                self.rotation(b["rotation"], f"{at}.rotation")
+                self.any_rotation(b["rotation"], f"{at}.rotation")
                 if "rotation" in b
                 else [1.0, 0.0, 0.0, 0.0]
             )
@@ -443,6 +459,8 @@ def _parse(text: str, path: PathLike) -> Dict[str, Any]:
             raise ctx.err("period_end", 'only used with "cyclic": true')
         key_times = times
     weight = ctx.number(top["tension_weight"], "tension_weight") if "tension_weight" in top else None
+    if weight is not None and weight < 0.0:
+        raise ctx.err("tension_weight", "must be non-negative")
     if "energy" not in top:
         if weight is not None:
             raise ctx.err("tension_weight", 'only used with "energy": "tension"')
