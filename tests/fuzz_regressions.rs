@@ -6,7 +6,12 @@
 //! - scene files: key quaternions of any norm and negative tension weights were accepted
 //!   (the format says unit within 1e-6 and ≥ 0), an axis whose squared components overflow
 //!   gave a non-unit quaternion, and the not-UTF-8 message of `vm_scene_file_parse` did not
-//!   start with the document's name.
+//!   start with the document's name;
+//! - `vm_path_sample` of a cyclic path missed its points (by rounding) at their own times
+//!   when the times do not start at 0; and (found while writing these tests, not by the
+//!   fuzzer) `vm_path_sample` and `vm_motion_sample` returned NaN or ±Inf with `VM_OK` for
+//!   time spans below about 1e-154 or above 1e154, whose squared knot spacings underflow or
+//!   overflow in the spline, and for far times of a cyclic path whose `t − t0` overflows.
 
 mod common;
 
@@ -252,4 +257,183 @@ fn scene_file_parse_messages_start_with_the_documents_name() {
     let (s, _, msg) = parse(text, None);
     assert_eq!(s, VM_ERR_INVALID_ARGUMENT);
     assert!(msg.starts_with("(scene): "), "{msg}");
+}
+
+/// A cyclic path without obstacles through `points` at `times` (one more: the period's end).
+fn cyclic_path(points: &[f64], times: &[f64], sample_count: usize) -> *mut vm_path {
+    let n = points.len() / 3;
+    assert_eq!(times.len(), n + 1);
+    // SAFETY: arrays of the counts passed; the config is freed here, the path by the caller.
+    unsafe {
+        let mut cfg = ptr::null_mut();
+        assert_eq!(vm_config_new(&mut cfg), VM_OK);
+        assert_eq!(vm_config_set_cyclic(cfg, 1), VM_OK);
+        assert_eq!(vm_config_set_sample_count(cfg, sample_count), VM_OK);
+        let mut path = ptr::null_mut();
+        let s = vm_plan_path(
+            ptr::null(),
+            points.as_ptr(),
+            n,
+            times.as_ptr(),
+            cfg,
+            &mut path,
+        );
+        assert_eq!(s, VM_OK, "{}", message());
+        vm_config_free(cfg);
+        path
+    }
+}
+
+fn path_points_and_times(path: *const vm_path) -> (Vec<f64>, Vec<f64>) {
+    let mut n = 0;
+    // SAFETY: live handle, buffers of the queried count.
+    unsafe {
+        assert_eq!(vm_path_point_count(path, &mut n), VM_OK);
+        let mut p = vec![0.0; 3 * n];
+        let mut t = vec![0.0; n];
+        assert_eq!(vm_path_points(path, p.as_mut_ptr(), 3 * n), VM_OK);
+        assert_eq!(vm_path_times(path, t.as_mut_ptr(), n), VM_OK);
+        (p, t)
+    }
+}
+
+#[test]
+fn a_cyclic_path_hits_its_points_exactly_at_their_times() {
+    // Times from −0.77: t0 + (t − t0) does not round back to t at 2 of the 40 points.
+    let points = [0.0, 0.0, 0.0, 1.0, 0.2, 0.0, 1.1, 1.0, 0.3, -0.2, 0.9, 0.1];
+    let times = [-0.77, 0.1, 0.23, 0.71, 1.3];
+    let path = cyclic_path(&points, &times, 40);
+    let (p, t) = path_points_and_times(path);
+    let mut missed = 0;
+    for i in 0..t.len() {
+        let mut x = [f64::NAN; 3];
+        // SAFETY: live handle, 3 writable doubles.
+        assert_eq!(unsafe { vm_path_sample(path, t[i], x.as_mut_ptr()) }, VM_OK);
+        missed += usize::from(x[..] != p[3 * i..3 * i + 3]);
+    }
+    assert_eq!(
+        missed,
+        0,
+        "{missed} of {} points missed at their times",
+        t.len()
+    );
+    // The period's end is the first point again, exactly.
+    let mut x = [f64::NAN; 3];
+    // SAFETY: as above.
+    assert_eq!(unsafe { vm_path_sample(path, 1.3, x.as_mut_ptr()) }, VM_OK);
+    assert_eq!(x[..], p[..3]);
+    // SAFETY: created above.
+    unsafe { vm_path_free(path) };
+}
+
+#[test]
+fn a_cyclic_path_of_huge_times_wraps_far_times_to_finite_points() {
+    // t − t0 overflows for t = −1e308 (was NaN); the period is 4e307.
+    let points = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.5, 1.0, 0.0];
+    let times = [1e308, 1.1e308, 1.25e308, 1.4e308];
+    let path = cyclic_path(&points, &times, 12);
+    for t in [-1e308, f64::MIN, -1.7e308, 1e308 - 1.7e308] {
+        let mut x = [f64::NAN; 3];
+        // SAFETY: live handle, 3 writable doubles.
+        assert_eq!(
+            unsafe { vm_path_sample(path, t, x.as_mut_ptr()) },
+            VM_OK,
+            "t = {t:e}"
+        );
+        assert!(
+            x.iter().all(|v| v.is_finite() && v.abs() < 10.0),
+            "t = {t:e}: {x:?}"
+        );
+    }
+    // SAFETY: created above.
+    unsafe { vm_path_free(path) };
+}
+
+#[test]
+fn paths_and_motions_of_tiny_and_huge_time_spans_sample_like_unit_ones() {
+    let points = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.5, 1.0, 0.0];
+    let base = [0.0, 1.0, 2.5, 4.0];
+    let pts = [
+        0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.7, 0.0, 0.0, 0.0, 0.4, 0.2, 0.3, 0.1,
+    ];
+    let keys: Vec<vm_pose> = (0..3)
+        .map(|i| vm_pose {
+            rotation: quat([0.2, 1.0, 0.3], 0.6 * i as f64),
+            translation: [i as f64, (i * i) as f64 * 0.3, 0.0],
+        })
+        .collect();
+    let fractions = [0.0, 0.13, 0.3, 0.5, 0.77, 0.99];
+    // (path points, motion translations) sampled at the fractions of the span.
+    let sample = |scale: f64, cyclic: bool| -> (Vec<f64>, Vec<f64>) {
+        let times: Vec<f64> = base.iter().map(|t| t * scale).collect();
+        let (mut path_out, mut motion_out) = (vec![], vec![]);
+        // SAFETY: arrays of the counts passed; handles freed here.
+        unsafe {
+            let mut cfg = ptr::null_mut();
+            assert_eq!(vm_config_new(&mut cfg), VM_OK);
+            assert_eq!(vm_config_set_cyclic(cfg, i32::from(cyclic)), VM_OK);
+            assert_eq!(vm_config_set_sample_count(cfg, 12), VM_OK);
+            let mut path = ptr::null_mut();
+            let s = vm_plan_path(
+                ptr::null(),
+                points.as_ptr(),
+                3,
+                times.as_ptr(),
+                cfg,
+                &mut path,
+            );
+            assert_eq!(s, VM_OK, "{}", message());
+            let mut body = ptr::null_mut();
+            assert_eq!(
+                vm_body_from_points(pts.as_ptr(), 5, ptr::null(), &mut body),
+                VM_OK
+            );
+            let mut m = ptr::null_mut();
+            let s = vm_solve(
+                body,
+                ptr::null(),
+                keys.as_ptr(),
+                times.as_ptr(),
+                3,
+                cfg,
+                &mut m,
+            );
+            assert_eq!(s, VM_OK, "{}", message());
+            let (mut t0, mut t1) = (0.0, 0.0);
+            assert_eq!(vm_path_time_range(path, &mut t0, &mut t1), VM_OK);
+            for f in fractions {
+                let mut x = [f64::NAN; 3];
+                assert_eq!(
+                    vm_path_sample(path, t0 + f * (t1 - t0), x.as_mut_ptr()),
+                    VM_OK
+                );
+                path_out.extend(x);
+            }
+            assert_eq!(vm_motion_time_range(m, &mut t0, &mut t1), VM_OK);
+            for f in fractions {
+                let mut p = vm_pose::default();
+                assert_eq!(vm_motion_sample(m, t0 + f * (t1 - t0), &mut p), VM_OK);
+                motion_out.extend(p.translation);
+            }
+            vm_motion_free(m);
+            vm_body_free(body);
+            vm_path_free(path);
+            vm_config_free(cfg);
+        }
+        (path_out, motion_out)
+    };
+    for cyclic in [false, true] {
+        let (path1, motion1) = sample(1.0, cyclic);
+        for scale in [1e-300, 1e-200, 1e-160, 1e160, 1e200, 1e300] {
+            let (path, motion) = sample(scale, cyclic);
+            for (got, want, what) in [(&path, &path1, "path"), (&motion, &motion1, "motion")] {
+                for (g, w) in got.iter().zip(want.iter()) {
+                    assert!(
+                        (g - w).abs() <= 1e-9,
+                        "{what}, span ×{scale:e}, cyclic {cyclic}: {got:?} vs {want:?}"
+                    );
+                }
+            }
+        }
+    }
 }

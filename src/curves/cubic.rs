@@ -8,10 +8,18 @@ use crate::error::{Error, Result, try_vec};
 ///
 /// Open splines are natural (zero second derivative at both ends). Periodic splines take the
 /// period's end `u_N` as one extra knot at which the curve returns to `y_0`.
+///
+/// Internally the spline is built and evaluated in the parameter `s = u · scale` for a power
+/// of two `scale` (exact), 1 unless the knots span less than 2⁻⁶⁴ or more than 2⁶⁴: so that
+/// the squared knot spacings and the second derivatives neither overflow nor underflow for
+/// any time unit (a span of 1e-200 or 1e200 evaluates like one of 1).
 #[derive(Debug, Clone)]
 pub struct CubicSpline {
     dim: usize,
     knots: Vec<f64>,
+    /// `knots · scale`.
+    sknots: Vec<f64>,
+    scale: f64,
     /// Values at the knots, `dim` per knot; for periodic splines the first value is repeated
     /// at the end.
     values: Vec<f64>,
@@ -43,6 +51,10 @@ impl CubicSpline {
             )));
         }
         let n = knots.len();
+        let scale = parameter_scale(knots[n - 1] - knots[0]);
+        let sknots: Vec<f64> = knots.iter().map(|k| k * scale).collect();
+        let knots_given = knots;
+        let knots = &sknots[..];
         let mut vals = try_vec(n * dim, 0.0, "spline values")?;
         vals[..m * dim].copy_from_slice(values);
         if periodic {
@@ -88,7 +100,9 @@ impl CubicSpline {
         }
         Ok(CubicSpline {
             dim,
-            knots: knots.to_vec(),
+            knots: knots_given.to_vec(),
+            sknots,
+            scale,
             values: vals,
             second,
             periodic,
@@ -109,14 +123,11 @@ impl CubicSpline {
     /// spline continues with its end cubic; a periodic one wraps.
     pub fn eval(&self, u: f64, out: &mut [f64]) {
         let (u0, u1) = self.range();
-        let mut u = u;
-        if self.periodic {
-            let p = u1 - u0;
-            u = u0 + (u - u0).rem_euclid(p);
-            if u >= u1 {
-                u = u0;
-            }
-        }
+        let u = if self.periodic {
+            super::wrap(u, u0, u1)
+        } else {
+            u
+        };
         let n = self.knots.len();
         let i = match self.knots.partition_point(|&k| k <= u) {
             0 => 0,
@@ -129,9 +140,10 @@ impl CubicSpline {
     /// Evaluates on knot interval `i` (`knots[i] ≤ u ≤ knots[i+1]`).
     pub fn eval_in(&self, i: usize, u: f64, out: &mut [f64]) {
         let d = self.dim;
-        let h = self.knots[i + 1] - self.knots[i];
-        let a = (self.knots[i + 1] - u) / h;
-        let b = (u - self.knots[i]) / h;
+        let u = u * self.scale;
+        let h = self.sknots[i + 1] - self.sknots[i];
+        let a = (self.sknots[i + 1] - u) / h;
+        let b = (u - self.sknots[i]) / h;
         let ca = (a * a * a - a) * h * h / 6.0;
         let cb = (b * b * b - b) * h * h / 6.0;
         for k in 0..d {
@@ -146,15 +158,18 @@ impl CubicSpline {
     /// cubic).
     pub(crate) fn derivative_in(&self, i: usize, u: f64, out: &mut [f64]) {
         let d = self.dim;
-        let h = self.knots[i + 1] - self.knots[i];
-        let a = (self.knots[i + 1] - u) / h;
-        let b = (u - self.knots[i]) / h;
+        let u = u * self.scale;
+        let h = self.sknots[i + 1] - self.sknots[i];
+        let a = (self.sknots[i + 1] - u) / h;
+        let b = (u - self.sknots[i]) / h;
         let ca = -(3.0 * a * a - 1.0) * h / 6.0;
         let cb = (3.0 * b * b - 1.0) * h / 6.0;
         for k in 0..d {
-            out[k] = (self.values[(i + 1) * d + k] - self.values[i * d + k]) / h
+            // d/du = scale · d/ds.
+            out[k] = ((self.values[(i + 1) * d + k] - self.values[i * d + k]) / h
                 + ca * self.second[i * d + k]
-                + cb * self.second[(i + 1) * d + k];
+                + cb * self.second[(i + 1) * d + k])
+                * self.scale;
         }
     }
 }
@@ -165,16 +180,18 @@ impl CubicSpline {
         self.knots.len() - 1
     }
 
-    /// Knots of interval `i`.
+    /// Interval `i` in the internal parameter `s = u · scale` (see the type's docs; `u`
+    /// itself for spans between 2⁻⁶⁴ and 2⁶⁴).
     pub(crate) fn interval(&self, i: usize) -> (f64, f64) {
-        (self.knots[i], self.knots[i + 1])
+        (self.sknots[i], self.sknots[i + 1])
     }
 
-    /// Taylor coefficients of component `k` on interval `i` about its start:
-    /// `y(u_i + τ) = c0 + c1 τ + c2 τ² + c3 τ³` for `0 ≤ τ ≤ u_{i+1} − u_i`.
+    /// Taylor coefficients of component `k` on interval `i` about its start, in the
+    /// internal parameter of [`Self::interval`]: `y(s_i + τ) = c0 + c1 τ + c2 τ² + c3 τ³`
+    /// for `0 ≤ τ ≤ s_{i+1} − s_i`.
     pub(crate) fn taylor(&self, i: usize, k: usize) -> [f64; 4] {
         let d = self.dim;
-        let h = self.knots[i + 1] - self.knots[i];
+        let h = self.sknots[i + 1] - self.sknots[i];
         let (y0, y1) = (self.values[i * d + k], self.values[(i + 1) * d + k]);
         let (m0, m1) = (self.second[i * d + k], self.second[(i + 1) * d + k]);
         [
@@ -193,6 +210,17 @@ impl Curve for CubicSpline {
     fn eval(&self, u: f64, out: &mut [f64]) {
         CubicSpline::eval(self, u, out)
     }
+}
+
+/// The power of two by which a spline's knots spanning `span` are scaled internally: 1 for
+/// spans between 2⁻⁶⁴ and 2⁶⁴, else one that brings the span into [1, 2) (clamped to 2^±1000,
+/// whose products with any knot stay exact or nearly so).
+fn parameter_scale(span: f64) -> f64 {
+    if !(span.is_finite() && span > 0.0) || (2f64.powi(-64)..=2f64.powi(64)).contains(&span) {
+        return 1.0;
+    }
+    let e = (span.log2().floor() as i32).clamp(-1000, 1000);
+    2f64.powi(-e)
 }
 
 /// Solves the symmetric tridiagonal system with diagonal `diag` and off-diagonal `off`

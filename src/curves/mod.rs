@@ -277,15 +277,24 @@ pub(crate) fn check_input(
     Ok(m)
 }
 
-/// Wraps `u` into `[u0, u1)`.
+/// Wraps `u` into `[u0, u1)`: a `u` already inside is returned unchanged (so a knot
+/// stays exactly that knot: `u0 + (u − u0)` need not round back to `u`), others become
+/// `u0` plus `u − u0` modulo the period, also when `u − u0` overflows (huge `u` and `u0` of
+/// opposite signs).
 #[inline]
 pub(crate) fn wrap(u: f64, u0: f64, u1: f64) -> f64 {
-    let p = u1 - u0;
-    let mut v = u0 + (u - u0).rem_euclid(p);
-    if v >= u1 {
-        v = u0;
+    if u >= u0 && u < u1 {
+        return u;
     }
-    v
+    let p = u1 - u0;
+    let d = u - u0;
+    let r = if d.is_finite() {
+        d.rem_euclid(p)
+    } else {
+        (u.rem_euclid(p) - u0.rem_euclid(p)).rem_euclid(p)
+    };
+    let v = u0 + r;
+    if v >= u1 { u0 } else { v }
 }
 
 /// Index `i` of the interval `[knots[i], knots[i+1]]` containing `u` (clamped to the first and

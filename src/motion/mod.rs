@@ -704,17 +704,15 @@ impl Motion {
         }
         let n = self.poses.len();
         let (t0, tend) = (self.times[0], self.times[self.times.len() - 1]);
-        let mut u = t;
-        if self.cyclic {
-            u = t0 + (t - t0).rem_euclid(tend - t0);
-            if u >= tend {
-                u = t0;
-            }
+        let u = if self.cyclic {
+            crate::curves::wrap(t, t0, tend)
         } else if t < t0 || t > tend {
             return Err(Error::invalid(format!(
                 "t = {t} is outside the motion's time range [{t0}, {tend}]"
             )));
-        }
+        } else {
+            t
+        };
         let i = (self.times.partition_point(|&k| k <= u).max(1) - 1).min(self.times.len() - 2);
         let mut buf = [0.0; 12];
         self.spline.eval_in(i, u, &mut buf);
