@@ -11,7 +11,10 @@
 //!   when the times do not start at 0; and (found while writing these tests, not by the
 //!   fuzzer) `vm_path_sample` and `vm_motion_sample` returned NaN or ±Inf with `VM_OK` for
 //!   time spans below about 1e-154 or above 1e154, whose squared knot spacings underflow or
-//!   overflow in the spline, and for far times of a cyclic path whose `t − t0` overflows.
+//!   overflow in the spline, and for far times of a cyclic path whose `t − t0` overflows;
+//! - the tension weight (and the smoothing weight) converted to unit time overflowed for
+//!   long time spans (w·span² = inf): `vm_plan_path`, `vm_solve` and `vm_scene_file_solve`
+//!   failed with `VM_ERR_INTERNAL`.
 
 mod common;
 
@@ -435,5 +438,93 @@ fn paths_and_motions_of_tiny_and_huge_time_spans_sample_like_unit_ones() {
                 }
             }
         }
+    }
+}
+
+#[test]
+fn tension_and_smoothing_weights_of_long_time_spans_do_not_overflow() {
+    let pts = [
+        0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.7, 0.0, 0.0, 0.0, 0.4, 0.2, 0.3, 0.1,
+    ];
+    let keys: Vec<vm_pose> = (0..3)
+        .map(|i| vm_pose {
+            rotation: quat([0.2, 1.0, 0.3], 0.6 * i as f64),
+            translation: [i as f64, (i * i) as f64, 0.0],
+        })
+        .collect();
+    let points: Vec<f64> = keys.iter().flat_map(|k| k.translation).collect();
+    // w·span² and μ·span³ overflow for a span of 4e160 (was "banded system is not positive
+    // definite (pivot 0: inf)", VM_ERR_INTERNAL).
+    let times = [0.0, 1e160, 2.5e160, 4e160];
+    for (energy, weight) in [(VM_ENERGY_TENSION, 1.0), (VM_ENERGY_SMOOTHING, 1.0)] {
+        // SAFETY: arrays of the counts passed; handles freed here.
+        unsafe {
+            let mut body = ptr::null_mut();
+            assert_eq!(
+                vm_body_from_points(pts.as_ptr(), 5, ptr::null(), &mut body),
+                VM_OK
+            );
+            let mut cfg = ptr::null_mut();
+            assert_eq!(vm_config_new(&mut cfg), VM_OK);
+            assert_eq!(vm_config_set_energy(cfg, energy, weight), VM_OK);
+            assert_eq!(vm_config_set_sample_count(cfg, 12), VM_OK);
+            let mut m = ptr::null_mut();
+            let s = vm_solve(
+                body,
+                ptr::null(),
+                keys.as_ptr(),
+                times.as_ptr(),
+                3,
+                cfg,
+                &mut m,
+            );
+            assert_eq!(s, VM_OK, "energy {energy}: {}", message());
+            let mut poses = [vm_pose::default(); 12];
+            assert_eq!(vm_motion_poses(m, poses.as_mut_ptr(), 12), VM_OK);
+            assert!(poses.iter().all(|p| {
+                p.rotation
+                    .iter()
+                    .chain(&p.translation)
+                    .all(|v| v.is_finite())
+            }));
+            vm_motion_free(m);
+            if energy == VM_ENERGY_TENSION {
+                let mut path = ptr::null_mut();
+                let s = vm_plan_path(
+                    ptr::null(),
+                    points.as_ptr(),
+                    3,
+                    times.as_ptr(),
+                    cfg,
+                    &mut path,
+                );
+                assert_eq!(s, VM_OK, "{}", message());
+                let mut x = [f64::NAN; 3];
+                assert_eq!(vm_path_sample(path, 2e160, x.as_mut_ptr()), VM_OK);
+                assert!(x.iter().all(|v| v.is_finite()), "{x:?}");
+                vm_path_free(path);
+            }
+            vm_config_free(cfg);
+            vm_body_free(body);
+        }
+    }
+    // The same from a scene file.
+    let doc = r#"{"body": {"box": {"size": [1, 0.5, 0.25]}}, "energy": "tension",
+                  "tension_weight": 1, "samples": 9, "method": "vmd",
+                  "keys": [{"time": 0}, {"translation": [1, 0, 0], "time": 1e160},
+                           {"translation": [2, 1, 0], "time": 3e160}]}"#;
+    let (s, f, msg) = parse(doc.as_bytes(), None);
+    assert_eq!(s, VM_OK, "{msg}");
+    let mut m = ptr::null_mut();
+    // SAFETY: live handle, freed here.
+    unsafe {
+        assert_eq!(
+            vm_scene_file_solve(f, ptr::null(), &mut m),
+            VM_OK,
+            "{}",
+            message()
+        );
+        vm_motion_free(m);
+        vm_scene_file_free(f);
     }
 }

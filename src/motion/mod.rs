@@ -390,13 +390,38 @@ impl Prepared {
 /// time unit: with `u = span·u'`, k-th derivatives scale by `span^{-k}`, so `∫‖x⁽ᵏ⁾‖² du`
 /// scales by `span^{1−2k}`; weights in 1/time² (tension) and 1/time³ (smoothing) convert so
 /// that the minimiser is the same.
+///
+/// A converted weight is capped at [`MAX_UNIT_WEIGHT`]: for long spans `w·span²` and
+/// `μ·span³` overflow (an infinite weight made the system's entries infinite, an internal
+/// error), and from far below the cap on the other terms are invisible in double precision,
+/// so the minimiser is the cap's.
 pub(crate) fn energy_in_unit_time(energy: EnergyKind, span: f64) -> (EnergyKind, f64) {
     match energy {
         EnergyKind::E1 => (EnergyKind::E1, 1.0 / span),
         EnergyKind::E2 => (EnergyKind::E2, span.powi(-3)),
-        EnergyKind::Tension(w) => (EnergyKind::Tension(w * span * span), span.powi(-3)),
+        EnergyKind::Tension(w) => (
+            EnergyKind::Tension(unit_weight(w, span * span)),
+            span.powi(-3),
+        ),
         EnergyKind::E3 => (EnergyKind::E3, span.powi(-5)),
-        EnergyKind::Smoothing(mu) => (EnergyKind::Smoothing(mu * span.powi(3)), span.powi(-3)),
+        EnergyKind::Smoothing(mu) => (
+            EnergyKind::Smoothing(unit_weight(mu, span.powi(3))),
+            span.powi(-3),
+        ),
+    }
+}
+
+/// Largest tension or smoothing weight in unit time (see [`energy_in_unit_time`]): the
+/// stencils of the other energy terms are at most about `n³ ≤ 10²⁰` for the
+/// `MAX_SAMPLE_COUNT` poses, 80 orders of magnitude below.
+pub(crate) const MAX_UNIT_WEIGHT: f64 = 1e100;
+
+/// `weight · factor` capped at [`MAX_UNIT_WEIGHT`] (0 stays 0 when the factor overflows).
+pub(crate) fn unit_weight(weight: f64, factor: f64) -> f64 {
+    if weight == 0.0 {
+        0.0
+    } else {
+        (weight * factor).min(MAX_UNIT_WEIGHT)
     }
 }
 

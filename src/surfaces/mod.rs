@@ -314,7 +314,10 @@ fn energy_in_unit_time(energy: EnergyKind, span: f64) -> Result<(EnergyKind, f64
                     "tension weight = {w} must be finite and non-negative"
                 )));
             }
-            (EnergyKind::Tension(w * span * span), span.powi(-3))
+            (
+                EnergyKind::Tension(crate::motion::unit_weight(w, span * span)),
+                span.powi(-3),
+            )
         }
         EnergyKind::E3 => (EnergyKind::E3, span.powi(-5)),
         EnergyKind::Smoothing(_) => {
