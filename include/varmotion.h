@@ -1400,7 +1400,8 @@ vm_status vm_motion_write_gltf(const struct vm_motion *motion,
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (fewer than 2 keys, non-finite
  * value, quaternion norm off, times not increasing, equal consecutive keys with NULL times,
  * sample count too small, fewer keys than a clamped B-spline's degree + 1 or than E3 needs
- * (3, open), a ν count other than 0, 1 or `key_count`), `VM_ERR_KEY_COLLISION` (a key
+ * (3, open), a ν count other than 0, 1 or `key_count`, a smoothing weight too small for the
+ * motion: its system numerically singular), `VM_ERR_KEY_COLLISION` (a key
  * within the clearance of an obstacle or overlapping it), `VM_ERR_INFEASIBLE` (see the
  * methods above; the message says where and how close), `VM_ERR_CANCELLED`,
  * `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
@@ -1440,7 +1441,8 @@ vm_status vm_solve(const struct vm_body *body,
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (too few poses or fixed poses,
  * `mask_len` not `count`, a mask value other than 0/1, non-finite value, quaternion norm
- * off, times not increasing or of the wrong count, equal consecutive poses with NULL times),
+ * off, times not increasing or of the wrong count, equal consecutive poses with NULL times,
+ * a smoothing weight too small for the motion: its system numerically singular),
  * `VM_ERR_CANCELLED`, `VM_ERR_LIMIT` (more than `VM_MAX_SAMPLE_COUNT` poses),
  * `VM_ERR_INTERNAL`.
  */
@@ -1813,8 +1815,9 @@ vm_status vm_scene_file_key_count(const struct vm_scene_file *file,
 /**
  * Copies the key poses into `out` (room for `capacity` poses; query the count with
  * `vm_scene_file_key_count`), ready for `vm_solve`: rotations as unit quaternions
- * (w, x, y, z) — quaternion arrays as written in the file, axis-angle rotations converted,
- * a missing rotation the identity — and translations (a missing one is 0).
+ * (w, x, y, z) — quaternion arrays as written in the file (norm 1 within
+ * `VM_QUATERNION_NORM_TOLERANCE`, checked when the file is read), axis-angle rotations
+ * converted, a missing rotation the identity — and translations (a missing one is 0).
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
  */

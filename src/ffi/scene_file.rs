@@ -1,7 +1,7 @@
 //! JSON scene files (docs/scene-format.md) from C: the parsed document as a handle, its body,
 //! obstacles, solver settings and keys as the library's usual handles and arrays, and a solve.
 
-use std::ffi::c_char;
+use std::ffi::{CStr, c_char};
 use std::mem::offset_of;
 use std::path::Path;
 
@@ -13,8 +13,8 @@ use super::files::path_arg;
 use super::motion::{energy_id, solve_keys, vm_motion};
 use super::scene::vm_scene;
 use super::{
-    copy_poses, copy_to_buffer, guard, guard_void, handle, new_handle, vm_body, vm_pose, vm_status,
-    write_out, write_sized,
+    copy_poses, copy_to_buffer, guard, guard_void, handle, new_handle, null_error, vm_body,
+    vm_pose, vm_status, write_out, write_sized,
 };
 use crate::error::Error;
 use crate::io::scene_file::{MethodName, SceneFile, method_options};
@@ -139,14 +139,19 @@ pub unsafe extern "C" fn vm_scene_file_parse(
     out_file: *mut *mut vm_scene_file,
 ) -> vm_status {
     let build = || {
-        // SAFETY: NULL or a NUL-terminated string (contract).
-        let text = unsafe { path_arg(json, "json")? };
+        if json.is_null() {
+            return Err(null_error("json"));
+        }
         let name = if path.is_null() {
             "(scene)"
         } else {
             // SAFETY: a NUL-terminated string (contract).
             unsafe { path_arg(path, "path")? }
         };
+        // SAFETY: non-NULL and NUL-terminated (contract).
+        let text = unsafe { CStr::from_ptr(json) }.to_str().map_err(|e| {
+            Error::invalid(format!("{name}: the JSON text is not valid UTF-8: {e}"))
+        })?;
         let f = SceneFile::parse(text, Path::new(name))?;
         Ok(vm_scene_file { inner: f })
     };
@@ -215,8 +220,9 @@ pub unsafe extern "C" fn vm_scene_file_key_count(
 
 /// Copies the key poses into `out` (room for `capacity` poses; query the count with
 /// `vm_scene_file_key_count`), ready for `vm_solve`: rotations as unit quaternions
-/// (w, x, y, z) — quaternion arrays as written in the file, axis-angle rotations converted,
-/// a missing rotation the identity — and translations (a missing one is 0).
+/// (w, x, y, z) — quaternion arrays as written in the file (norm 1 within
+/// `VM_QUATERNION_NORM_TOLERANCE`, checked when the file is read), axis-angle rotations
+/// converted, a missing rotation the identity — and translations (a missing one is 0).
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_BUFFER_TOO_SMALL` (nothing written).
 #[unsafe(no_mangle)]
