@@ -53,9 +53,10 @@
 //! **Threads.** The per-node work of every batch hook and the certificate's stretches run
 //! on [`distance_threads`] threads; every item is computed the same way on any thread, so
 //! the motion is bitwise the same for any count. Measured with
-//! `examples/bench_full_shape.rs` (300 poses, a box among four pillars, 2 cores): 0.4 s
-//! with 12-triangle meshes; 3.9 s on one thread and 2.4 s on two with a 49 152-triangle
-//! body and 9408 obstacle triangles (the 70k-triangle bunny: 3.9 / 2.7 s).
+//! `examples/bench_full_shape.rs` (300 poses, a box among four pillars): 0.4 s with
+//! 12-triangle meshes; 2.5 s on one thread with a 49 152-triangle body and 9408 obstacle
+//! triangles (the 70k-triangle bunny: 3.2–3.7 s), 2026-12-15; see the README for two
+//! threads.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
