@@ -344,35 +344,29 @@ pub(crate) fn triangle_distance_slabs(
     // Corners over the other face (the usual closest pair of facing meshes), then the edges.
     let shaped = [np.norm_squared() > 0.0, nq.norm_squared() > 0.0];
     for v in 0..3 {
-        // q's corner v over p.
-        let c = if !shaped[0] {
-            let (x, _) = closest_point_triangle(&q[v], &p[0], &p[1], &p[2]);
-            Some(((q[v] - x).norm_squared(), x))
-        } else if !outside[0][v] {
-            Some((hq[v] * hq[v], q[v] - np * hq[v]))
-        } else {
-            None
-        };
-        if let Some((d2, x)) = c
-            && d2 < best2
-        {
-            best2 = d2;
-            best = Some((x, q[v]));
-        }
-        // p's corner v over q.
-        let c = if !shaped[1] {
-            let (x, _) = closest_point_triangle(&p[v], &q[0], &q[1], &q[2]);
-            Some(((p[v] - x).norm_squared(), x))
-        } else if !outside[1][v] {
-            Some((hp[v] * hp[v], p[v] - nq * hp[v]))
-        } else {
-            None
-        };
-        if let Some((d2, x)) = c
-            && d2 < best2
-        {
-            best2 = d2;
-            best = Some((p[v], x));
+        // q's corner v over p, then p's corner v over q.
+        for side in 0..2 {
+            let (face, n, corner, h) = if side == 0 {
+                (p, np, &q[v], hq[v])
+            } else {
+                (q, nq, &p[v], hp[v])
+            };
+            let (d2, x) = if !shaped[side] {
+                let (x, _) = closest_point_triangle(corner, &face[0], &face[1], &face[2]);
+                ((corner - x).norm_squared(), x)
+            } else if !outside[side][v] {
+                (h * h, corner - n * h)
+            } else {
+                continue;
+            };
+            if d2 < best2 {
+                best2 = d2;
+                best = Some(if side == 0 {
+                    (x, *corner)
+                } else {
+                    (*corner, x)
+                });
+            }
         }
     }
     // The plane bounds are lower bounds of the distance: a corner over the face at the
