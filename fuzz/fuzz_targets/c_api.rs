@@ -1501,10 +1501,16 @@ fn path_case(data: &[u8]) {
         let s = vm_config_set_energy(cfg, energy[b.pick(energy.len())], f64::from(b.u8()) / 16.0);
         check(s, &[VM_ERR_INVALID_ARGUMENT], "energy");
         assert_eq!(vm_config_set_cyclic(cfg, i32::from(b.u8() % 3 == 0)), VM_OK);
-        // 0: the default, 50 points per key interval (slow among obstacles: rarely).
-        let count = if b.u8() % 8 == 0 { 0 } else { b.pick(40) };
+        // 0: the default, 50 points per key interval, only without obstacles: among them
+        // the rounds of the barrier method took seconds for 200 points in this build, so
+        // there at most 32 points and 20 iterations per round.
+        let count = if !with_scene && b.u8() % 8 == 0 {
+            0
+        } else {
+            1 + b.pick(32)
+        };
         assert_eq!(vm_config_set_sample_count(cfg, count), VM_OK);
-        assert_eq!(vm_config_set_iterations(cfg, b.u32() % 40, 1e-9), VM_OK);
+        assert_eq!(vm_config_set_iterations(cfg, b.u32() % 20, 1e-9), VM_OK);
         let clearance = if b.bool() {
             0.0
         } else {
