@@ -40,7 +40,7 @@ use std::collections::BinaryHeap;
 use nalgebra::Matrix3;
 
 use super::bvh::{LEAF_SIZE, Node};
-use super::geom::{V3, segment_crossing, triangle_distance, triangle_distance_slabs};
+use super::geom::{V3, segment_crossing, triangle_distance_slabs};
 use super::shape::{Closest, LeafTri, MeshShape, PointShape};
 
 /// A rigid map body → world, `x ↦ R x + t`.
@@ -497,7 +497,8 @@ fn contacts(body: &MeshShape, obs: &MeshShape, xf: &Xf, tol: f64) -> Contacts {
                 let bown = body.owned[lt.id as usize];
                 let bedges = body.tri_edges[lt.id as usize];
                 for ot in &obs.leaves[b.index as usize..(b.index + b.count) as usize] {
-                    if triangle_distance(&pv, &pn, &ot.v, &ot.n, tol).is_some() {
+                    // Leaf normals are already zero unless well shaped.
+                    if triangle_distance_slabs(&pv, &pn, None, &ot.v, &ot.n, tol).is_some() {
                         out.body_triangles.push(lt.id);
                         out.obstacle_triangles.push(ot.id);
                     }
