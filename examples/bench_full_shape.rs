@@ -19,7 +19,8 @@
 //! enclosing-ball start, the barrier rounds, the certificate), the full-shape part, its
 //! iterations and the time per iteration split into distance work inside the tangent bases,
 //! the projections and node moves, the polygon edges, and the rest of the optimiser (linear
-//! algebra: the banded system, energies, step rule); on 1 and 2 distance threads, with the
+//! algebra: the banded system, energies, step rule), the certificate's seconds and distance
+//! queries; on 1 and 2 distance threads, with the
 //! check that both give bitwise the same motion. Best of `--runs` (default 2). Per case: the
 //! speed-up of 2 threads over 1 for the whole solve and for the distance work the threads
 //! share (the field, the batched tangent-basis / projection / edge hooks, the certificate;
@@ -164,7 +165,8 @@ fn json(name: &str, c: &Case, poses: usize, runs: usize) -> String {
              \"field_decisions\": {}, \"per_iteration_ms\": {{\"tangent_bases\": {:.2}, \
              \"projection\": {:.2}, \"edges\": {:.2}, \"linear_algebra\": {:.2}}}, \
              \"queries\": {{\"tangent_bases\": {}, \"projection\": {}, \"edges\": {}}}, \
-             \"field_seconds\": {:.3}, \"certificate_seconds\": {:.3}}}",
+             \"field_seconds\": {:.3}, \"certificate_seconds\": {:.3}, \
+             \"certificate_queries\": {}}}",
             fs.seconds,
             fs.iterations,
             fs.rounds,
@@ -186,6 +188,7 @@ fn json(name: &str, c: &Case, poses: usize, runs: usize) -> String {
             fs.timing.queries[2],
             fs.timing.field,
             fs.timing.certificate,
+            r.certificate.as_ref().map_or(0, |c| c.distance_queries),
         ));
         // The work the distance threads share: the field, the batched hooks (tangent bases,
         // projections and node moves, edges) and the certificate.
