@@ -483,3 +483,51 @@ fn stretches_are_thread_independent_and_sound() {
     assert_eq!(a.intervals_checked, a.intervals);
     assert!(a.min_distance_lower_bound <= min + 1e-12);
 }
+
+/// A fine box gliding (and turning) along the top of a fine slab at 1 cm above the clearance
+/// — the case conservative advancement needs ~`travel / (f · gap)` queries for — is certified
+/// by the swept-volume test with a few queries per interval and soundly (200 sub-steps per
+/// interval); tilted and lowered so that an edge dips below the clearance it is refuted,
+/// never certified.
+#[test]
+fn gliding_along_a_face_is_certified_by_the_sweep() {
+    let (bv, bt) = varmotion::shapes::box_mesh([0.2, 0.1, 0.05], [0.0; 3], 6);
+    let body = Body::from_mesh(&bv, &bt).unwrap();
+    let slab = varmotion::shapes::box_mesh([1.5, 0.6, 0.1], [0.0, 0.0, -0.2], 5);
+    let scene = scene_of(&[&slab]);
+    let clearance = 0.05;
+    // (gap, tilt of the middle key about x, its height above the others, certified)
+    for (gap, tilt, rise, certified) in [(0.01, 0.01, 0.002, true), (0.001, 0.03, -0.001, false)] {
+        // Bottom face at z = h − 0.05, slab top at z = −0.1.
+        let h = clearance + gap - 0.05;
+        let q = vec![
+            quat([0.0, 0.0, 1.0], 0.0),
+            quat([1.0, 0.0, 0.0], tilt),
+            quat([0.0, 0.0, 1.0], 1.0),
+        ];
+        let t = vec![[-1.0, 0.0, h], [0.0, 0.1, h + rise], [1.0, 0.0, h]];
+        let motion = cmd(&body, &q, &t, 40, false);
+        let samples = dense(&scene, &motion, 200);
+        let min = samples.iter().map(|s| s.1).fold(f64::INFINITY, f64::min);
+        let c = certify_motion(&scene, &motion, clearance, &CertifyBudget::default()).unwrap();
+        check_sound(&scene, &motion, clearance, &c, &samples);
+        eprintln!(
+            "gap {gap} tilt {tilt}: certified {} lb {:.6} true min {min:.6} queries {} over {} \
+             intervals",
+            c.certified, c.min_distance_lower_bound, c.distance_queries, c.intervals
+        );
+        assert_eq!(c.certified, certified, "{c:?}");
+        if certified {
+            assert!(min > clearance);
+            assert!(
+                c.distance_queries <= 4 * c.intervals,
+                "{} queries",
+                c.distance_queries
+            );
+            let ratio = (c.min_distance_lower_bound - clearance) / (min - clearance);
+            assert!((0.5 - 1e-9..=1.0 + 1e-9).contains(&ratio), "{ratio}");
+        } else {
+            assert!(min < clearance && c.refuted);
+        }
+    }
+}

@@ -134,6 +134,18 @@
 //! exactly at the end where they would set the reported bound, so that a certified motion
 //! reports `min_distance_lower_bound − clearance ≥ (1 − f)(true minimum − clearance)`.
 //!
+//! **Swept stretches.** Where a step ends more than 4× short of the knot interval's end (a
+//! pose gliding along an obstacle: the displacement bound is isotropic, the margin small),
+//! the rest of the interval is tried in one piece by the swept-volume test of
+//! [`super::sweep`] at the bound `clearance + (1 − f)(d − clearance)` from the exact
+//! distance `d` at the anchor (so the guarantee above still holds); where that fails, a
+//! quarter of the length next time in the same interval. It needs the closest rotation to
+//! stay unique on the piece (normalised margin `≥ 1e-3`: a continuous motion) and a mesh
+//! body. Measured: a 768-triangle box gliding 1 cm above the clearance along a slab
+//! (`tests/certify.rs`) takes 116 instead of 1386 queries over 39 intervals; the
+//! 49k-triangle benchmark's certificate 290 instead of 3824 (0.19–0.32 s instead of
+//! 0.53–0.68 s on one thread, interleaved runs on a busy machine).
+//!
 //! # Cost
 //!
 //! Measured with `examples/bench_certify` (release, this machine, f = 0.5): 300-pose motions
@@ -150,6 +162,7 @@ use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 use super::scene::Scene;
 use super::shape::BodyShape;
+use super::sweep::{Sweep, sweep_clear};
 use crate::curves::CubicSpline;
 use crate::error::{Error, Result};
 use crate::kinematics::Body;
@@ -237,7 +250,7 @@ pub struct Certificate {
     pub intervals: usize,
     /// Knot intervals finished (certified or reported failed).
     pub intervals_checked: usize,
-    /// Distance queries made (including probes).
+    /// Distance queries made (including probes and swept-volume tests).
     pub distance_queries: usize,
     /// Uncertified time ranges, in time order.
     pub failed: Vec<FailedInterval>,
@@ -314,16 +327,14 @@ fn w_norm(m: &Matrix3<f64>, w: &[f64; 3]) -> f64 {
         .sqrt()
 }
 
-/// Bound on how far any body point of the motion on `[ua, ub]` (inside knot interval `i`)
-/// is from its position at the anchor (module docs, steps 1–3).
-fn displacement_bound(
+/// The Bernstein control points (principal-frame 12-vectors) of knot interval `i`'s cubic
+/// restricted to `[ua, ub]`, and their 3×3 parts.
+fn bernstein_controls(
     spline: &CubicSpline,
-    g: &Geometry,
-    anchor: &Anchor,
     i: usize,
     ua: f64,
     ub: f64,
-) -> f64 {
+) -> ([[f64; 12]; 4], [Matrix3<f64>; 4]) {
     let l3 = (ub - ua) / 3.0;
     let mut sa = [0.0; 12];
     let mut sb = [0.0; 12];
@@ -340,17 +351,28 @@ fn displacement_bound(
     }
     let mats: [Matrix3<f64>; 4] =
         std::array::from_fn(|k| Matrix3::from_column_slice(&ctrl[k][3..12]));
-    let mut t_aff: f64 = 0.0;
+    (ctrl, mats)
+}
+
+/// The projection part's bounds on a sub-interval with control matrices `mats` (module
+/// docs, step 2 and the fit slack of step 3).
+struct ProjectionPart {
+    /// `min(e₁, e₂)`: bounds `‖R(u) − A(u)‖_W` for the exact closest rotation.
+    e_dev: f64,
+    /// `s_fit`: the computed rotation's deficit.
+    s_fit: f64,
+    /// Lower bound on the normalised margin (Horn's gap) over the sub-interval.
+    margin_low: f64,
+    /// `max_k ‖B_k‖_W`.
+    a_norm: f64,
+}
+
+fn projection_part(g: &Geometry, r0: &Matrix3<f64>, mats: &[Matrix3<f64>; 4]) -> ProjectionPart {
     let mut e1: f64 = 0.0;
     let mut a_norm: f64 = 0.0;
-    for k in 0..4 {
-        let delta = Vector3::new(ctrl[k][0], ctrl[k][1], ctrl[k][2]) - anchor.c0;
-        let dm = mats[k] - anchor.r0;
-        for c in &g.corners {
-            t_aff = t_aff.max((delta + dm * c).norm());
-        }
-        e1 = e1.max(w_norm(&dm, &g.w));
-        a_norm = a_norm.max(w_norm(&mats[k], &g.w));
+    for m in mats {
+        e1 = e1.max(w_norm(&(m - r0), &g.w));
+        a_norm = a_norm.max(w_norm(m, &g.w));
     }
     // Second order: Bernstein coefficients of AᵀA − I (degree 6).
     const BINOM3: [f64; 4] = [1.0, 3.0, 3.0, 1.0];
@@ -384,11 +406,66 @@ fn displacement_bound(
     } else {
         FIT_DEFICIT_NEAR_AXIS
     };
-    let s_fit = (2.0 * tau * g.sqrt_wsum * a_norm).sqrt();
-    let first = t_aff + g.rho * (e1.min(e2) + s_fit) + anchor.slack;
-    let lip = lipschitz_bound(g, anchor, &ctrl, &mats, a_norm, e1.min(e2));
+    ProjectionPart {
+        e_dev: e1.min(e2),
+        s_fit: (2.0 * tau * g.sqrt_wsum * a_norm).sqrt(),
+        margin_low,
+        a_norm,
+    }
+}
+
+/// Bound on how far any body point of the motion on `[ua, ub]` (inside knot interval `i`)
+/// is from its position at the anchor (module docs, steps 1–3).
+fn displacement_bound(
+    spline: &CubicSpline,
+    g: &Geometry,
+    anchor: &Anchor,
+    i: usize,
+    ua: f64,
+    ub: f64,
+) -> f64 {
+    let (ctrl, mats) = bernstein_controls(spline, i, ua, ub);
+    let mut t_aff: f64 = 0.0;
+    for k in 0..4 {
+        let delta = Vector3::new(ctrl[k][0], ctrl[k][1], ctrl[k][2]) - anchor.c0;
+        let dm = mats[k] - anchor.r0;
+        for c in &g.corners {
+            t_aff = t_aff.max((delta + dm * c).norm());
+        }
+    }
+    let pp = projection_part(g, &anchor.r0, &mats);
+    let first = t_aff + g.rho * (pp.e_dev + pp.s_fit) + anchor.slack;
+    let lip = lipschitz_bound(g, anchor, &ctrl, &mats, pp.a_norm, pp.e_dev);
     let d = first.min(lip);
     if d.is_nan() { f64::INFINITY } else { d }
+}
+
+/// The motion on `[ua, ub]` (inside knot interval `i`) as a [`Sweep`] of body-frame points:
+/// world position `Σ b_k (B_k x + β_k) + (R − A) x` with `x = Eᵀ(y − s)` the principal
+/// coordinates of `y`, so `L_k = B_k Eᵀ`, `o_k = β_k − L_k s`, and `e` the projection part
+/// with its slacks. `None` where the margin may come near the medial axis (the closest
+/// rotation could jump there, and the swept test needs a continuous motion).
+#[allow(clippy::too_many_arguments)]
+fn sweep_of(
+    spline: &CubicSpline,
+    g: &Geometry,
+    anchor: &Anchor,
+    e: &Matrix3<f64>,
+    bary: &Vector3<f64>,
+    i: usize,
+    ua: f64,
+    ub: f64,
+) -> Option<Sweep> {
+    let (ctrl, mats) = bernstein_controls(spline, i, ua, ub);
+    let pp = projection_part(g, &anchor.r0, &mats);
+    if !(pp.margin_low >= FIT_DEFICIT_MARGIN) {
+        return None;
+    }
+    let l: [Matrix3<f64>; 4] = std::array::from_fn(|k| mats[k] * e.transpose());
+    let o: [Vector3<f64>; 4] =
+        std::array::from_fn(|k| Vector3::new(ctrl[k][0], ctrl[k][1], ctrl[k][2]) - l[k] * bary);
+    let dev = g.rho * (pp.e_dev + pp.s_fit) + anchor.slack;
+    dev.is_finite().then_some(Sweep { l, o, e: dev })
 }
 
 /// `‖X W‖_F`.
@@ -787,6 +864,9 @@ impl March<'_> {
         let mut spent = 0usize;
         let mut probed = false;
         let mut steps: Vec<Step> = Vec::new();
+        // Longest swept stretch still worth trying in knot interval `sweep_interval`.
+        let mut sweep_interval = usize::MAX;
+        let mut sweep_len = f64::INFINITY;
         let next_interval = |i: &mut usize, ua: &mut f64, spent: &mut usize, probed: &mut bool| {
             *i += 1;
             *ua = times[*i];
@@ -880,14 +960,40 @@ impl March<'_> {
                 }
                 break;
             }
-            let advanced_pieces = j - i;
+            let mut advanced_pieces = j - i;
+            // Stuck inside the interval (gliding along an obstacle): try to certify the rest
+            // of it, or a part, by the swept volume.
+            let mut swept = None;
+            if sweep_interval != i {
+                sweep_interval = i;
+                sweep_len = f64::INFINITY;
+            }
+            if advanced_pieces == 0
+                && d > clearance
+                && let BodyShape::Mesh(mesh) = motion.body().shape()
+            {
+                let tb = times[i + 1];
+                let h = (tb - ua).min(sweep_len);
+                if h > SWEEP_MIN_GAIN * (end - ua) {
+                    swept = self.sweep(&mut s, mesh, &anchor, i, ua, h, cutoff, d, exact)?;
+                    match swept {
+                        Some(_) if h == tb - ua => {
+                            end = tb;
+                            j = i + 1;
+                            advanced_pieces = 1;
+                        }
+                        Some(_) => end = ua + h,
+                        None => sweep_len = h / 4.0,
+                    }
+                }
+            }
             if end > ua || advanced_pieces > 0 {
-                steps.push(Step {
+                steps.push(swept.unwrap_or(Step {
                     u: ua,
                     distance: d,
                     exact,
                     dmax,
-                });
+                }));
                 s.cert.intervals_checked += advanced_pieces;
                 if advanced_pieces > 0 {
                     spent = 0;
@@ -946,8 +1052,63 @@ impl March<'_> {
     }
 }
 
+impl March<'_> {
+    /// Tries to certify `[ua, ua + h]` of knot interval `i` by the swept volume
+    /// ([`super::sweep`]) at the bound `clearance + (1 − f)(d − clearance)`, with the exact
+    /// distance `d` at `ua` (measured here unless `d0` is exact). The certified step, or `None`
+    /// when not shown (or near the medial axis, or the anchor distance is not exact).
+    #[allow(clippy::too_many_arguments)]
+    fn sweep(
+        &self,
+        s: &mut Search<'_>,
+        mesh: &super::shape::MeshShape,
+        anchor: &Anchor,
+        i: usize,
+        ua: f64,
+        h: f64,
+        cutoff: f64,
+        d0: f64,
+        exact0: bool,
+    ) -> Result<Option<Step>> {
+        let Some(sw) = sweep_of(
+            self.spline,
+            self.geom,
+            anchor,
+            &self.e,
+            &self.bary,
+            i,
+            ua,
+            ua + h,
+        ) else {
+            return Ok(None);
+        };
+        let (d, exact) = if exact0 {
+            (d0, true)
+        } else {
+            s.query(ua, cutoff, 0.0)?
+        };
+        if !exact || !(d > self.clearance) {
+            return Ok(None);
+        }
+        let target = self.clearance + (1.0 - self.budget.step_fraction) * (d - self.clearance);
+        s.cert.distance_queries += 1;
+        let ok = sweep_clear(self.scene, mesh, &sw, target);
+        Ok(ok.then_some(Step {
+            u: ua,
+            distance: d,
+            exact: true,
+            dmax: d - target,
+        }))
+    }
+}
+
+/// A swept stretch is tried where it is this many times longer than the step conservative
+/// advancement made.
+const SWEEP_MIN_GAIN: f64 = 4.0;
+
 /// A certified step: the body stays within `dmax` of its position at the anchor time `u`,
-/// where the distance is `≥ distance` (exact, or a cut-off or tolerance lower bound).
+/// where the distance is `≥ distance` (exact, or a cut-off or tolerance lower bound). For a
+/// swept step ([`March::sweep`]) `distance − dmax` is the swept bound (and `distance` exact).
 struct Step {
     u: f64,
     distance: f64,
@@ -959,12 +1120,7 @@ struct Step {
 mod tests {
     use super::*;
 
-    fn lcg(state: &mut u64) -> f64 {
-        *state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((*state >> 11) as f64) / ((1u64 << 53) as f64)
-    }
+    use crate::obstacles::test_lcg as lcg;
 
     fn random_rotation(st: &mut u64) -> Matrix3<f64> {
         let q = Quaternion::new(lcg(st) - 0.5, lcg(st) - 0.5, lcg(st) - 0.5, lcg(st) - 0.5);

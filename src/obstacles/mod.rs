@@ -54,6 +54,7 @@ pub mod geom;
 pub mod sampling;
 mod scene;
 mod shape;
+mod sweep;
 pub mod vcdpo;
 
 pub use certify::{Certificate, CertifyBudget, FailedInterval, certify_motion};
@@ -64,3 +65,12 @@ pub use check::{
 pub use field::{DistanceField, FieldBound, GeodesicField, initial_curve};
 pub use scene::{BodyDistance, PointDistance, Scene};
 pub use shape::{BodyShape, MeshShape, PointShape};
+
+/// A deterministic uniform `[0, 1)` generator for the unit tests of this module's files.
+#[cfg(test)]
+pub(crate) fn test_lcg(state: &mut u64) -> f64 {
+    *state = state
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    ((*state >> 11) as f64) / ((1u64 << 53) as f64)
+}
