@@ -24,6 +24,7 @@
 
 use std::time::Instant;
 
+use super::field::DistanceField;
 use super::geom::V3;
 use super::scene::Scene;
 use super::vcdpo::{PathOptions, PathProblem, PathReport, certify_point_path, optimize_path};
@@ -88,6 +89,35 @@ pub fn enclosing_ball_motion(
     path_opts: &PathOptions,
     progress: &mut dyn FnMut(&IterationInfo, f64) -> bool,
 ) -> Result<(Motion, BallReport)> {
+    enclosing_ball_with_field(
+        body,
+        scene,
+        quaternions,
+        translations,
+        times,
+        opts,
+        path_opts,
+        0.0,
+        progress,
+    )
+    .map(|(m, r, _)| (m, r))
+}
+
+/// [`enclosing_ball_motion`], also returning the distance field of the barycenter path's
+/// geodesic starts (when it needed one), its cap raised to at least `field_cap_margin` plus
+/// four cells (see [`DistanceField::build_capped`]) so that VMDPO II can reuse it.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn enclosing_ball_with_field(
+    body: &Body,
+    scene: &Scene,
+    quaternions: &[[f64; 4]],
+    translations: &[[f64; 3]],
+    times: Option<&[f64]>,
+    opts: &SolveOptions,
+    path_opts: &PathOptions,
+    field_cap_margin: f64,
+    progress: &mut dyn FnMut(&IterationInfo, f64) -> bool,
+) -> Result<(Motion, BallReport, Option<DistanceField>)> {
     let start = Instant::now();
     let mut prep = prepare(body, quaternions, translations, times, opts)?;
     if prep.soft {
@@ -119,6 +149,7 @@ pub fn enclosing_ball_motion(
         times: &prep.lay.times,
         key_nodes: &prep.lay.key_nodes,
         cyclic: opts.cyclic,
+        field_cap_margin,
     };
     let scale = prep.energy_scale;
     let ball_opts = PathOptions {
@@ -134,7 +165,7 @@ pub fn enclosing_ball_motion(
             rho,
         )
     };
-    let path = optimize_path(&problem, &ball_opts, &mut trans, &mut path_cb)?;
+    let (path, field) = optimize_path(&problem, &ball_opts, &mut trans, &mut path_cb)?;
     if !path.certified {
         return Err(Error::new(
             ErrorKind::Infeasible,
@@ -205,5 +236,6 @@ pub fn enclosing_ball_motion(
             },
             rotation_seconds,
         },
+        field,
     ))
 }

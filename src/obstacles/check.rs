@@ -505,7 +505,21 @@ pub fn solve_in_scene(
                 method: crate::motion::Method::Vmd,
                 ..opts.clone()
             };
-            let ball_result = super::ball::enclosing_ball_motion(
+            // VMDPO II follows VMDPO I when asked for or by auto (see below): it reuses the
+            // barycenter path's distance field, built with the cap VMDPO II wants.
+            let wants_full = matches!(
+                scene_opts.method,
+                SceneMethod::FullShape | SceneMethod::Auto
+            );
+            let cap_margin = if wants_full {
+                super::full_shape::field_cap_margin(
+                    clearance,
+                    body.mass_properties().bounding_radius,
+                )
+            } else {
+                0.0
+            };
+            let ball_result = super::ball::enclosing_ball_with_field(
                 body,
                 scene,
                 quaternions,
@@ -513,6 +527,7 @@ pub fn solve_in_scene(
                 times,
                 &vmd,
                 &path_opts,
+                cap_margin,
                 &mut cb,
             );
             // The ball cannot pass (or cannot interpolate a key): a narrow passage. The
@@ -558,7 +573,7 @@ pub fn solve_in_scene(
                 }
                 other => other,
             };
-            let (m, ball) = match ball_result {
+            let (m, ball, field) = match ball_result {
                 Ok(r) => r,
                 Err(e) if e.kind == ErrorKind::Infeasible && fallback.is_some() => {
                     // Auto: the unconstrained motion keeps the clearance at every checked pose
@@ -607,12 +622,8 @@ pub fn solve_in_scene(
             // VMDPO II from VMDPO I: asked for, or by auto, since the enclosing ball keeps the
             // whole bounding ball off the obstacles and leaves energy on the table (the
             // pillars: E2 14.3 -> 11.6). Kept only when certified and not higher in energy.
-            let wants_full = matches!(
-                scene_opts.method,
-                SceneMethod::FullShape | SceneMethod::Auto
-            );
             if wants_full {
-                match super::full_shape::full_shape_motion(
+                match super::full_shape::full_shape_with_field(
                     body,
                     scene,
                     quaternions,
@@ -621,6 +632,7 @@ pub fn solve_in_scene(
                     &vmd,
                     clearance,
                     super::full_shape::FullShapeStart::Motion(&m),
+                    field.as_ref(),
                     progress,
                 ) {
                     Ok((fm, fr)) if fm.report().energy_final <= m.report().energy_final => {

@@ -111,6 +111,22 @@ impl DistanceField {
         resolution: usize,
         include: &[V3],
     ) -> Result<DistanceField> {
+        Self::build_capped(scene, clearance, radius, resolution, include, 0.0)
+    }
+
+    /// [`build`](Self::build) with the cap raised to at least `cap_margin + 4h`: the same
+    /// grid (origin, cell, nodes and margin depend only on the other arguments) and the same
+    /// node values wherever the exact distance is below `clearance + radius + 4h`, exact up to
+    /// the higher cap — so one field serves the enclosing ball (blocking at its margin) and
+    /// the full shape (deciding poses up to about a body radius farther).
+    pub(crate) fn build_capped(
+        scene: &Scene,
+        clearance: f64,
+        radius: f64,
+        resolution: usize,
+        include: &[V3],
+        cap_margin: f64,
+    ) -> Result<DistanceField> {
         if !(clearance >= 0.0 && clearance.is_finite()) {
             return Err(Error::invalid(format!(
                 "distance field: clearance {clearance} must be finite and ≥ 0"
@@ -184,7 +200,7 @@ impl DistanceField {
         }
         let total = n[0] * n[1] * n[2];
         let mut values = try_vec(total, 0.0f64, "distance field nodes")?;
-        let cap = margin + 4.0 * h;
+        let cap = margin.max(cap_margin) + 4.0 * h;
         // Slabs of nodes on `distance_threads()` threads (the calling one included); every
         // node is computed the same way on any thread.
         let threads = super::full_shape::distance_threads();
@@ -975,4 +991,56 @@ fn sweep(t: &mut [f64], blocked: &[bool], fixed: &[bool], n: [usize; 3], h: f64)
         }
     }
     rounds
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes::box_mesh;
+
+    /// A raised cap keeps the grid and every node value below the default cap, and holds the
+    /// capped exact distance up to the higher one (what lets VMDPO I and II share a field).
+    #[test]
+    fn a_raised_cap_keeps_the_grid_and_the_values_below_the_default_cap() {
+        let mut scene = Scene::new();
+        for c in [[-0.6, 0.0, 0.0], [0.7, 0.3, 0.1]] {
+            let (v, t) = box_mesh([0.2, 0.3, 0.5], c, 2);
+            scene.add_obstacle(&v, &t).expect("box");
+        }
+        let keys = [V3::new(-1.5, -0.4, 0.0), V3::new(1.6, 0.5, 0.2)];
+        let (c, pad) = (0.35, 0.06);
+        let plain = DistanceField::build(&scene, c, pad, 24, &keys).expect("plain");
+        let raised = DistanceField::build_capped(&scene, c, pad, 24, &keys, 0.6).expect("raised");
+        assert_eq!(plain.origin(), raised.origin());
+        assert_eq!(plain.cell_size(), raised.cell_size());
+        assert_eq!(plain.dims(), raised.dims());
+        assert_eq!(plain.margin(), raised.margin());
+        assert_eq!(plain.cap(), c + pad + 4.0 * plain.cell_size());
+        assert_eq!(raised.cap(), 0.6 + 4.0 * raised.cell_size());
+        let mut below = 0;
+        let mut between = 0;
+        for (a, b) in plain.values.iter().zip(&raised.values) {
+            if *a < plain.cap() {
+                assert_eq!(a.to_bits(), b.to_bits());
+                below += 1;
+            } else {
+                assert!(*b >= plain.cap());
+                between += usize::from(*b < raised.cap());
+            }
+        }
+        // Spot checks of the raised nodes against the exact distance.
+        let n = raised.dims();
+        for (i, j, k) in [
+            (3, 5, 7),
+            (10, 2, 4),
+            (n[0] - 1, n[1] / 2, n[2] / 2),
+            (12, 8, 6),
+        ] {
+            let exact = scene
+                .point_distance(&raised.node_position(i, j, k), f64::INFINITY)
+                .distance;
+            assert_eq!(raised.node(i, j, k), Some(exact.min(raised.cap())));
+        }
+        assert!(below > 100 && between > 100, "{below} {between}");
+    }
 }

@@ -39,7 +39,14 @@
 //! hooks, so the tangent bases and the edge checks after an accepted step reuse the
 //! projection's queries, and the projection seeds its exact queries with an upper bound
 //! from them: the node's last closest pair carried to the new pose (and, for the push out
-//! along the normal, the pair just measured carried along the push).
+//! along the normal, the pair just measured carried along the push). The field is exact up
+//! to the clearance plus 1.5 body radii (and four cells); started from VMDPO I by
+//! [`super::solve_in_scene`], VMDPO II reuses the field of the barycenter path's geodesic
+//! starts, built with that cap on VMDPO I's grid, instead of building a second one. The field
+//! only proves distances above a threshold, where the outcome (no contact frame, height 0)
+//! is the exact engine's too; its lower bounds also start the segment checks' bisection, so
+//! another grid can change the motion only where a check ends differently (not seen: the
+//! benchmark's 15 jittered key sets give bitwise the same motions with either grid).
 //!
 //! **Schedule.** Blend radius from `0.25 r` to `1e-6 r` (÷10 per round, the last step
 //! larger where a round would land within 5× of the end), rounds ending when
@@ -894,7 +901,7 @@ pub struct FullShapeReport {
 /// Wall-clock seconds of VMDPO II's parts (over all rounds).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct FullShapeTiming {
-    /// The distance field (grid) build.
+    /// The distance field (grid) build (0 when VMDPO I's field was reused).
     pub field: f64,
     /// Inside the optimiser, everything included.
     pub optimizer: f64,
@@ -928,6 +935,50 @@ pub fn full_shape_motion(
     opts: &crate::motion::SolveOptions,
     clearance: f64,
     start: FullShapeStart,
+    progress: &mut dyn FnMut(&crate::optimize::IterationInfo) -> bool,
+) -> crate::error::Result<(crate::motion::Motion, FullShapeReport)> {
+    full_shape_with_field(
+        body,
+        scene,
+        quaternions,
+        translations,
+        times,
+        opts,
+        clearance,
+        start,
+        None,
+        progress,
+    )
+}
+
+/// The margin (clearance + radius) up to which VMDPO II wants its distance field exact
+/// (plus four cells): the clearance, the body's bounding radius and twice the first blend
+/// radius, so that the field decides the poses of the first round.
+pub(crate) fn field_cap_margin(clearance: f64, body_radius: f64) -> f64 {
+    clearance + field_radius(body_radius)
+}
+
+/// The `radius` argument of VMDPO II's own [`DistanceField::build`]: the body's bounding
+/// radius plus twice the first blend radius.
+fn field_radius(body_radius: f64) -> f64 {
+    body_radius + 2.0 * (RHO_START_BODY * body_radius)
+}
+
+/// [`full_shape_motion`] with the distance field `shared` when given (VMDPO I's, built over
+/// the same keys with a margin of at least `clearance` + the body's radius and its cap raised
+/// to [`field_cap_margin`]); else it builds its own. The field only decides distance
+/// comparisons conservatively, so any such field gives a valid motion.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn full_shape_with_field(
+    body: &Body,
+    scene: &Scene,
+    quaternions: &[[f64; 4]],
+    translations: &[[f64; 3]],
+    times: Option<&[f64]>,
+    opts: &crate::motion::SolveOptions,
+    clearance: f64,
+    start: FullShapeStart,
+    shared: Option<&DistanceField>,
     progress: &mut dyn FnMut(&crate::optimize::IterationInfo) -> bool,
 ) -> crate::error::Result<(crate::motion::Motion, FullShapeReport)> {
     use crate::error::{Error, ErrorKind, try_vec};
@@ -993,13 +1044,20 @@ pub fn full_shape_motion(
         .map(|&k| V3::new(prep.x[12 * k], prep.x[12 * k + 1], prep.x[12 * k + 2]))
         .collect();
     let t_field = Instant::now();
-    let field = DistanceField::build(
-        scene,
-        clearance,
-        radius + 2.0 * rho_start,
-        super::vcdpo::DEFAULT_FIELD_RESOLUTION,
-        &centers,
-    )?;
+    let own;
+    let field = match shared {
+        Some(f) if f.margin() >= clearance + radius => f,
+        _ => {
+            own = DistanceField::build(
+                scene,
+                clearance,
+                field_radius(radius),
+                super::vcdpo::DEFAULT_FIELD_RESOLUTION,
+                &centers,
+            )?;
+            &own
+        }
+    };
     report.timing.field = t_field.elapsed().as_secs_f64();
     report.stats.distance_seconds += report.timing.field;
     let mut x13 = try_vec(n * 13, 0.0, "barrier motion")?;
@@ -1016,7 +1074,7 @@ pub fn full_shape_motion(
     let mut pads = 0;
     let (motion, cert) = loop {
         let last = rho <= rho_end;
-        let manifold = BarrierPoses::new(scene, body, Some(&field), c, clearance, rho);
+        let manifold = BarrierPoses::new(scene, body, Some(field), c, clearance, rho);
         for i in 0..n {
             let y: [f64; 13] = x13[13 * i..13 * i + 13].try_into().expect("13 numbers");
             let out = &mut x13[13 * i..13 * i + 13];

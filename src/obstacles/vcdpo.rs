@@ -141,6 +141,10 @@ pub(crate) struct PathProblem<'a> {
     pub times: &'a [f64],
     pub key_nodes: &'a [usize],
     pub cyclic: bool,
+    /// The grid's cap is raised to at least this plus four cells
+    /// ([`DistanceField::build_capped`]; 0: the default cap), so that a later stage can
+    /// reuse the field (the full shape: the clearance plus 1.5 body radii).
+    pub field_cap_margin: f64,
 }
 
 /// Smallest exact distance of the nodes, with a cut-off.
@@ -356,13 +360,15 @@ fn geodesic_starts(
 }
 
 /// Computes the obstacle-avoiding path: `x` (3 numbers per node) holds the key points at the
-/// fixed nodes on entry (other nodes are overwritten) and the result on return.
+/// fixed nodes on entry (other nodes are overwritten) and the result on return. Returns the
+/// report and the distance field of the geodesic starts (`None` when the unconstrained
+/// spline was kept), built with `problem.field_cap_margin`.
 pub(crate) fn optimize_path(
     problem: &PathProblem,
     opts: &PathOptions,
     x: &mut [f64],
     progress: &mut dyn FnMut(&IterationInfo, f64) -> bool,
-) -> Result<PathReport> {
+) -> Result<(PathReport, Option<DistanceField>)> {
     let start = Instant::now();
     let PathProblem {
         scene,
@@ -371,6 +377,7 @@ pub(crate) fn optimize_path(
         times,
         key_nodes,
         cyclic,
+        field_cap_margin,
     } = *problem;
     let n = op.nodes();
     let c = opts.clearance;
@@ -386,7 +393,7 @@ pub(crate) fn optimize_path(
         report.certified = true;
         report.certified_distance = f64::INFINITY;
         report.seconds = start.elapsed().as_secs_f64();
-        return Ok(report);
+        return Ok((report, None));
     }
     let keys: Vec<V3> = key_nodes
         .iter()
@@ -405,7 +412,7 @@ pub(crate) fn optimize_path(
             report.certified = true;
             report.certified_distance = cert.lower_bound;
             report.seconds = start.elapsed().as_secs_f64();
-            return Ok(report);
+            return Ok((report, None));
         }
     }
 
@@ -435,7 +442,14 @@ pub(crate) fn optimize_path(
     let mut starts = None;
     let mut last_err = None;
     for pad in [1.2 * unit, 0.0] {
-        let field = DistanceField::build(scene, c, pad, opts.field_resolution, &keys)?;
+        let field = DistanceField::build_capped(
+            scene,
+            c,
+            pad,
+            opts.field_resolution,
+            &keys,
+            field_cap_margin,
+        )?;
         let pad_ok = pad >= field.error_bound() || pad == 0.0;
         if !pad_ok {
             continue;
@@ -549,7 +563,7 @@ pub(crate) fn optimize_path(
     report.min_node_distance = dist.iter().copied().fold(f64::INFINITY, f64::min);
     report.energy_final = op.energy(x, &[1.0; 3]);
     report.seconds = start.elapsed().as_secs_f64();
-    Ok(report)
+    Ok((report, Some(field)))
 }
 
 /// An obstacle-avoiding point curve (see [`curve_among_obstacles`]).
@@ -749,6 +763,7 @@ pub fn curve_among_obstacles(
         times: &lay.times,
         key_nodes: &lay.key_nodes,
         cyclic,
+        field_cap_margin: 0.0,
     };
     let mut scaled = |info: &IterationInfo, rho: f64| {
         progress(
@@ -759,7 +774,7 @@ pub fn curve_among_obstacles(
             rho,
         )
     };
-    let mut report = optimize_path(&problem, opts, &mut x, &mut scaled)?;
+    let (mut report, _) = optimize_path(&problem, opts, &mut x, &mut scaled)?;
     report.energy_unconstrained *= energy_scale;
     report.energy_final *= energy_scale;
     let mut node_times: Vec<f64> = lay.times.iter().map(|u| t0 + span * u).collect();
