@@ -108,7 +108,8 @@ pub struct BarrierStats {
     pub exact_queries: usize,
     /// Points decided by the distance field alone (far from every obstacle).
     pub field_decisions: usize,
-    /// Seconds spent in distance work (field and exact).
+    /// Seconds spent in distance work: exact queries ([`BarrierPoints`] does not time its
+    /// field lookups, which cost less than reading the clock; the full shape times both).
     pub distance_seconds: f64,
 }
 
@@ -168,17 +169,18 @@ impl<'a> BarrierPoints<'a> {
     }
 
     fn offset(&self, p: &V3, cutoff: f64) -> Offset {
-        let start = std::time::Instant::now();
         let mut st = self.stats.get();
         let limit = self.clearance + cutoff;
         if let Some(f) = self.field
             && f.value(p) - f.error_bound() >= limit
         {
+            // Not timed: reading the clock twice costs more than the lookup (the clock took
+            // 17% of VMDPO I's barrier rounds on the full-shape benchmark).
             st.field_decisions += 1;
-            st.distance_seconds += start.elapsed().as_secs_f64();
             self.stats.set(st);
             return Offset { s: cutoff, n: None };
         }
+        let start = std::time::Instant::now();
         st.exact_queries += 1;
         let d = self.scene.point_distance(p, limit);
         st.distance_seconds += start.elapsed().as_secs_f64();
@@ -318,7 +320,9 @@ impl BarrierPoints<'_> {
         let floor = self.clearance - self.tunnel;
         let dir = (b - a) / len;
         let mut u = 0.0;
-        let start = std::time::Instant::now();
+        // The clock starts at the first exact query (field lookups are not timed, see
+        // `offset`).
+        let mut start = None;
         let mut st = self.stats.get();
         let mut ok = true;
         for _ in 0..10_000 {
@@ -331,6 +335,7 @@ impl BarrierPoints<'_> {
                 st.field_decisions += 1;
                 break;
             }
+            start.get_or_insert_with(std::time::Instant::now);
             st.exact_queries += 1;
             let d = self.scene.point_distance(&p, reach).distance;
             if d >= reach {
@@ -346,7 +351,9 @@ impl BarrierPoints<'_> {
                 break;
             }
         }
-        st.distance_seconds += start.elapsed().as_secs_f64();
+        if let Some(start) = start {
+            st.distance_seconds += start.elapsed().as_secs_f64();
+        }
         self.stats.set(st);
         ok
     }
