@@ -296,7 +296,9 @@ fn scale_of(x: &[f64], floor: f64) -> f64 {
 
 /// Replaces the nodes of every key interval whose unconstrained nodes (`dist`) come closer
 /// than `c` by the geodesic in free space on `field` between its keys; returns the number of
-/// such intervals.
+/// such intervals. The geodesic fields (one per source key) are computed first, on up to
+/// [`super::full_shape::distance_threads`] threads (each the same on any thread); errors are
+/// reported in the order of the intervals, as when computed one after the other.
 #[allow(clippy::too_many_arguments)]
 fn geodesic_starts(
     field: &DistanceField,
@@ -310,9 +312,10 @@ fn geodesic_starts(
 ) -> Result<usize> {
     let nkeys = keys.len();
     let intervals = if cyclic { nkeys } else { nkeys - 1 };
-    let mut geodesics: Vec<Option<GeodesicField>> = (0..nkeys).map(|_| None).collect();
-    let mut count = 0;
-    let mut out = x.to_vec();
+    // The colliding intervals with their (source, from) keys: the geodesic from the
+    // interval's first key when it is computed already, else from its second key.
+    let mut planned = vec![false; nkeys];
+    let mut plan = Vec::new();
     for iv in 0..intervals {
         let (a, b) = (
             key_nodes[iv],
@@ -321,23 +324,63 @@ fn geodesic_starts(
         if !(a..=b).any(|node| dist[node % n] < c) {
             continue;
         }
-        count += 1;
         let target = (iv + 1) % nkeys;
-        let (source, from) = if geodesics[iv].is_some() {
+        let (source, from) = if planned[iv] {
             (iv, target)
         } else {
             (target, iv)
         };
-        if geodesics[source].is_none() {
-            geodesics[source] =
-                Some(GeodesicField::compute(field, &keys[source]).map_err(|e| {
-                    Error::new(
-                        e.kind,
-                        format!("initial curve from key {source}: {}", e.message),
-                    )
-                })?);
+        planned[source] = true;
+        plan.push((iv, a, b, target, source, from));
+    }
+    let sources: Vec<usize> = (0..nkeys).filter(|&k| planned[k]).collect();
+    let compute = |k: usize| GeodesicField::compute(field, &keys[k]);
+    let threads = super::full_shape::distance_threads()
+        .min(sources.len())
+        .max(1);
+    let mut computed: Vec<Option<Result<GeodesicField>>> = (0..nkeys).map(|_| None).collect();
+    if threads <= 1 {
+        for &k in &sources {
+            computed[k] = Some(compute(k));
         }
-        let geo = geodesics[source].as_ref().expect("computed above");
+    } else {
+        // Thread `t` computes the sources `t, t + threads, …` of the list.
+        let parts: Vec<Vec<(usize, Result<GeodesicField>)>> = std::thread::scope(|sc| {
+            let compute = &compute;
+            let sources = &sources;
+            let mine = move |t: usize| -> Vec<(usize, Result<GeodesicField>)> {
+                sources
+                    .iter()
+                    .skip(t)
+                    .step_by(threads)
+                    .map(|&k| (k, compute(k)))
+                    .collect()
+            };
+            let handles: Vec<_> = (1..threads).map(|t| sc.spawn(move || mine(t))).collect();
+            let mut parts = vec![mine(0)];
+            for h in handles {
+                parts.push(h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+            }
+            parts
+        });
+        for (k, g) in parts.into_iter().flatten() {
+            computed[k] = Some(g);
+        }
+    }
+    let mut geodesics: Vec<Option<GeodesicField>> = (0..nkeys).map(|_| None).collect();
+    let mut out = x.to_vec();
+    for &(iv, a, b, target, source, from) in &plan {
+        if let Some(g) = computed[source].take() {
+            geodesics[source] = Some(g.map_err(|e| {
+                Error::new(
+                    e.kind,
+                    format!("initial curve from key {source}: {}", e.message),
+                )
+            })?);
+        }
+        let geo = geodesics[source]
+            .as_ref()
+            .ok_or_else(|| Error::internal("initial curve: a geodesic was not computed"))?;
         let mut path = geo.path(&keys[from], b - a + 1).map_err(|e| {
             Error::new(
                 e.kind,
@@ -355,6 +398,7 @@ fn geodesic_starts(
             out[3 * node..3 * node + 3].copy_from_slice(p.as_slice());
         }
     }
+    let count = plan.len();
     x.copy_from_slice(&out);
     Ok(count)
 }
