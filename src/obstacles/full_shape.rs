@@ -103,9 +103,9 @@ pub struct BarrierPoses<'a> {
     hook_queries: [AtomicUsize; 3],
     /// Per node: the last measurement at its current pose and at its latest trial pose.
     measured: std::sync::RwLock<Vec<[Option<Measured>; 2]>>,
-    /// Nanoseconds per item of the last call of each batch hook (`u64::MAX`: not measured
-    /// yet, so the first call runs in parallel).
-    hook_item_nanos: [AtomicU64; 3],
+    /// Nanoseconds per item of the last call of each batch hook and of
+    /// [`Self::place_all`] (`u64::MAX`: not measured yet, so the first call runs in parallel).
+    hook_item_nanos: [AtomicU64; 4],
     threads: usize,
 }
 
@@ -172,7 +172,7 @@ impl<'a> BarrierPoses<'a> {
             distance_nanos: AtomicU64::new(0),
             hook_nanos: Default::default(),
             hook_queries: Default::default(),
-            hook_item_nanos: [const { AtomicU64::new(u64::MAX) }; 3],
+            hook_item_nanos: [const { AtomicU64::new(u64::MAX) }; 4],
             measured: Default::default(),
             threads: distance_threads(),
         }
@@ -397,6 +397,47 @@ impl<'a> BarrierPoses<'a> {
         let h = profile(self.rho, self.contact(&pose_of(x), self.rho, None).s);
         self.flush();
         h
+    }
+
+    /// Places a polygon (13 numbers per node) on the manifold, as a round starts: the `fixed`
+    /// nodes lifted ([`Self::lift`]), the others projected ([`Manifold::project`]), on the
+    /// distance threads (every node the same on any thread). On failure, the first failing
+    /// node with its projection failure.
+    pub(crate) fn place_all(
+        &self,
+        x: &mut [f64],
+        fixed: &[bool],
+    ) -> Result<(), (usize, ProjectionFailure)> {
+        let n = x.len() / 13;
+        let src: &[f64] = x;
+        let parts = self.split(3, n, |mine| {
+            let mut res = Vec::with_capacity(mine.len());
+            for &i in mine {
+                let y = &src[13 * i..13 * i + 13];
+                let mut o = [0.0; 13];
+                o.copy_from_slice(y);
+                let r = if fixed[i] {
+                    o[12] = profile(self.rho, self.contact(&pose_of(y), self.rho, None).s);
+                    Ok(())
+                } else {
+                    self.project_inner(y, &mut o, None).map(|_| ())
+                };
+                res.push((i, r.map(|()| o)));
+            }
+            res
+        });
+        let mut placed: Vec<Option<Result<[f64; 13], ProjectionFailure>>> = vec![None; n];
+        for (i, r) in parts.into_iter().flatten() {
+            placed[i] = Some(r);
+        }
+        for (i, r) in placed.into_iter().enumerate() {
+            match r {
+                Some(Ok(o)) => x[13 * i..13 * i + 13].copy_from_slice(&o),
+                Some(Err(f)) => return Err((i, f)),
+                None => {}
+            }
+        }
+        Ok(())
     }
 
     /// Whether the body moving from pose `a` to pose `b` (12-vectors; barycenter linear,
@@ -1075,24 +1116,18 @@ pub(crate) fn full_shape_with_field(
     let (motion, cert) = loop {
         let last = rho <= rho_end;
         let manifold = BarrierPoses::new(scene, body, Some(field), c, clearance, rho);
-        for i in 0..n {
-            let y: [f64; 13] = x13[13 * i..13 * i + 13].try_into().expect("13 numbers");
-            let out = &mut x13[13 * i..13 * i + 13];
-            if prep.fixed[i] {
-                out[12] = manifold.lift(&y[..12]);
-            } else {
-                manifold.project(&y, out).map_err(|f| {
-                    Error::new(
-                        ErrorKind::Infeasible,
-                        format!(
-                            "full shape: pose {i} of the start motion cannot be placed outside \
-                             the clearance offset (offset distance {})",
-                            f.margin
-                        ),
-                    )
-                })?;
-            }
-        }
+        manifold
+            .place_all(&mut x13, &prep.fixed)
+            .map_err(|(i, f)| {
+                Error::new(
+                    ErrorKind::Infeasible,
+                    format!(
+                        "full shape: pose {i} of the start motion cannot be placed outside the \
+                     clearance offset (offset distance {})",
+                        f.margin
+                    ),
+                )
+            })?;
         let round_opts = round_options(&opts.optim, last);
         let done = report.iterations;
         let mut cb = |info: &IterationInfo| {
