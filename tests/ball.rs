@@ -13,7 +13,8 @@ use varmotion::ErrorKind;
 use varmotion::kinematics::Body;
 use varmotion::motion::{Motion, SolveOptions, solve};
 use varmotion::obstacles::{
-    MethodRan, Scene, SceneMethod, SceneOptions, SceneReport, solve_in_scene,
+    CLEARANCE_SUBSTEPS, MethodRan, Scene, SceneMethod, SceneOptions, SceneReport, motion_clearance,
+    solve_in_scene,
 };
 use varmotion::optimize::IterationInfo;
 
@@ -576,6 +577,54 @@ fn full_shape_is_bitwise_identical_on_one_and_two_threads() {
         a.report().energy_final.to_bits(),
         b.report().energy_final.to_bits()
     );
+    // The clearance check splits its poses over the threads: the same minimum at the same
+    // pose as one pass in order with the running minimum as cut-off.
+    assert_eq!(ra.clearance, rb.clearance);
+    let naive = {
+        let mut poses: Vec<([f64; 4], [f64; 3], f64)> = a
+            .quaternions()
+            .iter()
+            .zip(a.translations())
+            .zip(a.times())
+            .map(|((q, t), &time)| (*q, *t, time))
+            .collect();
+        for w in a.times().windows(2) {
+            for k in 1..CLEARANCE_SUBSTEPS {
+                let time = w[0] + (w[1] - w[0]) * (k as f64 / CLEARANCE_SUBSTEPS as f64);
+                let (q, t) = a.sample(time).unwrap();
+                poses.push((q, t, time));
+            }
+        }
+        let (mut min, mut at, mut obstacle) = (f64::INFINITY, a.times()[0], None);
+        for (q, t, time) in &poses {
+            // The rotation as `motion_clearance` forms it.
+            let r = nalgebra::UnitQuaternion::new_normalize(nalgebra::Quaternion::new(
+                q[0], q[1], q[2], q[3],
+            ))
+            .to_rotation_matrix()
+            .into_inner();
+            let d = s.scene.body_distance(&s.body, &r, &Vector3::from(*t), min);
+            if d.exact && d.distance < min {
+                (min, at, obstacle) = (d.distance, *time, d.obstacle);
+            }
+        }
+        (min, at, obstacle, poses.len())
+    };
+    for threads in [1, 2, 3] {
+        set_distance_threads(Some(threads));
+        let c = motion_clearance(&s.scene, &a, CLEARANCE_SUBSTEPS).unwrap();
+        set_distance_threads(None);
+        assert_eq!(
+            (
+                c.min_distance.to_bits(),
+                c.time.to_bits(),
+                c.obstacle,
+                c.poses_checked
+            ),
+            (naive.0.to_bits(), naive.1.to_bits(), naive.2, naive.3),
+            "{threads} threads"
+        );
+    }
     let (fa, fb) = (ra.full_shape.unwrap(), rb.full_shape.unwrap());
     assert_eq!(fa.iterations, fb.iterations);
     // The time split adds up: the hooks are parts of the optimiser, their exact queries

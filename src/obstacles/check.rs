@@ -87,39 +87,36 @@ pub struct MotionClearance {
 /// to the period's end), the `substeps − 1` interior points `t_i + k (t_{i+1} − t_i) /
 /// substeps` of [`Motion::sample`]. Exact at the smallest one (each pose is measured with the
 /// running minimum as cut-off, so poses farther away cost little).
+///
+/// On [`super::full_shape::distance_threads`] threads: the output poses in one contiguous
+/// part per thread, then the interior points in blocks of [`CLEARANCE_BLOCK`], each block
+/// starting from the output poses' minimum; the parts' minima are merged in order, the first
+/// pose attaining the smallest distance kept — the same result as one pass in order, on any
+/// number of threads.
 pub fn motion_clearance(
     scene: &Scene,
     motion: &Motion,
     substeps: usize,
 ) -> Result<MotionClearance> {
     let body = motion.body();
+    let times = motion.times();
     let mut out = MotionClearance {
         min_distance: f64::INFINITY,
-        time: motion.times()[0],
+        time: times[0],
         obstacle: None,
         poses_checked: 0,
     };
     if scene.is_empty() {
         return Ok(out);
     }
-    let visit = |q: &[f64; 4], t: &[f64; 3], time: f64, out: &mut MotionClearance| {
-        let d = scene.body_distance(body, &rotation(q), &V3::from(*t), out.min_distance);
-        out.poses_checked += 1;
-        if d.exact && d.distance < out.min_distance {
-            out.min_distance = d.distance;
-            out.time = time;
-            out.obstacle = d.obstacle;
-        }
-    };
-    let times = motion.times();
-    for (i, (q, t)) in motion
+    let mut poses: Vec<([f64; 4], [f64; 3], f64)> = motion
         .quaternions()
         .iter()
         .zip(motion.translations())
-        .enumerate()
-    {
-        visit(q, t, times[i], &mut out);
-    }
+        .zip(times)
+        .map(|((q, t), &time)| (*q, *t, time))
+        .collect();
+    let outputs = poses.len();
     let n = times.len();
     let intervals = if motion.cyclic() { n } else { n - 1 };
     for i in 0..intervals {
@@ -132,10 +129,93 @@ pub fn motion_clearance(
         for k in 1..substeps {
             let time = t0 + (t1 - t0) * (k as f64 / substeps as f64);
             let (q, t) = motion.sample(time)?;
-            visit(&q, &t, time, &mut out);
+            poses.push((q, t, time));
         }
     }
+    // One pass in order over `part`, the running minimum starting at `start`.
+    let scan = |part: &[([f64; 4], [f64; 3], f64)], start: f64| {
+        let mut m = MotionClearance {
+            min_distance: start,
+            time: times[0],
+            obstacle: None,
+            poses_checked: 0,
+        };
+        let mut found = false;
+        for (q, t, time) in part {
+            let d = scene.body_distance(body, &rotation(q), &V3::from(*t), m.min_distance);
+            m.poses_checked += 1;
+            if d.exact && d.distance < m.min_distance {
+                m.min_distance = d.distance;
+                m.time = *time;
+                m.obstacle = d.obstacle;
+                found = true;
+            }
+        }
+        (m, found)
+    };
+    let threads = super::full_shape::distance_threads();
+    let merge = |out: &mut MotionClearance, parts: Vec<(MotionClearance, bool)>| {
+        for (m, found) in parts {
+            out.poses_checked += m.poses_checked;
+            if found && m.min_distance < out.min_distance {
+                out.min_distance = m.min_distance;
+                out.time = m.time;
+                out.obstacle = m.obstacle;
+            }
+        }
+    };
+    let (first, rest) = poses.split_at(outputs);
+    let per = first.len().div_ceil(threads).max(1);
+    let parts = in_parts(first, per, threads, |p| scan(p, f64::INFINITY));
+    merge(&mut out, parts);
+    let start = out.min_distance;
+    let block = if threads > 1 {
+        CLEARANCE_BLOCK
+    } else {
+        rest.len().max(1)
+    };
+    let parts = in_parts(rest, block, threads, |p| scan(p, start));
+    merge(&mut out, parts);
     Ok(out)
+}
+
+/// Interior points per block of [`motion_clearance`] on more than one thread.
+const CLEARANCE_BLOCK: usize = 64;
+
+/// `f` of every block of `size` consecutive items of `items`, in order, on up to `threads`
+/// threads (the calling one included) taking the next block as they finish one.
+fn in_parts<T: Sync, R: Send>(
+    items: &[T],
+    size: usize,
+    threads: usize,
+    f: impl Fn(&[T]) -> R + Sync,
+) -> Vec<R> {
+    let blocks: Vec<&[T]> = items.chunks(size.max(1)).collect();
+    let threads = threads.min(blocks.len()).max(1);
+    if threads == 1 {
+        return blocks.into_iter().map(f).collect();
+    }
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let work = || {
+        let mut done = Vec::new();
+        loop {
+            let b = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let Some(block) = blocks.get(b) else { break };
+            done.push((b, f(block)));
+        }
+        done
+    };
+    let mut all = std::thread::scope(|sc| {
+        let work = &work;
+        let handles: Vec<_> = (1..threads).map(|_| sc.spawn(work)).collect();
+        let mut all = work();
+        for h in handles {
+            all.extend(h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+        }
+        all
+    });
+    all.sort_by_key(|(b, _)| *b);
+    all.into_iter().map(|(_, r)| r).collect()
 }
 
 /// Which method [`solve_in_scene`] runs.
