@@ -1004,7 +1004,7 @@ mod tests {
     fn a_raised_cap_keeps_the_grid_and_the_values_below_the_default_cap() {
         let mut scene = Scene::new();
         for c in [[-0.6, 0.0, 0.0], [0.7, 0.3, 0.1]] {
-            let (v, t) = box_mesh([0.2, 0.3, 0.5], c, 2);
+            let (v, t) = box_mesh([0.2, 0.3, 0.5], c, 6);
             scene.add_obstacle(&v, &t).expect("box");
         }
         let keys = [V3::new(-1.5, -0.4, 0.0), V3::new(1.6, 0.5, 0.2)];
@@ -1028,18 +1028,21 @@ mod tests {
                 between += usize::from(*b < raised.cap());
             }
         }
-        // Spot checks of the raised nodes against the exact distance.
+        // Every node against the exact distance without cut-off.
         let n = raised.dims();
-        for (i, j, k) in [
-            (3, 5, 7),
-            (10, 2, 4),
-            (n[0] - 1, n[1] / 2, n[2] / 2),
-            (12, 8, 6),
-        ] {
-            let exact = scene
-                .point_distance(&raised.node_position(i, j, k), f64::INFINITY)
-                .distance;
-            assert_eq!(raised.node(i, j, k), Some(exact.min(raised.cap())));
+        for k in 0..n[2] {
+            for j in 0..n[1] {
+                for i in 0..n[0] {
+                    let exact = scene
+                        .point_distance(&raised.node_position(i, j, k), f64::INFINITY)
+                        .distance;
+                    assert_eq!(
+                        raised.node(i, j, k).map(f64::to_bits),
+                        Some(exact.min(raised.cap()).to_bits()),
+                        "node {i} {j} {k}"
+                    );
+                }
+            }
         }
         assert!(below > 100 && between > 100, "{below} {between}");
     }
