@@ -444,6 +444,29 @@ fn record_full_shape(
     Ok(())
 }
 
+/// The full-body certificate of VMDPO I's motion `m` in `report` (with `ball_distance`, the
+/// bound of the ball's own certificate, `−∞` when it failed); returns whether it certified.
+fn ball_full_body_certificate(
+    scene: &Scene,
+    m: &Motion,
+    clearance: f64,
+    ball_distance: f64,
+    report: &mut SceneReport,
+    seconds: &mut f64,
+) -> Result<bool> {
+    let t = Instant::now();
+    let cert = certify_motion(scene, m, clearance, &CertifyBudget::default())?;
+    *seconds += t.elapsed().as_secs_f64();
+    report.certified_distance = if cert.certified {
+        cert.min_distance_lower_bound.max(ball_distance)
+    } else {
+        ball_distance
+    };
+    let certified = cert.certified;
+    report.certificate = Some(cert);
+    Ok(certified)
+}
+
 /// Solves in a scene: validates the keys against the scene with the clearance margin
 /// ([`check_keys`]) and runs `scene_opts.method` (see [`SceneMethod`]); the returned motion
 /// keeps the clearance at every checked pose ([`motion_clearance`]) or an error says where it
@@ -675,11 +698,22 @@ pub fn solve_in_scene(
             )?;
             report.method = MethodRan::EnclosingBall;
             report.clearance = c;
-            // The ball's certificate holds; the full-body one is usually tighter.
-            let t = Instant::now();
-            let cert = certify_motion(scene, &m, clearance, &CertifyBudget::default())?;
-            distance_seconds += t.elapsed().as_secs_f64();
-            if !(ball.certified || cert.certified) {
+            // The ball's certificate holds; the full-body one is usually tighter. It is made
+            // now when the ball's failed, else only when VMDPO I's motion is returned (VMDPO
+            // II's certificate replaces it in the report otherwise).
+            report.certified = true;
+            report.certified_distance = ball.certified_distance;
+            let pending = ball.certified;
+            if !pending
+                && !ball_full_body_certificate(
+                    scene,
+                    &m,
+                    clearance,
+                    ball.certified_distance,
+                    &mut report,
+                    &mut distance_seconds,
+                )?
+            {
                 return Err(Error::new(
                     ErrorKind::Infeasible,
                     format!(
@@ -690,19 +724,13 @@ pub fn solve_in_scene(
                     ),
                 ));
             }
-            report.certified = true;
-            report.certified_distance = if cert.certified {
-                cert.min_distance_lower_bound.max(ball.certified_distance)
-            } else {
-                ball.certified_distance
-            };
-            report.certificate = Some(cert);
+            let ball_distance = ball.certified_distance;
             report.energy_unconstrained = ball.energy_unconstrained;
             report.ball = Some(ball);
             // VMDPO II from VMDPO I: asked for, or by auto, since the enclosing ball keeps the
             // whole bounding ball off the obstacles and leaves energy on the table (the
             // pillars: E2 14.3 -> 11.6). Kept only when certified and not higher in energy.
-            if wants_full {
+            let full = if wants_full {
                 match super::full_shape::full_shape_with_field(
                     body,
                     scene,
@@ -724,24 +752,40 @@ pub fn solve_in_scene(
                             &mut report,
                             &mut distance_seconds,
                         )?;
-                        fm
+                        Some(fm)
                     }
                     Ok((_, fr)) => {
                         // Not better than the start: keep VMDPO I.
                         distance_seconds += fr.stats.distance_seconds;
                         report.full_shape = Some(fr);
-                        m
+                        None
                     }
                     Err(e)
                         if e.kind == ErrorKind::Infeasible
                             && scene_opts.method == SceneMethod::Auto =>
                     {
-                        m
+                        None
                     }
                     Err(e) => return Err(e),
                 }
             } else {
-                m
+                None
+            };
+            match full {
+                Some(fm) => fm,
+                None => {
+                    if pending {
+                        ball_full_body_certificate(
+                            scene,
+                            &m,
+                            clearance,
+                            ball_distance,
+                            &mut report,
+                            &mut distance_seconds,
+                        )?;
+                    }
+                    m
+                }
             }
         }
     };
