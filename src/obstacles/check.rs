@@ -89,7 +89,7 @@ pub struct MotionClearance {
 /// running minimum as cut-off, so poses farther away cost little).
 ///
 /// On [`super::full_shape::distance_threads`] threads: the output poses in one contiguous
-/// part per thread, then the interior points in blocks of [`CLEARANCE_BLOCK`], each block
+/// part per thread, then the interior points in blocks of 64, each block
 /// starting from the output poses' minimum; the parts' minima are merged in order, the first
 /// pose attaining the smallest distance kept — the same result as one pass in order, on any
 /// number of threads.
