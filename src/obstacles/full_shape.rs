@@ -39,7 +39,14 @@
 //! hooks, so the tangent bases and the edge checks after an accepted step reuse the
 //! projection's queries, and the projection seeds its exact queries with an upper bound
 //! from them: the node's last closest pair carried to the new pose (and, for the push out
-//! along the normal, the pair just measured carried along the push).
+//! along the normal, the pair just measured carried along the push). The field is exact up
+//! to the clearance plus 1.5 body radii (and four cells); started from VMDPO I by
+//! [`super::solve_in_scene`], VMDPO II reuses the field of the barycenter path's geodesic
+//! starts, built with that cap on VMDPO I's grid, instead of building a second one. The field
+//! only proves distances above a threshold, where the outcome (no contact frame, height 0)
+//! is the exact engine's too; its lower bounds also start the segment checks' bisection, so
+//! another grid can change the motion only where a check ends differently (not seen: the
+//! benchmark's 15 jittered key sets give bitwise the same motions with either grid).
 //!
 //! **Schedule.** Blend radius from `0.25 r` to `1e-6 r` (÷10 per round, the last step
 //! larger where a round would land within 5× of the end), rounds ending when
@@ -96,9 +103,9 @@ pub struct BarrierPoses<'a> {
     hook_queries: [AtomicUsize; 3],
     /// Per node: the last measurement at its current pose and at its latest trial pose.
     measured: std::sync::RwLock<Vec<[Option<Measured>; 2]>>,
-    /// Nanoseconds per item of the last call of each batch hook (`u64::MAX`: not measured
-    /// yet, so the first call runs in parallel).
-    hook_item_nanos: [AtomicU64; 3],
+    /// Nanoseconds per item of the last call of each batch hook and of
+    /// [`Self::place_all`] (`u64::MAX`: not measured yet, so the first call runs in parallel).
+    hook_item_nanos: [AtomicU64; 4],
     threads: usize,
 }
 
@@ -165,7 +172,7 @@ impl<'a> BarrierPoses<'a> {
             distance_nanos: AtomicU64::new(0),
             hook_nanos: Default::default(),
             hook_queries: Default::default(),
-            hook_item_nanos: [const { AtomicU64::new(u64::MAX) }; 3],
+            hook_item_nanos: [const { AtomicU64::new(u64::MAX) }; 4],
             measured: Default::default(),
             threads: distance_threads(),
         }
@@ -390,6 +397,47 @@ impl<'a> BarrierPoses<'a> {
         let h = profile(self.rho, self.contact(&pose_of(x), self.rho, None).s);
         self.flush();
         h
+    }
+
+    /// Places a polygon (13 numbers per node) on the manifold, as a round starts: the `fixed`
+    /// nodes lifted ([`Self::lift`]), the others projected ([`Manifold::project`]), on the
+    /// distance threads (every node the same on any thread). On failure, the first failing
+    /// node with its projection failure.
+    pub(crate) fn place_all(
+        &self,
+        x: &mut [f64],
+        fixed: &[bool],
+    ) -> Result<(), (usize, ProjectionFailure)> {
+        let n = x.len() / 13;
+        let src: &[f64] = x;
+        let parts = self.split(3, n, |mine| {
+            let mut res = Vec::with_capacity(mine.len());
+            for &i in mine {
+                let y = &src[13 * i..13 * i + 13];
+                let mut o = [0.0; 13];
+                o.copy_from_slice(y);
+                let r = if fixed[i] {
+                    o[12] = profile(self.rho, self.contact(&pose_of(y), self.rho, None).s);
+                    Ok(())
+                } else {
+                    self.project_inner(y, &mut o, None).map(|_| ())
+                };
+                res.push((i, r.map(|()| o)));
+            }
+            res
+        });
+        let mut placed: Vec<Option<Result<[f64; 13], ProjectionFailure>>> = vec![None; n];
+        for (i, r) in parts.into_iter().flatten() {
+            placed[i] = Some(r);
+        }
+        for (i, r) in placed.into_iter().enumerate() {
+            match r {
+                Some(Ok(o)) => x[13 * i..13 * i + 13].copy_from_slice(&o),
+                Some(Err(f)) => return Err((i, f)),
+                None => {}
+            }
+        }
+        Ok(())
     }
 
     /// Whether the body moving from pose `a` to pose `b` (12-vectors; barycenter linear,
@@ -894,7 +942,7 @@ pub struct FullShapeReport {
 /// Wall-clock seconds of VMDPO II's parts (over all rounds).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct FullShapeTiming {
-    /// The distance field (grid) build.
+    /// The distance field (grid) build (0 when VMDPO I's field was reused).
     pub field: f64,
     /// Inside the optimiser, everything included.
     pub optimizer: f64,
@@ -928,6 +976,50 @@ pub fn full_shape_motion(
     opts: &crate::motion::SolveOptions,
     clearance: f64,
     start: FullShapeStart,
+    progress: &mut dyn FnMut(&crate::optimize::IterationInfo) -> bool,
+) -> crate::error::Result<(crate::motion::Motion, FullShapeReport)> {
+    full_shape_with_field(
+        body,
+        scene,
+        quaternions,
+        translations,
+        times,
+        opts,
+        clearance,
+        start,
+        None,
+        progress,
+    )
+}
+
+/// The margin (clearance + radius) up to which VMDPO II wants its distance field exact
+/// (plus four cells): the clearance, the body's bounding radius and twice the first blend
+/// radius, so that the field decides the poses of the first round.
+pub(crate) fn field_cap_margin(clearance: f64, body_radius: f64) -> f64 {
+    clearance + field_radius(body_radius)
+}
+
+/// The `radius` argument of VMDPO II's own [`DistanceField::build`]: the body's bounding
+/// radius plus twice the first blend radius.
+fn field_radius(body_radius: f64) -> f64 {
+    body_radius + 2.0 * (RHO_START_BODY * body_radius)
+}
+
+/// [`full_shape_motion`] with the distance field `shared` when given (VMDPO I's, built over
+/// the same keys with a margin of at least `clearance` + the body's radius and its cap raised
+/// to [`field_cap_margin`]); else it builds its own. The field only decides distance
+/// comparisons conservatively, so any such field gives a valid motion.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn full_shape_with_field(
+    body: &Body,
+    scene: &Scene,
+    quaternions: &[[f64; 4]],
+    translations: &[[f64; 3]],
+    times: Option<&[f64]>,
+    opts: &crate::motion::SolveOptions,
+    clearance: f64,
+    start: FullShapeStart,
+    shared: Option<&DistanceField>,
     progress: &mut dyn FnMut(&crate::optimize::IterationInfo) -> bool,
 ) -> crate::error::Result<(crate::motion::Motion, FullShapeReport)> {
     use crate::error::{Error, ErrorKind, try_vec};
@@ -993,13 +1085,20 @@ pub fn full_shape_motion(
         .map(|&k| V3::new(prep.x[12 * k], prep.x[12 * k + 1], prep.x[12 * k + 2]))
         .collect();
     let t_field = Instant::now();
-    let field = DistanceField::build(
-        scene,
-        clearance,
-        radius + 2.0 * rho_start,
-        super::vcdpo::DEFAULT_FIELD_RESOLUTION,
-        &centers,
-    )?;
+    let own;
+    let field = match shared {
+        Some(f) if f.margin() >= clearance + radius => f,
+        _ => {
+            own = DistanceField::build(
+                scene,
+                clearance,
+                field_radius(radius),
+                super::vcdpo::DEFAULT_FIELD_RESOLUTION,
+                &centers,
+            )?;
+            &own
+        }
+    };
     report.timing.field = t_field.elapsed().as_secs_f64();
     report.stats.distance_seconds += report.timing.field;
     let mut x13 = try_vec(n * 13, 0.0, "barrier motion")?;
@@ -1016,25 +1115,19 @@ pub fn full_shape_motion(
     let mut pads = 0;
     let (motion, cert) = loop {
         let last = rho <= rho_end;
-        let manifold = BarrierPoses::new(scene, body, Some(&field), c, clearance, rho);
-        for i in 0..n {
-            let y: [f64; 13] = x13[13 * i..13 * i + 13].try_into().expect("13 numbers");
-            let out = &mut x13[13 * i..13 * i + 13];
-            if prep.fixed[i] {
-                out[12] = manifold.lift(&y[..12]);
-            } else {
-                manifold.project(&y, out).map_err(|f| {
-                    Error::new(
-                        ErrorKind::Infeasible,
-                        format!(
-                            "full shape: pose {i} of the start motion cannot be placed outside \
-                             the clearance offset (offset distance {})",
-                            f.margin
-                        ),
-                    )
-                })?;
-            }
-        }
+        let manifold = BarrierPoses::new(scene, body, Some(field), c, clearance, rho);
+        manifold
+            .place_all(&mut x13, &prep.fixed)
+            .map_err(|(i, f)| {
+                Error::new(
+                    ErrorKind::Infeasible,
+                    format!(
+                        "full shape: pose {i} of the start motion cannot be placed outside the \
+                     clearance offset (offset distance {})",
+                        f.margin
+                    ),
+                )
+            })?;
         let round_opts = round_options(&opts.optim, last);
         let done = report.iterations;
         let mut cb = |info: &IterationInfo| {

@@ -141,6 +141,10 @@ pub(crate) struct PathProblem<'a> {
     pub times: &'a [f64],
     pub key_nodes: &'a [usize],
     pub cyclic: bool,
+    /// The grid's cap is raised to at least this plus four cells
+    /// ([`DistanceField::build_capped`]; 0: the default cap), so that a later stage can
+    /// reuse the field (the full shape: the clearance plus 1.5 body radii).
+    pub field_cap_margin: f64,
 }
 
 /// Smallest exact distance of the nodes, with a cut-off.
@@ -292,7 +296,9 @@ fn scale_of(x: &[f64], floor: f64) -> f64 {
 
 /// Replaces the nodes of every key interval whose unconstrained nodes (`dist`) come closer
 /// than `c` by the geodesic in free space on `field` between its keys; returns the number of
-/// such intervals.
+/// such intervals. The geodesic fields (one per source key) are computed first, on up to
+/// [`super::full_shape::distance_threads`] threads (each the same on any thread); errors are
+/// reported in the order of the intervals, as when computed one after the other.
 #[allow(clippy::too_many_arguments)]
 fn geodesic_starts(
     field: &DistanceField,
@@ -306,9 +312,10 @@ fn geodesic_starts(
 ) -> Result<usize> {
     let nkeys = keys.len();
     let intervals = if cyclic { nkeys } else { nkeys - 1 };
-    let mut geodesics: Vec<Option<GeodesicField>> = (0..nkeys).map(|_| None).collect();
-    let mut count = 0;
-    let mut out = x.to_vec();
+    // The colliding intervals with their (source, from) keys: the geodesic from the
+    // interval's first key when it is computed already, else from its second key.
+    let mut planned = vec![false; nkeys];
+    let mut plan = Vec::new();
     for iv in 0..intervals {
         let (a, b) = (
             key_nodes[iv],
@@ -317,23 +324,63 @@ fn geodesic_starts(
         if !(a..=b).any(|node| dist[node % n] < c) {
             continue;
         }
-        count += 1;
         let target = (iv + 1) % nkeys;
-        let (source, from) = if geodesics[iv].is_some() {
+        let (source, from) = if planned[iv] {
             (iv, target)
         } else {
             (target, iv)
         };
-        if geodesics[source].is_none() {
-            geodesics[source] =
-                Some(GeodesicField::compute(field, &keys[source]).map_err(|e| {
-                    Error::new(
-                        e.kind,
-                        format!("initial curve from key {source}: {}", e.message),
-                    )
-                })?);
+        planned[source] = true;
+        plan.push((iv, a, b, target, source, from));
+    }
+    let sources: Vec<usize> = (0..nkeys).filter(|&k| planned[k]).collect();
+    let compute = |k: usize| GeodesicField::compute(field, &keys[k]);
+    let threads = super::full_shape::distance_threads()
+        .min(sources.len())
+        .max(1);
+    let mut computed: Vec<Option<Result<GeodesicField>>> = (0..nkeys).map(|_| None).collect();
+    if threads <= 1 {
+        for &k in &sources {
+            computed[k] = Some(compute(k));
         }
-        let geo = geodesics[source].as_ref().expect("computed above");
+    } else {
+        // Thread `t` computes the sources `t, t + threads, …` of the list.
+        let parts: Vec<Vec<(usize, Result<GeodesicField>)>> = std::thread::scope(|sc| {
+            let compute = &compute;
+            let sources = &sources;
+            let mine = move |t: usize| -> Vec<(usize, Result<GeodesicField>)> {
+                sources
+                    .iter()
+                    .skip(t)
+                    .step_by(threads)
+                    .map(|&k| (k, compute(k)))
+                    .collect()
+            };
+            let handles: Vec<_> = (1..threads).map(|t| sc.spawn(move || mine(t))).collect();
+            let mut parts = vec![mine(0)];
+            for h in handles {
+                parts.push(h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+            }
+            parts
+        });
+        for (k, g) in parts.into_iter().flatten() {
+            computed[k] = Some(g);
+        }
+    }
+    let mut geodesics: Vec<Option<GeodesicField>> = (0..nkeys).map(|_| None).collect();
+    let mut out = x.to_vec();
+    for &(iv, a, b, target, source, from) in &plan {
+        if let Some(g) = computed[source].take() {
+            geodesics[source] = Some(g.map_err(|e| {
+                Error::new(
+                    e.kind,
+                    format!("initial curve from key {source}: {}", e.message),
+                )
+            })?);
+        }
+        let geo = geodesics[source]
+            .as_ref()
+            .ok_or_else(|| Error::internal("initial curve: a geodesic was not computed"))?;
         let mut path = geo.path(&keys[from], b - a + 1).map_err(|e| {
             Error::new(
                 e.kind,
@@ -351,18 +398,21 @@ fn geodesic_starts(
             out[3 * node..3 * node + 3].copy_from_slice(p.as_slice());
         }
     }
+    let count = plan.len();
     x.copy_from_slice(&out);
     Ok(count)
 }
 
 /// Computes the obstacle-avoiding path: `x` (3 numbers per node) holds the key points at the
-/// fixed nodes on entry (other nodes are overwritten) and the result on return.
+/// fixed nodes on entry (other nodes are overwritten) and the result on return. Returns the
+/// report and the distance field of the geodesic starts (`None` when the unconstrained
+/// spline was kept), built with `problem.field_cap_margin`.
 pub(crate) fn optimize_path(
     problem: &PathProblem,
     opts: &PathOptions,
     x: &mut [f64],
     progress: &mut dyn FnMut(&IterationInfo, f64) -> bool,
-) -> Result<PathReport> {
+) -> Result<(PathReport, Option<DistanceField>)> {
     let start = Instant::now();
     let PathProblem {
         scene,
@@ -371,6 +421,7 @@ pub(crate) fn optimize_path(
         times,
         key_nodes,
         cyclic,
+        field_cap_margin,
     } = *problem;
     let n = op.nodes();
     let c = opts.clearance;
@@ -386,7 +437,7 @@ pub(crate) fn optimize_path(
         report.certified = true;
         report.certified_distance = f64::INFINITY;
         report.seconds = start.elapsed().as_secs_f64();
-        return Ok(report);
+        return Ok((report, None));
     }
     let keys: Vec<V3> = key_nodes
         .iter()
@@ -405,7 +456,7 @@ pub(crate) fn optimize_path(
             report.certified = true;
             report.certified_distance = cert.lower_bound;
             report.seconds = start.elapsed().as_secs_f64();
-            return Ok(report);
+            return Ok((report, None));
         }
     }
 
@@ -435,7 +486,14 @@ pub(crate) fn optimize_path(
     let mut starts = None;
     let mut last_err = None;
     for pad in [1.2 * unit, 0.0] {
-        let field = DistanceField::build(scene, c, pad, opts.field_resolution, &keys)?;
+        let field = DistanceField::build_capped(
+            scene,
+            c,
+            pad,
+            opts.field_resolution,
+            &keys,
+            field_cap_margin,
+        )?;
         let pad_ok = pad >= field.error_bound() || pad == 0.0;
         if !pad_ok {
             continue;
@@ -549,7 +607,7 @@ pub(crate) fn optimize_path(
     report.min_node_distance = dist.iter().copied().fold(f64::INFINITY, f64::min);
     report.energy_final = op.energy(x, &[1.0; 3]);
     report.seconds = start.elapsed().as_secs_f64();
-    Ok(report)
+    Ok((report, Some(field)))
 }
 
 /// An obstacle-avoiding point curve (see [`curve_among_obstacles`]).
@@ -749,6 +807,7 @@ pub fn curve_among_obstacles(
         times: &lay.times,
         key_nodes: &lay.key_nodes,
         cyclic,
+        field_cap_margin: 0.0,
     };
     let mut scaled = |info: &IterationInfo, rho: f64| {
         progress(
@@ -759,7 +818,7 @@ pub fn curve_among_obstacles(
             rho,
         )
     };
-    let mut report = optimize_path(&problem, opts, &mut x, &mut scaled)?;
+    let (mut report, _) = optimize_path(&problem, opts, &mut x, &mut scaled)?;
     report.energy_unconstrained *= energy_scale;
     report.energy_final *= energy_scale;
     let mut node_times: Vec<f64> = lay.times.iter().map(|u| t0 + span * u).collect();
