@@ -136,8 +136,11 @@
 //!
 //! **Swept stretches.** Where a step ends more than 4× short of the knot interval's end (a
 //! pose gliding along an obstacle: the displacement bound is isotropic, the margin small),
-//! the rest of the interval is tried in one piece by the swept-volume test of
-//! [`super::sweep`] at the bound `clearance + (1 − f)(d − clearance)` from the exact
+//! the rest of the interval is tried in one piece by a swept-volume test (every pose of a
+//! body triangle lies in the hull of the Bernstein control points of its cubic path plus the
+//! projection part's bound; pairs are separated along the body's or the obstacle's normal
+//! or the closest-point direction, with the corners' cubic extents exact; the argument is in
+//! `src/obstacles/sweep.rs`) at the bound `clearance + (1 − f)(d − clearance)` from the exact
 //! distance `d` at the anchor (so the guarantee above still holds); where that fails, a
 //! quarter of the length next time in the same interval. It needs the closest rotation to
 //! stay unique on the piece (normalised margin `≥ 1e-3`: a continuous motion) and a mesh
