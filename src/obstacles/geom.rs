@@ -200,13 +200,42 @@ pub struct TriTri {
 /// |distance| when all three lie strictly on one side, else 0.
 #[inline]
 fn plane_bound(t: &[V3; 3], o: &V3, n: &V3) -> ([f64; 3], f64, bool) {
-    let s = [(t[0] - o).dot(n), (t[1] - o).dot(n), (t[2] - o).dot(n)];
+    side_bound([(t[0] - o).dot(n), (t[1] - o).dot(n), (t[2] - o).dot(n)])
+}
+
+/// [`plane_bound`] from the signed distances `s`.
+#[inline]
+fn side_bound(s: [f64; 3]) -> ([f64; 3], f64, bool) {
     if s[0] > 0.0 && s[1] > 0.0 && s[2] > 0.0 {
         (s, s[0].min(s[1]).min(s[2]), false)
     } else if s[0] < 0.0 && s[1] < 0.0 && s[2] < 0.0 {
         (s, -(s[0].max(s[1]).max(s[2])), false)
     } else {
         (s, 0.0, true)
+    }
+}
+
+/// Whether the segment with ends at signed slab values `da`, `db` and heights `ha`, `hb` from
+/// an edge line is at least `√best2` from that line (so from the edge): the two coordinates
+/// are along the edge's slab normal `m` (raw values, the true ones divided by `|m| = √s2`)
+/// and along the unit face normal, orthonormal and both orthogonal to the edge. The distance
+/// of a point to the line is the norm of these two components (signed slab values too, on
+/// either side), and the projection onto that plane maps the segment onto the 2-D segment
+/// from `(da / √s2, ha)` to `(db / √s2, hb)`: its distance from the origin is at most the
+/// segment's distance to the edge. Without square roots or divisions: the closest point is
+/// an end (`A · (B − A) ≥ 0` or `B · (B − A) ≤ 0`) or on the open segment, at distance
+/// `|A × B| / |B − A|`; everything is multiplied through by `s2`. Requires `s2 > 0` (a zero
+/// slab normal given with `s2 = 1` leaves the heights alone: still a lower bound).
+#[inline]
+pub(crate) fn segment_beyond_line(da: f64, ha: f64, db: f64, hb: f64, s2: f64, best2: f64) -> bool {
+    let (dd, dh) = (db - da, hb - ha);
+    if da * dd + s2 * ha * dh >= 0.0 {
+        da * da + s2 * ha * ha >= best2 * s2
+    } else if db * dd + s2 * hb * dh <= 0.0 {
+        db * db + s2 * hb * hb >= best2 * s2
+    } else {
+        let cr = da * hb - db * ha;
+        cr * cr >= best2 * (dd * dd + s2 * dh * dh)
     }
 }
 
@@ -243,22 +272,26 @@ pub fn triangle_distance(p: &[V3; 3], np: &V3, q: &[V3; 3], nq: &V3, upper: f64)
 
 /// [`triangle_distance`] for normals that are zero unless the triangle is
 /// [`well_shaped`] (the plane and slab bounds and the inside test need accurate normals;
-/// [`super::shape::LeafTri`] keeps them so), with the unit edge-slab normals of `p` and their
-/// offsets given
-/// (`p_slabs[k + 1] · x ≤ p_offs[k + 1]` inside edge `k`, from `p[k]` to `p[k + 1]`; entry 0
-/// is the face normal), as [`super::distance`]'s leaf sets keep them: the slab bound of `p`
-/// then needs three dot products per edge instead of a cross product and its norm.
+/// [`super::shape::LeafTri`] keeps them so), optionally with q's corners measured against p
+/// (`q_vals[0][v]`: corner `v`'s signed distance from p's plane along `np`;
+/// `q_vals[k + 1][v]`: its signed distance beyond p's edge slab `k`, from `p[k]` to
+/// `p[k + 1]`, along the unit `(p[k + 1] − p[k]) × np` normalised; all zero for a zero `np`),
+/// as [`super::distance`]'s leaf sets compute them for a whole tree leaf at a time from their
+/// unit slab normals: the bounds of p's side then take no products at all.
 #[inline]
 pub(crate) fn triangle_distance_slabs(
     p: &[V3; 3],
     np: &V3,
-    p_slabs: Option<(&[V3; 4], &[f64; 4])>,
+    q_vals: Option<&[[f64; 3]; 4]>,
     q: &[V3; 3],
     nq: &V3,
     upper: f64,
 ) -> Option<TriTri> {
     let (hp, lb_p, straddle_p) = plane_bound(p, &q[0], nq);
-    let (hq, lb_q, straddle_q) = plane_bound(q, &p[0], np);
+    let (hq, lb_q, straddle_q) = match q_vals {
+        Some(v) => side_bound(v[0]),
+        None => plane_bound(q, &p[0], np),
+    };
     // A zero normal (degenerate triangle) gives all-zero distances: "straddling", bound 0.
     if lb_p.max(lb_q) >= upper {
         return None;
@@ -274,14 +307,14 @@ pub(crate) fn triangle_distance_slabs(
     // `outside[side][v]`: corner `v` of the other triangle lies beyond an edge slab of
     // triangle `side` (0: p, 1: q), so it does not project into it.
     let mut outside = [[false; 3]; 2];
-    if let Some((dirs, offs)) = p_slabs {
+    // Slab values of q's corners for p's edge slabs (`p_line[k][v]`, edge k, corner v) and
+    // the squared lengths of those slab normals, for the edge-pair bounds below.
+    let mut p_line = [[0.0; 3]; 3];
+    let mut p_line2 = [1.0; 3];
+    if let Some(vals) = q_vals {
         let reach2 = upper2 - lb_q * lb_q;
         for k in 1..4 {
-            let d = [
-                dirs[k].dot(&q[0]) - offs[k],
-                dirs[k].dot(&q[1]) - offs[k],
-                dirs[k].dot(&q[2]) - offs[k],
-            ];
+            let d = vals[k];
             let s = d[0].min(d[1]).min(d[2]);
             if s > 0.0 && s * s >= reach2 {
                 return None;
@@ -289,9 +322,10 @@ pub(crate) fn triangle_distance_slabs(
             for v in 0..3 {
                 outside[0][v] |= d[v] > 0.0;
             }
+            p_line[k - 1] = d;
         }
     }
-    let sides: &[SlabSide] = if p_slabs.is_some() {
+    let sides: &[SlabSide] = if q_vals.is_some() {
         &[(1, q, nq, p, lb_p)]
     } else {
         &[(0, p, np, q, lb_q), (1, q, nq, p, lb_p)]
@@ -311,6 +345,10 @@ pub(crate) fn triangle_distance_slabs(
             }
             for v in 0..3 {
                 outside[side][v] |= d[v] > 0.0;
+            }
+            if side == 0 {
+                p_line[k] = d;
+                p_line2[k] = m2;
             }
         }
     }
@@ -379,10 +417,26 @@ pub(crate) fn triangle_distance_slabs(
             q: b,
         });
     }
+    // An edge pair is no closer than q's edge to the line of p's edge (segment_beyond_line,
+    // from the slab values and heights at hand): most pairs left here (q straddling an edge
+    // slab of p, its low corners beside p) are decided by that.
     for i in 0..3 {
         let (p1, q1) = (&p[i], &p[(i + 1) % 3]);
         for j in 0..3 {
-            let (p2, q2) = (&q[j], &q[(j + 1) % 3]);
+            let j1 = (j + 1) % 3;
+            if shaped[0]
+                && segment_beyond_line(
+                    p_line[i][j],
+                    hq[j],
+                    p_line[i][j1],
+                    hq[j1],
+                    p_line2[i],
+                    best2,
+                )
+            {
+                continue;
+            }
+            let (p2, q2) = (&q[j], &q[j1]);
             let (c1, c2, d2) = closest_segment_segment(p1, q1, p2, q2);
             if d2 < best2 {
                 best2 = d2;
@@ -549,8 +603,8 @@ mod tests {
                     "case {case}: pruned"
                 );
             }
-            // The same with p's unit slab normals given, as the leaf sets pass them (and
-            // their normals: zero unless well shaped).
+            // The same with q's corners measured against p's plane and unit slab normals, as
+            // the leaf sets pass them (and their normals: zero unless well shaped).
             let (np, nq) = (
                 if well_shaped(&p, &np) {
                     np
@@ -571,9 +625,17 @@ mod tests {
                     offs[j + 1] = m.dot(&p[j]);
                 }
             }
-            let rs = triangle_distance_slabs(&p, &np, Some((&dirs, &offs)), &q, &nq, f64::INFINITY)
+            let vals = [0, 1, 2, 3].map(|j| q.map(|x| dirs[j].dot(&x) - offs[j]));
+            let rs = triangle_distance_slabs(&p, &np, Some(&vals), &q, &nq, f64::INFINITY)
                 .expect("no cut-off");
             assert!((rs.distance - reference).abs() <= 1e-12 * (1.0 + reference));
+            if reference > 0.0 {
+                let cut = reference * (1.0 + 1e-9);
+                assert!(
+                    triangle_distance_slabs(&p, &np, Some(&vals), &q, &nq, cut).is_some(),
+                    "case {case}: pruned with the values given"
+                );
+            }
             assert!(
                 (r.distance - reference).abs() <= 1e-12 * (1.0 + reference),
                 "case {case}: {} vs {reference}",
@@ -609,6 +671,61 @@ mod tests {
             }
         }
         assert!(over_face > 1000, "{over_face}");
+    }
+
+    /// The edge-pair bound never exceeds the segment–segment distance (unit and raw slab
+    /// normals, segments crossing the edge's slab, lying in the plane, of zero length, and
+    /// nearly parallel to the edge), and decides many pairs just above it.
+    #[test]
+    fn segment_beyond_line_is_a_lower_bound() {
+        let mut rnd = test_rng(0x2f1e_a3c5_9b07_d611);
+        let mut decided = 0;
+        for case in 0..20_000 {
+            let p = [0, 1, 2].map(|_| V3::new(rnd(), rnd(), 0.2 * rnd()));
+            let n = unit_normal(&p[0], &p[1], &p[2]);
+            let n = if case % 53 == 0 { V3::zeros() } else { n };
+            let mut a = V3::new(2.0 * rnd(), 2.0 * rnd(), 0.5 * rnd());
+            let mut b = a + V3::new(rnd(), rnd(), 0.3 * rnd());
+            if case % 7 == 0 {
+                b = a;
+            }
+            let i = case % 3;
+            let e = p[(i + 1) % 3] - p[i];
+            match case % 5 {
+                // In p's plane.
+                0 => {
+                    a -= n * (a - p[0]).dot(&n);
+                    b -= n * (b - p[0]).dot(&n);
+                }
+                // Nearly parallel to the edge, a small gap above it.
+                1 => {
+                    a = p[i] + e * (0.5 * rnd()) + n * (0.05 * rnd());
+                    b = a + e * (1.0 + rnd()) + V3::new(rnd(), rnd(), rnd()) * 1e-3;
+                }
+                _ => {}
+            }
+            let (_, _, d2) = closest_segment_segment(&p[i], &p[(i + 1) % 3], &a, &b);
+            let m = e.cross(&n);
+            for (m, s2) in [
+                (m.try_normalize(0.0).unwrap_or(V3::zeros()), 1.0),
+                (m, m.norm_squared()),
+            ] {
+                let (da, db) = ((a - p[i]).dot(&m), (b - p[i]).dot(&m));
+                let (ha, hb) = ((a - p[0]).dot(&n), (b - p[0]).dot(&n));
+                // A zero normal: all zero, given with s2 = 1.
+                let s2 = if s2 > 0.0 { s2 } else { 1.0 };
+                // Up to rounding: heights and slab values of points on the edge are ~1e-17.
+                let above = d2.sqrt() * (1.0 + 1e-9) + 1e-15;
+                assert!(
+                    !segment_beyond_line(da, ha, db, hb, s2, above * above),
+                    "case {case}: pruned at {d2}"
+                );
+                if segment_beyond_line(da, ha, db, hb, s2, d2 * (1.0 - 1e-6)) {
+                    decided += 1;
+                }
+            }
+        }
+        assert!(decided > 5_000, "{decided}");
     }
 
     /// The pruning bounds never reject a pair below the cut-off: with a cut-off just above
