@@ -145,15 +145,20 @@ pub(crate) fn build<const K: usize>(
         node.radius = r2.sqrt() * grow + slack;
         let extent = chi - clo;
         let axis = extent.imax();
-        if e - s <= LEAF_SIZE || !(extent[axis] > 0.0) {
+        if e - s <= LEAF_SIZE {
             node.index = s as u32;
             node.count = (e - s) as u32;
             continue;
         }
         let mid = s + (e - s) / 2;
-        order[s..e].select_nth_unstable_by(mid - s, |&a, &b| {
-            centroids[a as usize][axis].total_cmp(&centroids[b as usize][axis])
-        });
+        // Coincident centroids (or non-finite ones) cannot be ordered: split them as they
+        // come, so that every leaf holds at most LEAF_SIZE triangles (the distance engine's
+        // leaf sets and the certificate's swept leaves take that many).
+        if extent[axis] > 0.0 {
+            order[s..e].select_nth_unstable_by(mid - s, |&a, &b| {
+                centroids[a as usize][axis].total_cmp(&centroids[b as usize][axis])
+            });
+        }
         let first = nodes.len();
         nodes[ni].index = first as u32;
         nodes[ni].count = 0;
@@ -163,4 +168,44 @@ pub(crate) fn build<const K: usize>(
         stack.push((first + 1, mid, e));
     }
     (nodes, order)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Triangles whose centroids coincide still end in leaves of at most `LEAF_SIZE`, and
+    /// every node's box and sphere hold its triangles' corners.
+    #[test]
+    fn coincident_centroids_split_into_small_leaves() {
+        // Seven triangles about the origin (each rotated about z), so all centroids are 0,
+        // plus three elsewhere.
+        let mut tris: Vec<[V3; 3]> = (0..7)
+            .map(|k| {
+                let a = k as f64 * 0.7;
+                let p = |t: f64| V3::new((a + t).cos(), (a + t).sin(), 0.1 * k as f64 - 0.3);
+                let (p0, p1) = (p(0.0), p(2.1));
+                [p0, p1, -(p0 + p1)]
+            })
+            .collect();
+        for k in 0..3 {
+            let c = V3::new(5.0 + k as f64, 0.0, 0.0);
+            tris.push([c, c + V3::x(), c + V3::y()]);
+        }
+        let (nodes, order) = build(tris.len(), |i| tris[i]);
+        let mut seen = vec![false; tris.len()];
+        for n in &nodes {
+            if n.is_leaf() {
+                assert!(n.count as usize <= LEAF_SIZE, "leaf of {}", n.count);
+                for &t in &order[n.index as usize..(n.index + n.count) as usize] {
+                    seen[t as usize] = true;
+                    for p in &tris[t as usize] {
+                        assert!(n.box_distance(p) == 0.0);
+                        assert!((p - n.center).norm() <= n.radius);
+                    }
+                }
+            }
+        }
+        assert!(seen.iter().all(|&s| s));
+    }
 }
