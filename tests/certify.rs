@@ -531,3 +531,89 @@ fn gliding_along_a_face_is_certified_by_the_sweep() {
         }
     }
 }
+
+/// Random motions gliding over fine meshes near the clearance (the swept-volume test's
+/// territory: subdivided box or icosphere bodies with tilted, turning keys whose lowest
+/// points lie between 1 cm below and 3 cm above the clearance over a subdivided slab, half of
+/// them also past a fine pillar's edge): every certificate, at the default step fraction and
+/// at the full-shape method's 0.8, is sound against 100 sub-steps per interval, and both
+/// outcomes occur.
+#[test]
+fn random_gliding_motions_are_sound() {
+    let slab = varmotion::shapes::box_mesh([2.0, 1.0, 0.1], [0.0, 0.0, -0.1], 4);
+    let pillar = varmotion::shapes::box_mesh([0.1, 0.1, 0.4], [0.0, 0.45, 0.35], 4);
+    let mut rng = Rng(2026);
+    let (mut certified, mut refuted) = (0, 0);
+    for trial in 0..16 {
+        let mesh: Mesh = if trial % 2 == 0 {
+            varmotion::shapes::box_mesh(
+                [
+                    rng.range(0.1, 0.3),
+                    rng.range(0.05, 0.15),
+                    rng.range(0.03, 0.1),
+                ],
+                [0.0; 3],
+                3,
+            )
+        } else {
+            common::icosphere(rng.range(0.08, 0.2), [0.0; 3], 2, |d| {
+                1.0 + 0.15 * (3.0 * d.x).sin() * d.y
+            })
+        };
+        let body = Body::from_mesh(&mesh.0, &mesh.1).unwrap();
+        let clearance = if trial % 3 == 0 { 0.02 } else { 0.05 };
+        let nk = 3 + trial % 2;
+        let mut q = Vec::new();
+        let mut t = Vec::new();
+        for k in 0..nk {
+            let yaw =
+                nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), rng.range(-1.5, 1.5));
+            let tilt =
+                nalgebra::UnitQuaternion::from_scaled_axis(rng.direction() * rng.range(0.0, 0.3));
+            let a = tilt * yaw;
+            let qk = [a.w, a.i, a.j, a.k];
+            // Lowest vertex at clearance + gap above the slab's top (z = 0).
+            let r = rot(&qk);
+            let low = mesh
+                .0
+                .iter()
+                .map(|v| (r * Vector3::from(*v)).z)
+                .fold(f64::INFINITY, f64::min);
+            let gap = rng.range(-0.01, 0.03);
+            q.push(qk);
+            t.push([
+                -1.2 + 2.4 * k as f64 / (nk - 1) as f64,
+                rng.range(-0.3, 0.3),
+                clearance + gap - low,
+            ]);
+        }
+        let motion = cmd(&body, &q, &t, nk * (3 + trial % 6) + 1, false);
+        let scene = if trial % 4 < 2 {
+            scene_of(&[&slab])
+        } else {
+            scene_of(&[&slab, &pillar])
+        };
+        let samples = dense(&scene, &motion, 100);
+        let min = samples.iter().map(|s| s.1).fold(f64::INFINITY, f64::min);
+        for f in [0.5, 0.8] {
+            let budget = CertifyBudget {
+                step_fraction: f,
+                ..Default::default()
+            };
+            let c = certify_motion(&scene, &motion, clearance, &budget).unwrap();
+            check_sound(&scene, &motion, clearance, &c, &samples);
+            certified += c.certified as usize;
+            refuted += c.refuted as usize;
+            if c.refuted {
+                assert!(min < clearance);
+            }
+            eprintln!(
+                "trial {trial} f {f}: certified {} refuted {} lb {:.5} dense min {min:.5} \
+                 queries {} intervals {}",
+                c.certified, c.refuted, c.min_distance_lower_bound, c.distance_queries, c.intervals
+            );
+        }
+    }
+    assert!(certified >= 6, "only {certified} certified");
+    assert!(refuted >= 6, "only {refuted} refuted");
+}
