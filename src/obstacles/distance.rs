@@ -41,7 +41,7 @@ use nalgebra::Matrix3;
 
 use super::bvh::{LEAF_SIZE, Node};
 use super::geom::{V3, segment_crossing, triangle_distance_slabs};
-use super::shape::{Closest, Corners, LeafTri, MeshShape, PointShape, leaf_corners};
+use super::shape::{Closest, LeafTri, MeshShape, PointShape};
 
 /// A rigid map body → world, `x ↦ R x + t`.
 #[derive(Debug, Clone, Copy)]
@@ -190,56 +190,6 @@ impl LeafSet {
         s
     }
 
-    /// Triangle `k`'s plane and edge-slab values of the first `N` points of `c` (`[0][u]`:
-    /// signed distance along the unit normal, `[j][u]`: beyond edge slab `j − 1`; as
-    /// [`triangle_distance_slabs`] takes them per tree triangle), or `None` when they bound
-    /// every triangle with corners among these points at least `cut` from triangle `k`: the
-    /// pair test's bounds of this side taken over all the points at once (its plane bound,
-    /// the smallest distance when all lie strictly on one side, and the slab bound √(s² + h²),
-    /// s the least value beyond one slab) are at most each triangle's own, which are lower
-    /// bounds of its distance. Measuring a tree leaf's distinct corners once (3 to 6: on the
-    /// fine box meshes half the leaves hold one triangle, and most two-triangle leaves share
-    /// a corner or an edge) and rejecting its pairs at once takes ~3/4 of the pair tests off
-    /// near contact.
-    #[inline]
-    fn measure<const N: usize>(&self, k: usize, c: &Corners, cut: f64) -> Option<[[f64; 8]; 4]> {
-        let (d, o) = (&self.dirs[k], &self.offs[k]);
-        let row = |j: usize| -> [f64; N] {
-            std::array::from_fn(|u| d[j].x * c.x[u] + d[j].y * c.y[u] + d[j].z * c.z[u] - o[j])
-        };
-        let mut vals = [[0.0; 8]; 4];
-        let h = row(0);
-        let (mut lo, mut hi) = (h[0], h[0]);
-        for &v in &h[1..] {
-            lo = if v < lo { v } else { lo };
-            hi = if v > hi { v } else { hi };
-        }
-        let lb = if lo > 0.0 {
-            lo
-        } else if hi < 0.0 {
-            -hi
-        } else {
-            0.0
-        };
-        if lb >= cut {
-            return None;
-        }
-        vals[0][..N].copy_from_slice(&h);
-        let reach2 = cut * cut - lb * lb;
-        for j in 1..4 {
-            let v = row(j);
-            let mut s = v[0];
-            for &x in &v[1..] {
-                s = if x < s { x } else { s };
-            }
-            if s > 0.0 && s * s >= reach2 {
-                return None;
-            }
-            vals[j][..N].copy_from_slice(&v);
-        }
-        Some(vals)
-    }
-
     /// Lower bound on the distance from these triangles to anything below `node`: the larger
     /// of the smallest triangle–sphere distance (from below) and the distance from the node's
     /// box to the triangles' enclosing box in its frame. Returns the sphere bound alone when it reaches
@@ -342,34 +292,16 @@ fn set_vs_tree(
         }
         let node = &tree.nodes[ni as usize];
         if node.is_leaf() {
-            let leaf = &tree.leaves[node.index as usize..(node.index + node.count) as usize];
-            for group in leaf.chunks(LEAF_SIZE) {
-                // The group's distinct corners (4 for two triangles sharing an edge) measured
-                // once per set triangle, bounded together, then handed to the pair tests.
-                let corners = leaf_corners(group);
+            for lt in &tree.leaves[node.index as usize..(node.index + node.count) as usize] {
                 for k in 0..set.len {
-                    let cut = best.distance - tol;
-                    let vals = match corners.len {
-                        3 => set.measure::<3>(k, &corners, cut),
-                        4 => set.measure::<4>(k, &corners, cut),
-                        5 => set.measure::<5>(k, &corners, cut),
-                        _ => set.measure::<6>(k, &corners, cut),
-                    };
-                    let Some(vals) = vals else {
-                        continue;
-                    };
-                    for lt in group {
-                        let qv = [0, 1, 2, 3].map(|j| lt.slots.map(|c| vals[j][c as usize & 7]));
-                        let Some(r) = triangle_distance_slabs(
-                            &set.tris[k],
-                            &set.normals[k],
-                            Some(&qv),
-                            &lt.v,
-                            &lt.n,
-                            best.distance - tol,
-                        ) else {
-                            continue;
-                        };
+                    if let Some(r) = triangle_distance_slabs(
+                        &set.tris[k],
+                        &set.normals[k],
+                        Some((&set.dirs[k], &set.offs[k])),
+                        &lt.v,
+                        &lt.n,
+                        best.distance - tol,
+                    ) {
                         *best = Best {
                             distance: r.distance,
                             on_set: r.p,
@@ -984,87 +916,6 @@ mod tests {
     use super::*;
     use crate::obstacles::geom::{closest_point_triangle, unit_normal};
 
-    /// A tree leaf's group of triangles is rejected together only when every one of them is
-    /// at least the cut-off from the set triangle, and the values handed to the pair tests
-    /// are those of their corners: random triangles facing each other a small gap apart, in
-    /// general position, sharing an edge, a corner or nothing, slivers and degenerate ones.
-    #[test]
-    fn leaf_group_bound_is_a_lower_bound() {
-        use crate::obstacles::geom::triangle_distance;
-        use crate::obstacles::shape::{assign_slots, leaf_corners};
-        let mut rnd = crate::obstacles::geom::test_rng(0x1d8e_4e27_c47d_124f);
-        let mut rejected = 0;
-        let leaf = |v: [V3; 3]| {
-            let n = unit_normal(&v[0], &v[1], &v[2]);
-            let n = if crate::obstacles::geom::well_shaped(&v, &n) {
-                n
-            } else {
-                V3::zeros()
-            };
-            LeafTri {
-                v,
-                n,
-                id: 0,
-                slots: [0, 1, 2],
-            }
-        };
-        for case in 0..20_000 {
-            let mut p = [0, 1, 2].map(|_| V3::new(rnd(), rnd(), 0.1 * rnd()));
-            if case % 41 == 0 {
-                p[2] = p[0] + (p[1] - p[0]) * 0.4;
-            }
-            let set = LeafSet::new(&[leaf(p)], |x| *x, |v| *v);
-            let shift = if case % 2 == 0 {
-                V3::new(rnd(), rnd(), 0.05 + 0.1 * rnd().abs())
-            } else {
-                V3::new(2.0 * rnd(), 2.0 * rnd(), 2.0 * rnd())
-            };
-            let mut corner = || shift + V3::new(rnd(), rnd(), 0.1 * rnd()) * 0.3;
-            let a = [corner(), corner(), corner()];
-            let b = match case % 5 {
-                0..=2 => [a[2], a[1], corner()],
-                3 => [a[0], corner(), corner()],
-                _ => [corner(), corner(), corner()],
-            };
-            let b = if case % 37 == 0 {
-                [b[0], b[0], b[2]]
-            } else {
-                b
-            };
-            let mut group = [leaf(a), leaf(b)];
-            assign_slots(&mut group);
-            let c = leaf_corners(&group);
-            let exact = group
-                .iter()
-                .map(|t| {
-                    triangle_distance(&p, &set.normals[0], &t.v, &t.n, f64::INFINITY)
-                        .unwrap()
-                        .distance
-                })
-                .fold(f64::INFINITY, f64::min);
-            let measure = |cut: f64| match c.len {
-                3 => set.measure::<3>(0, &c, cut),
-                4 => set.measure::<4>(0, &c, cut),
-                5 => set.measure::<5>(0, &c, cut),
-                _ => set.measure::<6>(0, &c, cut),
-            };
-            let vals = measure(exact * (1.0 + 1e-9) + 1e-15)
-                .unwrap_or_else(|| panic!("case {case}: rejected at {exact}"));
-            for t in &group {
-                for (k, &slot) in t.slots.iter().enumerate() {
-                    for j in 0..4 {
-                        let direct = set.dirs[0][j].dot(&t.v[k]) - set.offs[0][j];
-                        assert!((vals[j][slot as usize] - direct).abs() <= 1e-14);
-                    }
-                }
-            }
-            if exact > 0.0 && measure(exact * (1.0 - 1e-6)).is_none() {
-                rejected += 1;
-            }
-        }
-        assert!(rejected > 3_000, "{rejected}");
-    }
-
     /// The leaf sets' point bound never exceeds the true point–triangle distance, and equals
     /// it where the point projects into the triangle.
     #[test]
@@ -1074,12 +925,7 @@ mod tests {
         for _ in 0..20_000 {
             let t = [0, 1, 2].map(|_| V3::new(rnd(), rnd(), 0.2 * rnd()));
             let n = unit_normal(&t[0], &t[1], &t[2]);
-            let leaf = LeafTri {
-                v: t,
-                n,
-                id: 0,
-                slots: [0, 1, 2],
-            };
+            let leaf = LeafTri { v: t, n, id: 0 };
             let set = LeafSet::new(std::slice::from_ref(&leaf), |p| *p, |v| *v);
             let c = V3::new(2.0 * rnd(), 2.0 * rnd(), 2.0 * rnd());
             let (x, _) = closest_point_triangle(&c, &t[0], &t[1], &t[2]);

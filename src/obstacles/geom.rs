@@ -200,12 +200,7 @@ pub struct TriTri {
 /// |distance| when all three lie strictly on one side, else 0.
 #[inline]
 fn plane_bound(t: &[V3; 3], o: &V3, n: &V3) -> ([f64; 3], f64, bool) {
-    side_bound([(t[0] - o).dot(n), (t[1] - o).dot(n), (t[2] - o).dot(n)])
-}
-
-/// [`plane_bound`] from the signed distances `s`.
-#[inline]
-fn side_bound(s: [f64; 3]) -> ([f64; 3], f64, bool) {
+    let s = [(t[0] - o).dot(n), (t[1] - o).dot(n), (t[2] - o).dot(n)];
     if s[0] > 0.0 && s[1] > 0.0 && s[2] > 0.0 {
         (s, s[0].min(s[1]).min(s[2]), false)
     } else if s[0] < 0.0 && s[1] < 0.0 && s[2] < 0.0 {
@@ -272,26 +267,22 @@ pub fn triangle_distance(p: &[V3; 3], np: &V3, q: &[V3; 3], nq: &V3, upper: f64)
 
 /// [`triangle_distance`] for normals that are zero unless the triangle is
 /// [`well_shaped`] (the plane and slab bounds and the inside test need accurate normals;
-/// [`super::shape::LeafTri`] keeps them so), optionally with q's corners measured against p
-/// (`q_vals[0][v]`: corner `v`'s signed distance from p's plane along `np`;
-/// `q_vals[k + 1][v]`: its signed distance beyond p's edge slab `k`, from `p[k]` to
-/// `p[k + 1]`, along the unit `(p[k + 1] − p[k]) × np` normalised; all zero for a zero `np`),
-/// as [`super::distance`]'s leaf sets compute them for a whole tree leaf at a time from their
-/// unit slab normals: the bounds of p's side then take no products at all.
+/// [`super::shape::LeafTri`] keeps them so), with the unit edge-slab normals of `p` and their
+/// offsets given
+/// (`p_slabs[k + 1] · x ≤ p_offs[k + 1]` inside edge `k`, from `p[k]` to `p[k + 1]`; entry 0
+/// is the face normal), as [`super::distance`]'s leaf sets keep them: the slab bound of `p`
+/// then needs three dot products per edge instead of a cross product and its norm.
 #[inline]
 pub(crate) fn triangle_distance_slabs(
     p: &[V3; 3],
     np: &V3,
-    q_vals: Option<&[[f64; 3]; 4]>,
+    p_slabs: Option<(&[V3; 4], &[f64; 4])>,
     q: &[V3; 3],
     nq: &V3,
     upper: f64,
 ) -> Option<TriTri> {
     let (hp, lb_p, straddle_p) = plane_bound(p, &q[0], nq);
-    let (hq, lb_q, straddle_q) = match q_vals {
-        Some(v) => side_bound(v[0]),
-        None => plane_bound(q, &p[0], np),
-    };
+    let (hq, lb_q, straddle_q) = plane_bound(q, &p[0], np);
     // A zero normal (degenerate triangle) gives all-zero distances: "straddling", bound 0.
     if lb_p.max(lb_q) >= upper {
         return None;
@@ -311,10 +302,14 @@ pub(crate) fn triangle_distance_slabs(
     // the squared lengths of those slab normals, for the edge-pair bounds below.
     let mut p_line = [[0.0; 3]; 3];
     let mut p_line2 = [1.0; 3];
-    if let Some(vals) = q_vals {
+    if let Some((dirs, offs)) = p_slabs {
         let reach2 = upper2 - lb_q * lb_q;
         for k in 1..4 {
-            let d = vals[k];
+            let d = [
+                dirs[k].dot(&q[0]) - offs[k],
+                dirs[k].dot(&q[1]) - offs[k],
+                dirs[k].dot(&q[2]) - offs[k],
+            ];
             let s = d[0].min(d[1]).min(d[2]);
             if s > 0.0 && s * s >= reach2 {
                 return None;
@@ -325,7 +320,7 @@ pub(crate) fn triangle_distance_slabs(
             p_line[k - 1] = d;
         }
     }
-    let sides: &[SlabSide] = if q_vals.is_some() {
+    let sides: &[SlabSide] = if p_slabs.is_some() {
         &[(1, q, nq, p, lb_p)]
     } else {
         &[(0, p, np, q, lb_q), (1, q, nq, p, lb_p)]
@@ -603,8 +598,8 @@ mod tests {
                     "case {case}: pruned"
                 );
             }
-            // The same with q's corners measured against p's plane and unit slab normals, as
-            // the leaf sets pass them (and their normals: zero unless well shaped).
+            // The same with p's unit slab normals given, as the leaf sets pass them (and
+            // their normals: zero unless well shaped).
             let (np, nq) = (
                 if well_shaped(&p, &np) {
                     np
@@ -625,17 +620,9 @@ mod tests {
                     offs[j + 1] = m.dot(&p[j]);
                 }
             }
-            let vals = [0, 1, 2, 3].map(|j| q.map(|x| dirs[j].dot(&x) - offs[j]));
-            let rs = triangle_distance_slabs(&p, &np, Some(&vals), &q, &nq, f64::INFINITY)
+            let rs = triangle_distance_slabs(&p, &np, Some((&dirs, &offs)), &q, &nq, f64::INFINITY)
                 .expect("no cut-off");
             assert!((rs.distance - reference).abs() <= 1e-12 * (1.0 + reference));
-            if reference > 0.0 {
-                let cut = reference * (1.0 + 1e-9);
-                assert!(
-                    triangle_distance_slabs(&p, &np, Some(&vals), &q, &nq, cut).is_some(),
-                    "case {case}: pruned with the values given"
-                );
-            }
             assert!(
                 (r.distance - reference).abs() <= 1e-12 * (1.0 + reference),
                 "case {case}: {} vs {reference}",

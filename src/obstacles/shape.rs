@@ -18,61 +18,6 @@ pub(crate) struct LeafTri {
     pub n: V3,
     /// Index of the triangle in [`MeshShape::triangles`].
     pub id: u32,
-    /// Where each corner is in the list of distinct corners of its group of
-    /// [`LEAF_SIZE`](super::bvh::LEAF_SIZE) consecutive triangles of its BVH leaf (a leaf
-    /// holds more only when their centroids coincide): the group's triangles in order, each
-    /// adding the corners not listed yet ([`leaf_corners`]). The first triangle has
-    /// `[0, 1, 2]`; a second one sharing an edge with it adds one corner.
-    pub slots: [u8; 3],
-}
-
-/// Up to 8 points with their coordinates in separate arrays (lanes `len..` unused).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Corners {
-    pub x: [f64; 8],
-    pub y: [f64; 8],
-    pub z: [f64; 8],
-    pub len: usize,
-}
-
-/// The distinct corners of a group of leaf triangles (see [`LeafTri::slots`]), in slot
-/// order.
-#[inline]
-pub(crate) fn leaf_corners(tris: &[LeafTri]) -> Corners {
-    let mut c = Corners {
-        x: [0.0; 8],
-        y: [0.0; 8],
-        z: [0.0; 8],
-        len: 0,
-    };
-    for t in tris.iter().take(super::bvh::LEAF_SIZE) {
-        for k in 0..3 {
-            if t.slots[k] as usize == c.len {
-                let n = c.len & 7;
-                (c.x[n], c.y[n], c.z[n]) = (t.v[k].x, t.v[k].y, t.v[k].z);
-                c.len += 1;
-            }
-        }
-    }
-    c
-}
-
-/// Assigns [`LeafTri::slots`] for one group of leaf triangles (corners equal in all three
-/// coordinates share a slot).
-pub(crate) fn assign_slots(tris: &mut [LeafTri]) {
-    let mut pts: Vec<V3> = Vec::with_capacity(3 * tris.len());
-    for t in tris.iter_mut() {
-        for c in 0..3 {
-            let slot = match pts.iter().position(|p| *p == t.v[c]) {
-                Some(k) => k,
-                None => {
-                    pts.push(t.v[c]);
-                    pts.len() - 1
-                }
-            };
-            t.slots[c] = slot as u8;
-        }
-    }
 }
 
 /// `n` when the triangle is well shaped, else zero (see [`LeafTri::n`]).
@@ -314,14 +259,7 @@ impl MeshShape {
                 v: tri,
                 n: planar_normal(&tri, &normals[i as usize]),
                 id: i,
-                slots: [0, 1, 2],
             });
-        }
-        for node in nodes.iter().filter(|n| n.is_leaf()) {
-            let leaf = &mut leaves[node.index as usize..(node.index + node.count) as usize];
-            for chunk in leaf.chunks_mut(bvh::LEAF_SIZE) {
-                assign_slots(chunk);
-            }
         }
         let mut shape = MeshShape {
             vertices: verts,
