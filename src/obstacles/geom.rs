@@ -210,30 +210,6 @@ fn plane_bound(t: &[V3; 3], o: &V3, n: &V3) -> ([f64; 3], f64, bool) {
     }
 }
 
-/// Whether the segment with ends at signed slab values `da`, `db` and heights `ha`, `hb` from
-/// an edge line is at least `√best2` from that line (so from the edge): the two coordinates
-/// are along the edge's slab normal `m` (raw values, the true ones divided by `|m| = √s2`)
-/// and along the unit face normal, orthonormal and both orthogonal to the edge. The distance
-/// of a point to the line is the norm of these two components (signed slab values too, on
-/// either side), and the projection onto that plane maps the segment onto the 2-D segment
-/// from `(da / √s2, ha)` to `(db / √s2, hb)`: its distance from the origin is at most the
-/// segment's distance to the edge. Without square roots or divisions: the closest point is
-/// an end (`A · (B − A) ≥ 0` or `B · (B − A) ≤ 0`) or on the open segment, at distance
-/// `|A × B| / |B − A|`; everything is multiplied through by `s2`. Requires `s2 > 0` (a zero
-/// slab normal given with `s2 = 1` leaves the heights alone: still a lower bound).
-#[inline]
-pub(crate) fn segment_beyond_line(da: f64, ha: f64, db: f64, hb: f64, s2: f64, best2: f64) -> bool {
-    let (dd, dh) = (db - da, hb - ha);
-    if da * dd + s2 * ha * dh >= 0.0 {
-        da * da + s2 * ha * ha >= best2 * s2
-    } else if db * dd + s2 * hb * dh <= 0.0 {
-        db * db + s2 * hb * hb >= best2 * s2
-    } else {
-        let cr = da * hb - db * ha;
-        cr * cr >= best2 * (dd * dd + s2 * dh * dh)
-    }
-}
-
 /// One side of the slab bound: (0 for `p`, 1 for `q`; the triangle; its normal; the other
 /// triangle; the other's plane bound).
 type SlabSide<'a> = (usize, &'a [V3; 3], &'a V3, &'a [V3; 3], f64);
@@ -298,10 +274,6 @@ pub(crate) fn triangle_distance_slabs(
     // `outside[side][v]`: corner `v` of the other triangle lies beyond an edge slab of
     // triangle `side` (0: p, 1: q), so it does not project into it.
     let mut outside = [[false; 3]; 2];
-    // Slab values of q's corners for p's edge slabs (`p_line[k][v]`, edge k, corner v) and
-    // the squared lengths of those slab normals, for the edge-pair bounds below.
-    let mut p_line = [[0.0; 3]; 3];
-    let mut p_line2 = [1.0; 3];
     if let Some((dirs, offs)) = p_slabs {
         let reach2 = upper2 - lb_q * lb_q;
         for k in 1..4 {
@@ -317,7 +289,6 @@ pub(crate) fn triangle_distance_slabs(
             for v in 0..3 {
                 outside[0][v] |= d[v] > 0.0;
             }
-            p_line[k - 1] = d;
         }
     }
     let sides: &[SlabSide] = if p_slabs.is_some() {
@@ -340,10 +311,6 @@ pub(crate) fn triangle_distance_slabs(
             }
             for v in 0..3 {
                 outside[side][v] |= d[v] > 0.0;
-            }
-            if side == 0 {
-                p_line[k] = d;
-                p_line2[k] = m2;
             }
         }
     }
@@ -412,26 +379,10 @@ pub(crate) fn triangle_distance_slabs(
             q: b,
         });
     }
-    // An edge pair is no closer than q's edge to the line of p's edge (segment_beyond_line,
-    // from the slab values and heights at hand): most pairs left here (q straddling an edge
-    // slab of p, its low corners beside p) are decided by that.
     for i in 0..3 {
         let (p1, q1) = (&p[i], &p[(i + 1) % 3]);
         for j in 0..3 {
-            let j1 = (j + 1) % 3;
-            if shaped[0]
-                && segment_beyond_line(
-                    p_line[i][j],
-                    hq[j],
-                    p_line[i][j1],
-                    hq[j1],
-                    p_line2[i],
-                    best2,
-                )
-            {
-                continue;
-            }
-            let (p2, q2) = (&q[j], &q[j1]);
+            let (p2, q2) = (&q[j], &q[(j + 1) % 3]);
             let (c1, c2, d2) = closest_segment_segment(p1, q1, p2, q2);
             if d2 < best2 {
                 best2 = d2;
@@ -658,61 +609,6 @@ mod tests {
             }
         }
         assert!(over_face > 1000, "{over_face}");
-    }
-
-    /// The edge-pair bound never exceeds the segment–segment distance (unit and raw slab
-    /// normals, segments crossing the edge's slab, lying in the plane, of zero length, and
-    /// nearly parallel to the edge), and decides many pairs just above it.
-    #[test]
-    fn segment_beyond_line_is_a_lower_bound() {
-        let mut rnd = test_rng(0x2f1e_a3c5_9b07_d611);
-        let mut decided = 0;
-        for case in 0..20_000 {
-            let p = [0, 1, 2].map(|_| V3::new(rnd(), rnd(), 0.2 * rnd()));
-            let n = unit_normal(&p[0], &p[1], &p[2]);
-            let n = if case % 53 == 0 { V3::zeros() } else { n };
-            let mut a = V3::new(2.0 * rnd(), 2.0 * rnd(), 0.5 * rnd());
-            let mut b = a + V3::new(rnd(), rnd(), 0.3 * rnd());
-            if case % 7 == 0 {
-                b = a;
-            }
-            let i = case % 3;
-            let e = p[(i + 1) % 3] - p[i];
-            match case % 5 {
-                // In p's plane.
-                0 => {
-                    a -= n * (a - p[0]).dot(&n);
-                    b -= n * (b - p[0]).dot(&n);
-                }
-                // Nearly parallel to the edge, a small gap above it.
-                1 => {
-                    a = p[i] + e * (0.5 * rnd()) + n * (0.05 * rnd());
-                    b = a + e * (1.0 + rnd()) + V3::new(rnd(), rnd(), rnd()) * 1e-3;
-                }
-                _ => {}
-            }
-            let (_, _, d2) = closest_segment_segment(&p[i], &p[(i + 1) % 3], &a, &b);
-            let m = e.cross(&n);
-            for (m, s2) in [
-                (m.try_normalize(0.0).unwrap_or(V3::zeros()), 1.0),
-                (m, m.norm_squared()),
-            ] {
-                let (da, db) = ((a - p[i]).dot(&m), (b - p[i]).dot(&m));
-                let (ha, hb) = ((a - p[0]).dot(&n), (b - p[0]).dot(&n));
-                // A zero normal: all zero, given with s2 = 1.
-                let s2 = if s2 > 0.0 { s2 } else { 1.0 };
-                // Up to rounding: heights and slab values of points on the edge are ~1e-17.
-                let above = d2.sqrt() * (1.0 + 1e-9) + 1e-15;
-                assert!(
-                    !segment_beyond_line(da, ha, db, hb, s2, above * above),
-                    "case {case}: pruned at {d2}"
-                );
-                if segment_beyond_line(da, ha, db, hb, s2, d2 * (1.0 - 1e-6)) {
-                    decided += 1;
-                }
-            }
-        }
-        assert!(decided > 5_000, "{decided}");
     }
 
     /// The pruning bounds never reject a pair below the cut-off: with a cut-off just above
