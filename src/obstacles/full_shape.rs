@@ -60,9 +60,9 @@
 //! **Threads.** The per-node work of every batch hook and the certificate's stretches run
 //! on [`distance_threads`] threads; every item is computed the same way on any thread, so
 //! the motion is bitwise the same for any count. Measured with
-//! `examples/bench_full_shape.rs` (300 poses, a box among four pillars): 0.3 s with
-//! 12-triangle meshes; 2.0–2.3 s on one thread and 1.26–1.34 s on two with a 49 152-triangle
-//! body and 9408 obstacle triangles (the 70k-triangle bunny: 2.8–2.9 s / 2.0–2.2 s),
+//! `examples/bench_full_shape.rs` (300 poses, a box among four pillars): 0.4 s with
+//! 12-triangle meshes; 1.9–2.1 s on one thread and 1.35–1.63 s on two with a 49 152-triangle
+//! body and 9408 obstacle triangles (the 70k-triangle bunny: 3.0–3.2 s / 2.0–2.2 s),
 //! 2026-12-15, whole solve; see the README.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
