@@ -55,7 +55,9 @@
 //! ([`OptimOptions::step_memory`](crate::optimize::OptimOptions::step_memory)), and a
 //! clearance pad of `1e-3 r` from the first round (poses gliding at exactly the clearance
 //! cannot be certified between them); where the certificate still fails, the clearance is
-//! padded by twice the shortfall and the rounds run again from the first blend radius.
+//! padded by twice the shortfall and the rounds run again from the first blend radius (and,
+//! when that rerun ends more than 5% above the first pass's energy, once more with 1.25× the
+//! padding, the lower certified result kept).
 //!
 //! **Threads.** The per-node work of every batch hook and the certificate's stretches run
 //! on [`distance_threads`] threads; every item is computed the same way on any thread, so
@@ -855,6 +857,16 @@ const ROUND_ENERGY_TOLERANCE: f64 = 1e-6;
 /// window.json end at the same E2 to 7 digits as at 1e-8.
 const FINAL_ENERGY_TOLERANCE: f64 = 1e-6;
 
+/// A padded rerun that ends above this multiple of the refuted first pass's energy is kept
+/// while the rerun is tried once more from the first pass with [`RETRY_PAD_FACTOR`] times its
+/// padding; the lower-energy certified motion is returned. Where the interpolant sags between
+/// coarse poses the rerun's outcome depends chaotically on the padding: `window.json` with
+/// keys moved by 1e-6, 40 seeds, mean E2 0.4912 → 0.4851 (worst 0.564 → 0.523; unmoved keys
+/// 0.628 → 0.489) for 9% more iterations; pillars.json (reruns within 1% of the first pass),
+/// the cyclic and the 300-pose benchmarks unchanged.
+const RETRY_ENERGY_RATIO: f64 = 1.05;
+const RETRY_PAD_FACTOR: f64 = 1.25;
+
 /// The optimiser options of a round of VMDPO II.
 fn round_options(
     optim: &crate::optimize::OptimOptions,
@@ -1113,6 +1125,10 @@ pub(crate) fn full_shape_with_field(
     let mut c = clearance + INITIAL_PAD_BODY * radius;
     report.padding = c - clearance;
     let mut pads = 0;
+    // The first refuted pass (its nodes and energy) and the padding of its rerun; a rerun
+    // that ends far above it is kept while one other padding is tried from the same nodes.
+    let mut first: Option<(Vec<f64>, f64, f64)> = None;
+    let mut kept: Option<(crate::motion::Motion, super::certify::Certificate, f64, f64)> = None;
     let (motion, cert) = loop {
         let last = rho <= rho_end;
         let manifold = BarrierPoses::new(scene, body, Some(field), c, clearance, rho);
@@ -1191,7 +1207,31 @@ pub(crate) fn full_shape_with_field(
         let cert_seconds = t_cert.elapsed().as_secs_f64();
         report.timing.certificate += cert_seconds;
         report.stats.distance_seconds += cert_seconds;
-        if cert.certified || pads >= 3 {
+        let energy = m.report().energy_final;
+        if cert.certified {
+            if let (Some((x_first, e_first, c_rerun)), None) = (&first, &kept)
+                && energy > RETRY_ENERGY_RATIO * e_first
+            {
+                kept = Some((m, cert, energy, c - clearance));
+                x13.copy_from_slice(x_first);
+                c = clearance + (c_rerun - clearance) * RETRY_PAD_FACTOR;
+                report.padding = c - clearance;
+                rho = rho_start;
+                continue;
+            }
+            match kept.take() {
+                Some((km, kc, ke, kp)) if ke <= energy => {
+                    report.padding = kp;
+                    break (km, kc);
+                }
+                _ => break (m, cert),
+            }
+        }
+        if let Some((km, kc, _, kp)) = kept.take() {
+            report.padding = kp;
+            break (km, kc);
+        }
+        if pads >= 3 {
             break (m, cert);
         }
         // Pad by twice the sampled shortfall (and a little more where the certificate could
@@ -1203,6 +1243,9 @@ pub(crate) fn full_shape_with_field(
         pads += 1;
         c += 2.0 * deficit + 1e-9 * radius;
         report.padding = c - clearance;
+        if first.is_none() {
+            first = Some((x13.clone(), energy, c));
+        }
         // And run the schedule again from the first blend radius: projecting the contact
         // poses out by the pad kinks the polygon (E2 up 4x on the pillars scene), which the
         // last round's sharp barrier smooths only slowly and not back below the start; the
