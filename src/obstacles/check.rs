@@ -393,18 +393,7 @@ fn narrow_passage_motion(
         clearance,
         super::full_shape::FullShapeStart::Paths(&paths),
         progress,
-    )
-    .map_err(|e| {
-        // Here there is no start motion to fall back on: the planner's paths are certified
-        // point sequences, not a motion through the keys.
-        Error::new(
-            e.kind,
-            e.message.replace(
-                "the start motion is kept by the caller",
-                "the enclosing ball cannot pass and the planner's paths are not a motion                  through the keys, so no motion is returned",
-            ),
-        )
-    })?;
+    )?;
     Ok((m, r, planner))
 }
 

@@ -1128,7 +1128,8 @@ pub(crate) fn full_shape_with_field(
     // The first refuted pass (its nodes and energy) and the padding of its rerun; a rerun
     // that ends far above it is kept while one other padding is tried from the same nodes.
     let mut first: Option<(Vec<f64>, f64, f64)> = None;
-    let mut kept: Option<(crate::motion::Motion, super::certify::Certificate, f64, f64)> = None;
+    // The kept rerun: its motion, certificate and padding.
+    let mut kept: Option<(crate::motion::Motion, super::certify::Certificate, f64)> = None;
     let (motion, cert) = loop {
         let last = rho <= rho_end;
         let manifold = BarrierPoses::new(scene, body, Some(field), c, clearance, rho);
@@ -1212,7 +1213,7 @@ pub(crate) fn full_shape_with_field(
             if let (Some((x_first, e_first, c_rerun)), None) = (&first, &kept)
                 && energy > RETRY_ENERGY_RATIO * e_first
             {
-                kept = Some((m, cert, energy, c - clearance));
+                kept = Some((m, cert, c - clearance));
                 x13.copy_from_slice(x_first);
                 c = clearance + (c_rerun - clearance) * RETRY_PAD_FACTOR;
                 report.padding = c - clearance;
@@ -1220,14 +1221,14 @@ pub(crate) fn full_shape_with_field(
                 continue;
             }
             match kept.take() {
-                Some((km, kc, ke, kp)) if ke <= energy => {
+                Some((km, kc, kp)) if km.report().energy_final <= energy => {
                     report.padding = kp;
                     break (km, kc);
                 }
                 _ => break (m, cert),
             }
         }
-        if let Some((km, kc, _, kp)) = kept.take() {
+        if let Some((km, kc, kp)) = kept.take() {
             report.padding = kp;
             break (km, kc);
         }
@@ -1259,7 +1260,7 @@ pub(crate) fn full_shape_with_field(
             format!(
                 "full shape: the optimised motion could not be certified to keep the clearance \
                  {clearance} between its poses (smallest sampled distance {}, {} failed \
-                 intervals); the start motion is kept by the caller",
+                 intervals after {pads} paddings); no motion is returned",
                 cert.min_sampled_distance,
                 cert.failed.len()
             ),

@@ -104,10 +104,8 @@ impl Sweep {
         let mut spread: f64 = 0.0;
         for (m, h) in heights.iter_mut().enumerate() {
             *h = n.dot(&(self.l[m] * body.center + self.o[m]));
-            let a = body.axes.tr_mul(&self.l[m].tr_mul(n));
-            spread = spread.max(
-                a[0].abs() * body.half[0] + a[1].abs() * body.half[1] + a[2].abs() * body.half[2],
-            );
+            // `n · L_m a_j = (L_mᵀ n) · a_j`.
+            spread = spread.max(box_reach(body, &self.l[m].tr_mul(n)));
         }
         cubic_min(heights) - spread - (n.dot(&obs.center) + box_reach(obs, n))
     }
@@ -256,43 +254,39 @@ impl SweptLeaf {
     fn new(sw: &Sweep, leaves: &[LeafTri]) -> SweptLeaf {
         let mut lo = V3::repeat(f64::INFINITY);
         let mut hi = V3::repeat(f64::NEG_INFINITY);
-        let len = leaves.len().min(LEAF_SIZE);
         let tris = std::array::from_fn(|m| {
-            let Some(lt) = leaves.get(m).filter(|_| m < len) else {
+            let Some(lt) = leaves.get(m) else {
                 return SweptTri {
                     pts: [V3::zeros(); 12],
                     first: [V3::zeros(); 3],
                     normal: V3::zeros(),
                 };
             };
-            {
-                let mut pts = [V3::zeros(); 12];
-                for k in 0..4 {
-                    for j in 0..3 {
-                        let p = sw.l[k] * lt.v[j] + sw.o[k];
-                        lo = lo.inf(&p);
-                        hi = hi.sup(&p);
-                        pts[3 * k + j] = p;
-                    }
-                }
-                SweptTri {
-                    first: [pts[0], pts[1], pts[2]],
-                    normal: (sw.l[0] * lt.n)
-                        .try_normalize(0.0)
-                        .unwrap_or_else(V3::zeros),
-                    pts,
+            let mut pts = [V3::zeros(); 12];
+            for k in 0..4 {
+                for j in 0..3 {
+                    let p = sw.l[k] * lt.v[j] + sw.o[k];
+                    lo = lo.inf(&p);
+                    hi = hi.sup(&p);
+                    pts[3 * k + j] = p;
                 }
             }
+            SweptTri {
+                first: [pts[0], pts[1], pts[2]],
+                normal: (sw.l[0] * lt.n)
+                    .try_normalize(0.0)
+                    .unwrap_or_else(V3::zeros),
+                pts,
+            }
         });
+        let len = leaves.len().min(LEAF_SIZE);
         SweptLeaf { tris, len, lo, hi }
     }
 
     fn tris(&self) -> &[SweptTri] {
         &self.tris[..self.len]
     }
-}
 
-impl SweptLeaf {
     /// Lower bound on the distance from these swept triangles to the obstacle node `obs`
     /// along its thinnest axis or, the larger, each triangle's normal (see
     /// [`Sweep::directional_bound`]; corners exact).
