@@ -38,15 +38,21 @@ pub struct OptimOptions {
     /// Step-size rule.
     pub step_rule: StepRule,
     /// When positive, the iteration also stops (converged, `energy_converged`) once the
-    /// energy decreased by at most this fraction of itself over the last 5 iterations — for
-    /// constraint manifolds with sharp bends (barrier surfaces with a small blend radius),
-    /// where the tangential residual of the points in contact cannot be resolved. 0: off.
+    /// energy decreased by at most this fraction of itself over the last 5 iterations, or
+    /// once the line search has backtracked to a step `s` whose first-order decrease
+    /// `s ‖t‖²_Q` is below this fraction of the energy (no step it could still accept would
+    /// decrease the energy by the tolerance) — for constraint manifolds with sharp bends
+    /// (barrier surfaces with a small blend radius), where the tangential residual of the
+    /// points in contact cannot be resolved. 0: off.
     pub energy_tolerance: f64,
     /// The line search starts at no more than 8 times the previous accepted step. On
     /// barrier surfaces the footpoint-cone estimate (and `s = 1`) overshoots the contacts
     /// every iteration and is halved back several times; the step that worked last time is
     /// the better first guess. Off: every line search starts at the cone estimate.
     pub step_memory: bool,
+    /// When set, the first iteration's line search starts at no more than this step (e.g.
+    /// a multiple of [`OptimReport::first_step`] of a previous run on a similar problem).
+    pub first_step: Option<f64>,
 }
 
 impl Default for OptimOptions {
@@ -57,6 +63,7 @@ impl Default for OptimOptions {
             step_rule: StepRule::FootpointCone,
             energy_tolerance: 0.0,
             step_memory: false,
+            first_step: None,
         }
     }
 }
@@ -103,6 +110,8 @@ pub struct OptimReport {
     pub stalled: bool,
     /// Set when convergence was declared by `OptimOptions::energy_tolerance`.
     pub energy_converged: bool,
+    /// The step accepted in the first iteration (`None` when there was none).
+    pub first_step: Option<f64>,
 }
 
 /// Minimises the energy of `x` (`n · D` numbers) over the manifold with the nodes where
@@ -408,9 +417,22 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
         if within_noise {
             s = s.min(1.0);
         }
+        if last_step.is_none()
+            && let Some(first) = opts.first_step
+            && first > 0.0
+        {
+            s = s.min(first);
+        }
         // Armijo-guarded step: F(x_+) ≤ F(x_c) − 1e-4 · s · ‖t‖².
         let mut accepted = false;
+        let mut negligible = false;
         for _ in 0..60 {
+            // Every step the search could still accept decreases the energy by about s‖t‖²
+            // at most: once that is below the energy tolerance, so is any progress.
+            if opts.energy_tolerance > 0.0 && s * tt < opts.energy_tolerance * f_c.abs() {
+                negligible = true;
+                break;
+            }
             x_new.copy_from_slice(x);
             let ok = manifold.project_step(x, &t, s, free, &mut x_new)
                 && manifold.admissible_polygon(&x_new, op.cyclic());
@@ -443,6 +465,9 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
                     have_prev = true;
                     x.copy_from_slice(&x_new);
                     f_c = f_new;
+                    if last_step.is_none() {
+                        report.first_step = Some(s);
+                    }
                     last_step = Some(s);
                     accepted = true;
                     break;
@@ -450,6 +475,11 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
             }
             s *= 0.5;
             report.backtracks += 1;
+        }
+        if negligible {
+            report.converged = true;
+            report.energy_converged = true;
+            break;
         }
         if !accepted {
             report.stalled = true;
