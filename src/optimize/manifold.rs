@@ -34,8 +34,9 @@ pub trait Manifold {
         true
     }
     /// Whether the whole polygon `x` (`ambient_dim` numbers per node; `cyclic`: closed) is
-    /// admissible after a step, checked once per trial step after every node was projected;
-    /// `false` shortens the step. The default allows every polygon.
+    /// admissible after a step, checked for a trial step after every node was projected and
+    /// the step passed the sufficient-decrease test; `false` shortens the step. The default
+    /// allows every polygon.
     fn admissible_polygon(&self, x: &[f64], cyclic: bool) -> bool {
         let _ = (x, cyclic);
         true

@@ -434,9 +434,7 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
                 break;
             }
             x_new.copy_from_slice(x);
-            let ok = manifold.project_step(x, &t, s, free, &mut x_new)
-                && manifold.admissible_polygon(&x_new, op.cyclic());
-            if ok {
+            if manifold.project_step(x, &t, s, free, &mut x_new) {
                 // F(x_+) − F(x_c) = ⟨x_+ − x_c, x_+ + x_c⟩_Q, evaluated without the
                 // cancellation of subtracting two nearly equal energies.
                 for idx in 0..n * dd {
@@ -454,7 +452,11 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
                 // that cannot be certified, so they are accepted (the residual test then
                 // watches progress, see `stagnant`).
                 let rounding = 64.0 * f64::EPSILON * magnitude + noise;
-                if decrease >= 1e-4 * s * tt - rounding {
+                // The polygon check (its edges' distances on barrier surfaces) only for a
+                // step the energy accepts: the order does not change which step is taken.
+                if decrease >= 1e-4 * s * tt - rounding
+                    && manifold.admissible_polygon(&x_new, op.cyclic())
+                {
                     // Once the sufficient decrease is below the rounding level the energy no
                     // longer tells good steps from bad ones: from then on steps are capped at
                     // the flat-space optimum s = 1 and the residual is the merit function.
