@@ -689,21 +689,28 @@ pub fn solve_in_scene(
                 Err(e) => return Err(e),
             };
             distance_seconds += ball.path.distance_seconds;
-            let c = checked_clearance(
-                scene,
-                &m,
-                clearance,
-                "enclosing-ball",
-                &mut distance_seconds,
-            )?;
             report.method = MethodRan::EnclosingBall;
-            report.clearance = c;
             // The ball's certificate holds; the full-body one is usually tighter. It is made
             // now when the ball's failed, else only when VMDPO I's motion is returned (VMDPO
-            // II's certificate replaces it in the report otherwise).
+            // II's certificate replaces it in the report otherwise). The same for the check
+            // of its clearance at the poses and between them (VMDPO II's motion gets its own).
             report.certified = true;
             report.certified_distance = ball.certified_distance;
             let pending = ball.certified;
+            let c = if pending && wants_full {
+                None
+            } else {
+                Some(checked_clearance(
+                    scene,
+                    &m,
+                    clearance,
+                    "enclosing-ball",
+                    &mut distance_seconds,
+                )?)
+            };
+            if let Some(c) = c {
+                report.clearance = c;
+            }
             if !pending
                 && !ball_full_body_certificate(
                     scene,
@@ -720,7 +727,7 @@ pub fn solve_in_scene(
                         "the enclosing-ball motion keeps the clearance {clearance} at the checked \
                          poses (smallest distance {}) but could not be certified between them; \
                          more output poses may help",
-                        c.min_distance
+                        c.map_or(f64::NAN, |c| c.min_distance)
                     ),
                 ));
             }
@@ -774,6 +781,15 @@ pub fn solve_in_scene(
             match full {
                 Some(fm) => fm,
                 None => {
+                    if c.is_none() {
+                        report.clearance = checked_clearance(
+                            scene,
+                            &m,
+                            clearance,
+                            "enclosing-ball",
+                            &mut distance_seconds,
+                        )?;
+                    }
                     if pending {
                         ball_full_body_certificate(
                             scene,
