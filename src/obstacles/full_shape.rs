@@ -50,9 +50,13 @@
 //!
 //! **Schedule.** Blend radius from `0.25 r` to `1e-6 r` (÷10 per round, the last step
 //! larger where a round would land within 5× of the end), rounds ending when
-//! the energy drops by less than `1e-6` over 5 iterations (the last one too), the line
-//! search starting at most 8 times the last accepted step
-//! ([`OptimOptions::step_memory`](crate::optimize::OptimOptions::step_memory)), and a
+//! the energy drops by less than `1e-6` over 5 iterations (the last one too) or when the
+//! line search has backtracked to steps whose first-order decrease is below that fraction of
+//! the energy ([`OptimOptions::energy_tolerance`](crate::optimize::OptimOptions::energy_tolerance)),
+//! the line search starting at most 8 times the last accepted step
+//! ([`OptimOptions::step_memory`](crate::optimize::OptimOptions::step_memory)) and, in a
+//! round's first iteration, at most twice the step the previous round's first iteration
+//! accepted ([`OptimOptions::first_step`](crate::optimize::OptimOptions::first_step)), and a
 //! clearance pad of `1e-3 r` from the first round (poses gliding at exactly the clearance
 //! cannot be certified between them); where the certificate still fails, the clearance is
 //! padded by twice the shortfall and the rounds run again from the first blend radius (and,
@@ -62,10 +66,10 @@
 //! **Threads.** The per-node work of every batch hook and the certificate's stretches run
 //! on [`distance_threads`] threads; every item is computed the same way on any thread, so
 //! the motion is bitwise the same for any count. Measured with
-//! `examples/bench_full_shape.rs` (300 poses, a box among four pillars): 0.4 s with
-//! 12-triangle meshes; 1.9–2.1 s on one thread and 1.35–1.63 s on two with a 49 152-triangle
-//! body and 9408 obstacle triangles (the 70k-triangle bunny: 3.0–3.2 s / 2.0–2.2 s),
-//! 2026-12-15, whole solve; see the README.
+//! `examples/bench_full_shape.rs` (300 poses, a box among four pillars): 0.24 s with
+//! 12-triangle meshes; 1.55–1.58 s on one thread and 0.95–0.99 s on two with a 49 152-triangle
+//! body and 9408 obstacle triangles (the 70k-triangle bunny: 1.63–1.70 s / 1.00–1.03 s),
+//! 2026-12-21, whole solve; see the README.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
