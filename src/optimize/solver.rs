@@ -694,3 +694,151 @@ fn unconstrained_minimizer_with(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use std::cell::Cell;
+
+    use super::*;
+    use crate::optimize::manifold::ProjectionFailure;
+    use crate::optimize::{EnergyKind, Manifold};
+
+    /// The real line (one number per node) with a trial step that moves `overshoot` times
+    /// the requested step and refuses steps above `max_step`; counts the hook calls.
+    struct Line {
+        overshoot: f64,
+        max_step: f64,
+        steps: Cell<usize>,
+        polygons: Cell<usize>,
+    }
+
+    impl Line {
+        fn new(overshoot: f64, max_step: f64) -> Line {
+            Line {
+                overshoot,
+                max_step,
+                steps: Cell::new(0),
+                polygons: Cell::new(0),
+            }
+        }
+    }
+
+    impl Manifold for Line {
+        fn ambient_dim(&self) -> usize {
+            1
+        }
+        fn tangent_dim(&self) -> usize {
+            1
+        }
+        fn metric(&self) -> &[f64] {
+            &[1.0]
+        }
+        fn tangent_basis(&self, _x: &[f64], basis: &mut [f64]) {
+            basis[0] = 1.0;
+        }
+        fn project(
+            &self,
+            y: &[f64],
+            out: &mut [f64],
+        ) -> std::result::Result<(), ProjectionFailure> {
+            out.copy_from_slice(y);
+            Ok(())
+        }
+        fn admissible_polygon(&self, _x: &[f64], _cyclic: bool) -> bool {
+            self.polygons.set(self.polygons.get() + 1);
+            true
+        }
+        fn project_step(
+            &self,
+            x: &[f64],
+            t: &[f64],
+            s: f64,
+            free: &[usize],
+            out: &mut [f64],
+        ) -> bool {
+            self.steps.set(self.steps.get() + 1);
+            if s > self.max_step {
+                return false;
+            }
+            for &i in free {
+                out[i] = x[i] + self.overshoot * s * t[i];
+            }
+            true
+        }
+    }
+
+    /// Seven nodes on a line, the ends fixed, the inner ones off the E2 minimiser.
+    fn problem() -> (EnergyOperator, Vec<bool>, Vec<f64>) {
+        let times: Vec<f64> = (0..7).map(|i| i as f64).collect();
+        let op = EnergyOperator::new(&times, false, EnergyKind::E2).expect("operator");
+        let fixed = vec![true, false, false, false, false, false, true];
+        let x = vec![0.0, 3.0, -1.0, 4.0, 0.5, 2.0, 6.0];
+        (op, fixed, x)
+    }
+
+    fn run(line: &Line, opts: &OptimOptions) -> (OptimReport, Vec<f64>) {
+        let (op, fixed, mut x) = problem();
+        let r = minimize(line, &op, &fixed, &mut x, opts, &mut |_| true).expect("minimize");
+        (r, x)
+    }
+
+    #[test]
+    fn the_polygon_is_checked_only_for_steps_the_energy_accepts() {
+        // A step moved 4x too far: s = 1 and 1/2 raise (or keep) the energy, 1/4 is the
+        // flat-space optimum; one iteration, three trials.
+        let line = Line::new(4.0, f64::INFINITY);
+        let (r, _) = run(&line, &OptimOptions::default());
+        assert!(r.converged, "{r:?}");
+        assert!(r.iterations >= 1);
+        assert!(line.steps.get() >= r.iterations + 2, "{}", line.steps.get());
+        assert_eq!(line.polygons.get(), r.iterations);
+        assert_eq!(r.first_step, Some(0.25));
+    }
+
+    #[test]
+    fn first_step_caps_the_first_trial() {
+        let plain = Line::new(1.0, f64::INFINITY);
+        let (r, _) = run(&plain, &OptimOptions::default());
+        assert_eq!(r.first_step, Some(1.0));
+        let capped = Line::new(1.0, f64::INFINITY);
+        let opts = OptimOptions {
+            first_step: Some(0.25),
+            ..Default::default()
+        };
+        let (r, x) = run(&capped, &opts);
+        assert_eq!(r.first_step, Some(0.25));
+        // Later iterations are not capped: it still reaches the straight line.
+        assert!(r.converged, "{r:?}");
+        for (i, v) in x.iter().enumerate() {
+            assert!((v - i as f64).abs() < 1e-6, "node {i}: {v}");
+        }
+    }
+
+    #[test]
+    fn the_energy_tolerance_ends_a_search_whose_steps_cannot_make_progress() {
+        // Only steps below 1e-9 are admissible: they change the energy by ~1e-9 of itself.
+        let opts = OptimOptions {
+            max_iterations: 3,
+            energy_tolerance: 1e-6,
+            ..Default::default()
+        };
+        let line = Line::new(1.0, 1e-9);
+        let (r, _) = run(&line, &opts);
+        assert_eq!(r.iterations, 0, "{r:?}");
+        assert!(r.converged && r.energy_converged && !r.stalled, "{r:?}");
+        assert_eq!(r.first_step, None);
+        // It stops once s ‖t‖² < 1e-6 F, about 20 halvings, before reaching 1e-9 (30).
+        assert!(line.steps.get() < 30, "{}", line.steps.get());
+        // Without the tolerance the search goes on down to the admissible steps.
+        let line = Line::new(1.0, 1e-9);
+        let (r, _) = run(
+            &line,
+            &OptimOptions {
+                energy_tolerance: 0.0,
+                ..opts
+            },
+        );
+        assert!(r.iterations >= 1, "{r:?}");
+        assert!(r.first_step.is_some_and(|s| s <= 1e-9));
+    }
+}
