@@ -40,8 +40,9 @@ pub struct OptimOptions {
     /// When positive, the iteration also stops (converged, `energy_converged`) once the
     /// energy decreased by at most this fraction of itself over the last 5 iterations, or
     /// once the line search has backtracked to a step `s` whose first-order decrease
-    /// `s ‖t‖²_Q` is below this fraction of the energy (no step it could still accept would
-    /// decrease the energy by the tolerance) — for constraint manifolds with sharp bends
+    /// `s ‖t‖²_Q` is below this fraction of the energy (the steps it could still accept
+    /// would decrease the energy by about that much at most: exactly so in flat space, to
+    /// first order on a manifold) — for constraint manifolds with sharp bends
     /// (barrier surfaces with a small blend radius), where the tangential residual of the
     /// points in contact cannot be resolved. 0: off.
     pub energy_tolerance: f64,
