@@ -51,8 +51,8 @@
 //! **Schedule.** Blend radius from `0.25 r` to `1e-6 r` (÷10 per round, the last step
 //! larger where a round would land within 5× of the end), rounds ending when
 //! the energy drops by less than `1e-6` over 5 iterations (the last one too) or when the
-//! line search has backtracked to steps whose first-order decrease is below that fraction of
-//! the energy ([`OptimOptions::energy_tolerance`](crate::optimize::OptimOptions::energy_tolerance)),
+//! line search has backtracked to steps `s` with `s ‖t‖²` below that fraction of the energy
+//! ([`OptimOptions::energy_tolerance`](crate::optimize::OptimOptions::energy_tolerance)),
 //! the line search starting at most 8 times the last accepted step
 //! ([`OptimOptions::step_memory`](crate::optimize::OptimOptions::step_memory)) and, in a
 //! round's first iteration, at most twice the step the previous round's first iteration

@@ -39,10 +39,10 @@ pub struct OptimOptions {
     pub step_rule: StepRule,
     /// When positive, the iteration also stops (converged, `energy_converged`) once the
     /// energy decreased by at most this fraction of itself over the last 5 iterations, or
-    /// once the line search has backtracked to a step `s` whose first-order decrease
-    /// `s ‖t‖²_Q` is below this fraction of the energy (the steps it could still accept
-    /// would decrease the energy by about that much at most: exactly so in flat space, to
-    /// first order on a manifold) — for constraint manifolds with sharp bends
+    /// once the line search has backtracked to a step `s` with `s ‖t‖²_Q` below this
+    /// fraction of the energy (the steps `σ ≤ s` it could still accept decrease the energy by
+    /// `(2σ − σ²) ‖t‖²_Q ≤ 2 s ‖t‖²_Q` in flat space, by about that on a manifold: at most
+    /// twice the tolerance) — for constraint manifolds with sharp bends
     /// (barrier surfaces with a small blend radius), where the tangential residual of the
     /// points in contact cannot be resolved. 0: off.
     pub energy_tolerance: f64,
@@ -428,8 +428,9 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
         let mut accepted = false;
         let mut negligible = false;
         for _ in 0..60 {
-            // Every step the search could still accept decreases the energy by about s‖t‖²
-            // at most: once that is below the energy tolerance, so is any progress.
+            // Every step the search could still accept decreases the energy by about
+            // 2 s‖t‖² at most (exactly in flat space): once s‖t‖² is below the energy
+            // tolerance, no step makes progress worth a trial projection.
             if opts.energy_tolerance > 0.0 && s * tt < opts.energy_tolerance * f_c.abs() {
                 negligible = true;
                 break;
