@@ -697,39 +697,31 @@ pub fn solve_in_scene(
             report.certified = true;
             report.certified_distance = ball.certified_distance;
             let pending = ball.certified;
-            let c = if pending && wants_full {
-                None
-            } else {
-                Some(checked_clearance(
-                    scene,
-                    &m,
-                    clearance,
-                    "enclosing-ball",
-                    &mut distance_seconds,
-                )?)
+            let check_ball = |seconds: &mut f64| {
+                checked_clearance(scene, &m, clearance, "enclosing-ball", seconds)
             };
-            if let Some(c) = c {
+            let checked = !(pending && wants_full);
+            if checked {
+                let c = check_ball(&mut distance_seconds)?;
                 report.clearance = c;
-            }
-            if !pending
-                && !ball_full_body_certificate(
-                    scene,
-                    &m,
-                    clearance,
-                    ball.certified_distance,
-                    &mut report,
-                    &mut distance_seconds,
-                )?
-            {
-                return Err(Error::new(
-                    ErrorKind::Infeasible,
-                    format!(
-                        "the enclosing-ball motion keeps the clearance {clearance} at the checked \
-                         poses (smallest distance {}) but could not be certified between them; \
-                         more output poses may help",
-                        c.map_or(f64::NAN, |c| c.min_distance)
-                    ),
-                ));
+                if !pending
+                    && !ball_full_body_certificate(
+                        scene,
+                        &m,
+                        clearance,
+                        ball.certified_distance,
+                        &mut report,
+                        &mut distance_seconds,
+                    )?
+                {
+                    return Err(Error::new(
+                        ErrorKind::Infeasible,
+                        format!(
+                            "the enclosing-ball motion keeps the clearance {clearance} at the                              checked poses (smallest distance {}) but could not be certified                              between them; more output poses may help",
+                            c.min_distance
+                        ),
+                    ));
+                }
             }
             let ball_distance = ball.certified_distance;
             report.energy_unconstrained = ball.energy_unconstrained;
@@ -781,14 +773,8 @@ pub fn solve_in_scene(
             match full {
                 Some(fm) => fm,
                 None => {
-                    if c.is_none() {
-                        report.clearance = checked_clearance(
-                            scene,
-                            &m,
-                            clearance,
-                            "enclosing-ball",
-                            &mut distance_seconds,
-                        )?;
+                    if !checked {
+                        report.clearance = check_ball(&mut distance_seconds)?;
                     }
                     if pending {
                         ball_full_body_certificate(

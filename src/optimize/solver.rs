@@ -200,7 +200,7 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
     let mut cone_step = false;
     let mut last_step: Option<f64> = None;
 
-    for iter in 0..=opts.max_iterations {
+    'iterations: for iter in 0..=opts.max_iterations {
         // Gradient Q X + q and the tangent bases at the free nodes.
         op.apply(x, dd, &mut dx);
         if let Some(pt) = targets {
@@ -426,14 +426,14 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
         }
         // Armijo-guarded step: F(x_+) ≤ F(x_c) − 1e-4 · s · ‖t‖².
         let mut accepted = false;
-        let mut negligible = false;
         for _ in 0..60 {
             // Every step the search could still accept decreases the energy by about
             // 2 s‖t‖² at most (exactly in flat space): once s‖t‖² is below the energy
             // tolerance, no step makes progress worth a trial projection.
             if opts.energy_tolerance > 0.0 && s * tt < opts.energy_tolerance * f_c.abs() {
-                negligible = true;
-                break;
+                report.converged = true;
+                report.energy_converged = true;
+                break 'iterations;
             }
             x_new.copy_from_slice(x);
             if manifold.project_step(x, &t, s, free, &mut x_new) {
@@ -479,11 +479,6 @@ pub fn minimize_with_targets<M: Manifold + ?Sized>(
             }
             s *= 0.5;
             report.backtracks += 1;
-        }
-        if negligible {
-            report.converged = true;
-            report.energy_converged = true;
-            break;
         }
         if !accepted {
             report.stalled = true;
