@@ -114,6 +114,16 @@ impl CubicSpline {
         self.dim
     }
 
+    /// Number of knots (periodic splines: with the period's end).
+    pub fn knot_count(&self) -> usize {
+        self.knots.len()
+    }
+
+    /// The value at knot `i` (`dim` numbers).
+    pub fn knot_value(&self, i: usize) -> &[f64] {
+        &self.values[i * self.dim..(i + 1) * self.dim]
+    }
+
     /// Parameter range `[u_0, u_last]`.
     pub fn range(&self) -> (f64, f64) {
         (self.knots[0], self.knots[self.knots.len() - 1])

@@ -5,6 +5,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use crate::error::{Error, ErrorKind, Result};
 use crate::kinematics::pose::dist2_vec12;
 use crate::kinematics::{Body, Pose};
+use crate::optimize::EnergyKind;
 
 /// Quaternions whose norm differs from 1 by more than this are rejected.
 pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
@@ -190,6 +191,88 @@ pub fn unit_times(times: &[f64]) -> Result<(f64, f64, Vec<f64>)> {
         }
     }
     Ok((t0, span, unit))
+}
+
+/// The node times of `lay` in the caller's time unit, `t0 + span·u`, with the keys (and a
+/// cyclic layout's period end, which stays appended) exactly at `user_times`. Errors
+/// ([`ErrorKind::InvalidArgument`]) when they do not increase strictly: the poses of a key
+/// interval lie closer together than doubles resolve at the magnitude of its times (key times
+/// stamped in epoch seconds a few microseconds apart, or adjacent doubles).
+pub fn user_node_times(
+    lay: &NodeLayout,
+    user_times: &[f64],
+    t0: f64,
+    span: f64,
+    cyclic: bool,
+) -> Result<Vec<f64>> {
+    let mut out: Vec<f64> = lay.times.iter().map(|u| t0 + span * u).collect();
+    for (k, &kn) in lay.key_nodes.iter().enumerate() {
+        out[kn] = user_times[k];
+    }
+    if cyclic {
+        let n = lay.count;
+        out[n] = user_times[user_times.len() - 1];
+    }
+    if let Some(j) = out.windows(2).position(|w| !(w[1] > w[0])) {
+        let i = lay.interval[j.min(lay.interval.len() - 1)];
+        let (a, b) = (user_times[i], user_times[i + 1]);
+        let poses = (0..lay.count)
+            .filter(|&j| lay.interval[j] == i && !lay.key_nodes.contains(&j))
+            .count();
+        let m = a.abs().max(b.abs());
+        let ulp = f64::from_bits(m.to_bits() + 1) - m;
+        return Err(Error::invalid(format!(
+            "key interval {i} (key_times {a:e} to {b:e}) cannot hold its {poses} interior \
+             poses at distinct times: near {m:e} doubles are {ulp:e} apart; give fewer poses, \
+             or times relative to the first key"
+        )));
+    }
+    Ok(out)
+}
+
+/// Most node steps per key interval whose discrete system `energy`'s optimiser solves
+/// reliably in double precision. The system of a chain of `m` free nodes between fixed keys
+/// has condition number ~`m^(2k)` for the k-th derivative energy (E1: `m²`, E2, tension and
+/// smoothing: `m⁴`, E3: `m⁶`), and its Cholesky factorisation breaks down (or the optimiser
+/// stalls far from the minimiser) once that nears `1/ε`: measured on four keys with large
+/// rotations, E2 gave the discrete minimiser's energy up to ~2,700 steps per interval, an
+/// energy 3% high at 10,000 and a failed factorisation at 33,000; E3 up to ~270 steps, 38%
+/// high at 670 and failed factorisations from 1,300 on. The limits leave a factor of about
+/// 1.3 (E2) and 1.05 (E3) to the last good counts.
+pub fn max_steps_per_interval(energy: EnergyKind) -> usize {
+    match energy {
+        EnergyKind::E1 => usize::MAX,
+        EnergyKind::E2 | EnergyKind::Tension(_) | EnergyKind::Smoothing(_) => 2048,
+        EnergyKind::E3 => 256,
+    }
+}
+
+/// The layout `lay` with at most [`max_steps_per_interval`]`(energy)` steps in every key
+/// interval (uniform within it, as `lay`), or `None` when `lay` has no more than that.
+pub fn coarsened(
+    lay: &NodeLayout,
+    key_times: &[f64],
+    cyclic: bool,
+    energy: EnergyKind,
+) -> Option<NodeLayout> {
+    let cap = max_steps_per_interval(energy);
+    let nkeys = lay.key_nodes.len();
+    let intervals = key_times.len() - 1;
+    let steps: Vec<usize> = (0..intervals)
+        .map(|i| {
+            let next = if i + 1 < nkeys {
+                lay.key_nodes[i + 1]
+            } else {
+                lay.count
+            };
+            next - lay.key_nodes[i]
+        })
+        .collect();
+    if steps.iter().all(|&s| s <= cap) {
+        return None;
+    }
+    let interior: Vec<usize> = steps.iter().map(|&s| s.min(cap) - 1).collect();
+    Some(build_layout(key_times, &interior, cyclic))
 }
 
 /// Interior node counts per key interval: `steps_i = interior_i + 1` proportional to

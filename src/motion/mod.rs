@@ -116,25 +116,41 @@ pub struct SolveReport {
     pub keys_interpolated: bool,
     /// Armijo step halvings.
     pub backtracks: usize,
+    /// Nodes of the polygon that was optimised: the pose count, or fewer where the sample
+    /// count asks for more steps per key interval than the energy's discrete system resolves
+    /// in double precision ([`discretize::max_steps_per_interval`]); the output poses are then
+    /// samples of the optimised polygon's C² interpolant, and the energies are those of the
+    /// optimised polygon.
+    pub optimised_nodes: usize,
     /// Wall-clock seconds of the solve.
     pub seconds: f64,
     /// Energy after each optimiser iteration (rotation part + translation part).
     pub energies: Vec<f64>,
 }
 
-/// A computed motion: the node poses with their times, and the C² interpolant through them.
+/// A computed motion: the output poses with their times, and the C² interpolant through them.
+///
+/// The interpolant runs in local time `u = (t − t0) / span ∈ [0, 1]` (`t0` the first key
+/// time, `span` the motion's duration), so that neither its knots nor its evaluation depend
+/// on the magnitude of the caller's times: key times stamped in epoch seconds give the motion
+/// that the same times relative to the first key give.
 #[derive(Debug, Clone)]
 pub struct Motion {
     body: Body,
     cyclic: bool,
-    /// Node parameters; cyclic motions append the period's end.
+    /// Output times in the caller's unit; cyclic motions append the period's end.
     times: Vec<f64>,
-    /// Nodes in the principal frame.
+    /// Output poses in the principal frame.
     poses: Vec<Pose>,
     /// User-frame rotations (sign-continuous, w-first) and translations.
     quaternions: Vec<[f64; 4]>,
     translations: Vec<[f64; 3]>,
     key_nodes: Vec<usize>,
+    /// First key time and duration: `t = t0 + span·u`.
+    t0: f64,
+    span: f64,
+    /// The interpolant's knots in local time (cyclic: with the period's end, 1).
+    knots: Vec<f64>,
     spline: CubicSpline,
     report: SolveReport,
 }
@@ -197,11 +213,17 @@ pub fn solve(
 #[derive(Clone)]
 pub(crate) struct Prepared {
     pub(crate) keys: Vec<discretize::Key>,
-    pub(crate) user_times: Vec<f64>,
     pub(crate) t0: f64,
     pub(crate) span: f64,
     pub(crate) energy_scale: f64,
+    /// The layout of the optimised polygon (the output's, unless that has more steps per key
+    /// interval than the energy resolves).
     pub(crate) lay: discretize::NodeLayout,
+    /// The output layout where it differs from `lay` (its poses are then samples of the
+    /// interpolant through `lay`'s nodes).
+    pub(crate) out: Option<discretize::NodeLayout>,
+    /// Output times in the caller's unit (cyclic: with the period's end).
+    pub(crate) out_times: Vec<f64>,
     pub(crate) w: [f64; 3],
     /// The polygon, 12 numbers per node (principal frame).
     pub(crate) x: Vec<f64>,
@@ -244,11 +266,20 @@ pub(crate) fn prepare(
     let (energy, energy_scale) = energy_in_unit_time(opts.energy, span);
     let scheme = scheme_in_unit_time(&opts.scheme, span);
     let chords = discretize::key_chords(body, &keys, opts.cyclic);
-    let lay = match (&scheme, opts.sample_count) {
+    let out_lay = match (&scheme, opts.sample_count) {
         (Scheme::Subdivision { rounds }, None) => {
             discretize::layout_uniform(&key_times, opts.cyclic, 1usize << rounds)?
         }
         _ => discretize::layout(&key_times, &chords, opts.cyclic, opts.sample_count)?,
+    };
+    // Refused before any work when the output times cannot be told apart.
+    let out_times = discretize::user_node_times(&out_lay, &user_times, t0, span, opts.cyclic)?;
+    // CMD evaluates its scheme at every output time; optimised polygons have at most the
+    // steps per key interval that the energy's discrete system resolves.
+    let coarse = discretize::coarsened(&out_lay, &key_times, opts.cyclic, energy);
+    let (lay, out) = match coarse {
+        Some(c) if opts.method != Method::Cmd => (c, Some(out_lay)),
+        _ => (out_lay, None),
     };
     let n = lay.count;
     let w = body.weights();
@@ -300,16 +331,50 @@ pub(crate) fn prepare(
         for (k, &kn) in lay.key_nodes.iter().enumerate() {
             p[kn * 12..(kn + 1) * 12].copy_from_slice(&keys[k].pose.to_vec12());
         }
-        unconstrained_minimizer_with_targets(&op, targets12.as_deref(), &fixed, &mut p, 12)?;
-        report.energy_affine = op.objective(&p, &g12, targets12.as_deref()) * energy_scale;
+        match discretize::coarsened(&lay, &key_times, opts.cyclic, energy) {
+            // CMD at more steps than the energy's system resolves: the bound on the
+            // resolvable layout.
+            Some(c) => {
+                let mut cop = EnergyOperator::new(&c.times, opts.cyclic, energy)?;
+                let mut ct = None;
+                if let EnergyKind::Smoothing(mu) = energy {
+                    cop.add_data(&c.key_nodes, mu)?;
+                    let mut t = try_vec(c.count * 12, 0.0, "data targets")?;
+                    for (k, &kn) in c.key_nodes.iter().enumerate() {
+                        t[kn * 12..(kn + 1) * 12].copy_from_slice(&keys[k].pose.to_vec12());
+                    }
+                    ct = Some(t);
+                }
+                let mut cfixed = vec![false; c.count];
+                let mut cp = try_vec(c.count * 12, 0.0, "affine minimiser")?;
+                for (k, &kn) in c.key_nodes.iter().enumerate() {
+                    cfixed[kn] = !soft;
+                    cp[kn * 12..(kn + 1) * 12].copy_from_slice(&keys[k].pose.to_vec12());
+                }
+                unconstrained_minimizer_with_targets(&cop, ct.as_deref(), &cfixed, &mut cp, 12)?;
+                report.energy_affine = cop.objective(&cp, &g12, ct.as_deref()) * energy_scale;
+            }
+            None => {
+                unconstrained_minimizer_with_targets(
+                    &op,
+                    targets12.as_deref(),
+                    &fixed,
+                    &mut p,
+                    12,
+                )?;
+                report.energy_affine = op.objective(&p, &g12, targets12.as_deref()) * energy_scale;
+            }
+        }
     }
+    report.optimised_nodes = n;
     Ok(Prepared {
         keys,
-        user_times,
         t0,
         span,
         energy_scale,
         lay,
+        out,
+        out_times,
         w,
         x,
         exact,
@@ -338,19 +403,20 @@ impl Prepared {
     pub(crate) fn finish(self, body: &Body, cyclic: bool) -> Result<Motion> {
         let Prepared {
             keys,
-            user_times,
             t0,
             span,
             lay,
+            out,
+            out_times,
             x,
             exact,
             mut report,
             ..
         } = self;
-        let n = lay.count;
+        let output = out.as_ref().unwrap_or(&lay);
         report.keys_interpolated = exact.iter().all(|&e| e);
-        let mut exact_nodes = vec![None; n];
-        for (k, &kn) in lay.key_nodes.iter().enumerate() {
+        let mut exact_nodes = vec![None; output.count];
+        for (k, &kn) in output.key_nodes.iter().enumerate() {
             if exact[k] {
                 exact_nodes[kn] = Some(k);
             }
@@ -364,21 +430,16 @@ impl Prepared {
                 "the solve produced a non-finite pose; please report this input as a bug",
             ));
         }
-        // Back to the caller's time unit; keys (and the period's end) exactly at their times.
-        let mut node_times: Vec<f64> = lay.times.iter().map(|u| t0 + span * u).collect();
-        for (k, &kn) in lay.key_nodes.iter().enumerate() {
-            node_times[kn] = user_times[k];
-        }
-        if cyclic {
-            node_times[n] = user_times[user_times.len() - 1];
-        }
-        report.keys_interpolated = exact.iter().all(|&e| e);
+        let resample = out.as_ref().map(|o| o.times.as_slice());
         Motion::from_nodes(
             body,
             cyclic,
-            node_times,
+            (t0, span),
+            lay.times.clone(),
             &x,
-            lay.key_nodes,
+            resample,
+            out_times,
+            output.key_nodes.clone(),
             &exact_nodes,
             &user,
             report,
@@ -615,27 +676,61 @@ pub(crate) fn quat_from_matrix(r: &Matrix3<f64>) -> UnitQuaternion<f64> {
 }
 
 impl Motion {
-    /// Builds the output from principal-frame nodes `x` (12 numbers each) at `times` (cyclic:
-    /// with the period's end). Nodes with `exact[i] = Some(k)` output the user pose `user[k]`
-    /// as given (normalised quaternion, sign adjusted for continuity).
+    /// Builds a motion from principal-frame nodes `x` (12 numbers each) at local `knots`
+    /// (`u ∈ [0, 1]`, cyclic: with the period's end; `frame = (t0, span)` maps them to the
+    /// caller's time `t0 + span·u`). The output poses are the nodes, or with `resample` the
+    /// interpolant through them at those local times (cyclic: with the period's end), at the
+    /// caller's `times` (same length). Output poses with `exact[i] = Some(k)` are the user
+    /// pose `user[k]` as given (normalised quaternion, sign adjusted for continuity).
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn from_nodes(
         body: &Body,
         cyclic: bool,
-        times: Vec<f64>,
+        frame: (f64, f64),
+        knots: Vec<f64>,
         x: &[f64],
+        resample: Option<&[f64]>,
+        times: Vec<f64>,
         key_nodes: Vec<usize>,
         exact: &[Option<usize>],
         user: &[([f64; 4], [f64; 3])],
         report: SolveReport,
     ) -> Result<Motion> {
-        let n = x.len() / 12;
+        let interp = if cyclic {
+            CubicSpline::periodic(&knots, x, 12)?
+        } else {
+            CubicSpline::natural(&knots, x, 12)?
+        };
+        let n = match resample {
+            Some(r) => r.len() - usize::from(cyclic),
+            None => x.len() / 12,
+        };
         let mut poses = Vec::new();
         poses
             .try_reserve_exact(n)
             .map_err(|_| Error::new(crate::error::ErrorKind::Limit, "cannot allocate poses"))?;
+        let w = body.weights();
         for i in 0..n {
-            poses.push(Pose::from_vec12_unchecked(&x[i * 12..(i + 1) * 12]));
+            poses.push(match (resample, exact[i]) {
+                (None, _) => Pose::from_vec12_unchecked(&x[i * 12..(i + 1) * 12]),
+                (Some(_), Some(k)) => {
+                    let (q, t) = user[k];
+                    let q = UnitQuaternion::new_normalize(nalgebra::Quaternion::new(
+                        q[0], q[1], q[2], q[3],
+                    ));
+                    Pose::from_user(body, &q, &Vector3::from(t))
+                }
+                (Some(r), None) => {
+                    let mut buf = [0.0; 12];
+                    interp.eval(r[i], &mut buf);
+                    let a = Matrix3::from_column_slice(&buf[3..12]);
+                    let fit = fit_rotation_bounded(&a, &w, MEDIAL_AXIS_MARGIN);
+                    Pose {
+                        rotation: fit.rotation,
+                        translation: Vector3::new(buf[0], buf[1], buf[2]),
+                    }
+                }
+            });
         }
         let mut quats = Vec::with_capacity(n);
         let mut trs = Vec::with_capacity(n);
@@ -655,11 +750,16 @@ impl Motion {
             quats.push(q);
             trs.push(t);
         }
-        let interp = if cyclic {
-            CubicSpline::periodic(&times, x, 12)?
-        } else {
-            CubicSpline::natural(&times, x, 12)?
-        };
+        if !quats
+            .iter()
+            .flatten()
+            .chain(trs.iter().flatten())
+            .all(|v| v.is_finite())
+        {
+            return Err(Error::internal(
+                "the solve produced a non-finite output pose; please report this input as a bug",
+            ));
+        }
         Ok(Motion {
             body: body.clone(),
             cyclic,
@@ -668,6 +768,9 @@ impl Motion {
             quaternions: quats,
             translations: trs,
             key_nodes,
+            t0: frame.0,
+            span: frame.1,
+            knots,
             spline: interp,
             report,
         })
@@ -719,17 +822,19 @@ impl Motion {
         self.report.seconds = seconds;
     }
 
-    /// Evaluates the C² interpolant through the output poses (CMD with the natural or
-    /// periodic cubic spline through them) at time `t`. Open motions reject `t` outside
-    /// `[t_0, t_last]`; cyclic motions wrap `t` modulo the period. The quaternion's sign
-    /// follows the output pose at the start of the interval.
+    /// Evaluates the motion's C² interpolant at time `t`: the natural or periodic cubic
+    /// spline through the principal-frame 12-vectors of the optimised polygon (the output
+    /// poses themselves, unless [`SolveReport::optimised_nodes`] is smaller than the pose
+    /// count) in local time, projected onto the rigid poses. At an output time it returns that
+    /// output pose. Open motions reject `t` outside `[t_0, t_last]`; cyclic motions wrap `t`
+    /// modulo the period. The quaternion's sign follows the output pose at or before `t`.
     pub fn sample(&self, t: f64) -> Result<([f64; 4], [f64; 3])> {
         if !t.is_finite() {
             return Err(Error::invalid(format!("t = {t} is not finite")));
         }
         let n = self.poses.len();
         let (t0, tend) = (self.times[0], self.times[self.times.len() - 1]);
-        let u = if self.cyclic {
+        let t = if self.cyclic {
             crate::curves::wrap(t, t0, tend)
         } else if t < t0 || t > tend {
             return Err(Error::invalid(format!(
@@ -738,7 +843,29 @@ impl Motion {
         } else {
             t
         };
-        let i = (self.times.partition_point(|&k| k <= u).max(1) - 1).min(self.times.len() - 2);
+        let j = self.times.partition_point(|&k| k < t);
+        if j < self.times.len() && self.times[j] == t {
+            return Ok((self.quaternions[j % n], self.translations[j % n]));
+        }
+        let u = ((t - self.t0) / self.span).clamp(0.0, 1.0);
+        self.sample_at(u, j.saturating_sub(1) % n)
+    }
+
+    /// [`Motion::sample`] at local time `u ∈ [0, 1]` (`t = t0 + span·u`), always the
+    /// interpolant (also at knots); the quaternion's sign follows the output pose at or
+    /// before `u`.
+    pub(crate) fn sample_local(&self, u: f64) -> Result<([f64; 4], [f64; 3])> {
+        if !u.is_finite() {
+            return Err(Error::invalid(format!("u = {u} is not finite")));
+        }
+        let u = u.clamp(0.0, 1.0);
+        let t = self.user_time(u);
+        let j = self.times.partition_point(|&k| k <= t).max(1) - 1;
+        self.sample_at(u, j % self.poses.len())
+    }
+
+    fn sample_at(&self, u: f64, reference: usize) -> Result<([f64; 4], [f64; 3])> {
+        let i = (self.knots.partition_point(|&k| k <= u).max(1) - 1).min(self.knots.len() - 2);
         let mut buf = [0.0; 12];
         self.spline.eval_in(i, u, &mut buf);
         let a = Matrix3::from_column_slice(&buf[3..12]);
@@ -748,12 +875,24 @@ impl Motion {
             translation: Vector3::new(buf[0], buf[1], buf[2]),
         };
         let (mut q, tr) = user_pose(&self.body, &pose);
-        let reference = self.quaternions[i % n];
+        let reference = self.quaternions[reference];
         let dot: f64 = (0..4).map(|j| reference[j] * q[j]).sum();
         if dot < 0.0 {
             q.iter_mut().for_each(|c| *c = -*c);
         }
+        if !q.iter().chain(tr.iter()).all(|v| v.is_finite()) {
+            return Err(Error::internal(format!(
+                "the motion's interpolant is not finite at local time {u:e}; please report \
+                 this input as a bug"
+            )));
+        }
         Ok((q, tr))
+    }
+
+    /// The caller's time of local time `u`: `t0 + span·u`, within the motion's time range.
+    pub(crate) fn user_time(&self, u: f64) -> f64 {
+        let (a, b) = (self.times[0], self.times[self.times.len() - 1]);
+        (self.t0 + self.span * u).clamp(a, b)
     }
 
     /// The C² interpolant [`Motion::sample`] evaluates: the natural or periodic cubic
@@ -762,8 +901,9 @@ impl Motion {
         &self.spline
     }
 
-    /// The spline's knots: the output poses' times, for cyclic motions with the period's end.
+    /// The spline's knots in local time `u ∈ [0, 1]` (cyclic: with the period's end); see
+    /// [`Motion::user_time`].
     pub(crate) fn node_times(&self) -> &[f64] {
-        &self.times
+        &self.knots
     }
 }

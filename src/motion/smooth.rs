@@ -69,7 +69,7 @@ pub fn smooth(
     }
     let node_times = discretize::key_times(body, &poses, times, opts.cyclic)?;
     // Unit time inside, as in `solve` (energies reported in the caller's units).
-    let (_, span, unit_times) = discretize::unit_times(&node_times)?;
+    let (t0, span, unit_times) = discretize::unit_times(&node_times)?;
     let (energy, energy_scale) = super::energy_in_unit_time(opts.energy, span);
     let w = body.weights();
     let g12 = metric12(&w);
@@ -122,11 +122,15 @@ pub fn smooth(
             x[i * 12..(i + 1) * 12].copy_from_slice(&p.pose.to_vec12());
         }
     }
+    let knots = unit_times.clone();
     let mut m = Motion::from_nodes(
         body,
         opts.cyclic,
-        node_times,
+        (t0, span),
+        knots,
         &x,
+        None,
+        node_times,
         key_nodes,
         &exact,
         &user,

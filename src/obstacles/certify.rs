@@ -615,7 +615,7 @@ impl<'a> Search<'a> {
     /// Distance at time `u` with cut-off and tolerance ([`Scene::body_distance_within`]):
     /// the distance and whether it is below the cut-off (a measured pair).
     fn query(&mut self, u: f64, cutoff: f64, tol: f64) -> Result<(f64, bool)> {
-        let (q, t) = self.motion.sample(u)?;
+        let (q, t) = self.motion.sample_local(u)?;
         let body = self.motion.body();
         let d =
             self.scene
@@ -815,6 +815,20 @@ pub fn certify_motion(
     }
     let lb = steps.iter().map(bound_of).fold(f64::INFINITY, f64::min);
     s.cert.min_distance_lower_bound = s.cert.min_distance_lower_bound.min(lb);
+    // Fail closed: among obstacles a certified bound is a finite number (a NaN anywhere, or
+    // a bound of +∞ from intervals that were never measured, proves nothing).
+    if !s.cert.min_distance_lower_bound.is_finite() || s.cert.intervals_checked < pieces {
+        s.cert.certified = false;
+    }
+    // Times in the caller's unit (the march runs in the motion's local time).
+    s.cert.worst_time = motion.user_time(s.cert.worst_time);
+    for f in &mut s.cert.failed {
+        f.t0 = motion.user_time(f.t0);
+        f.t1 = motion.user_time(f.t1);
+        if let Some((t, _)) = &mut f.violation {
+            *t = motion.user_time(*t);
+        }
+    }
     s.cert.seconds = start.elapsed().as_secs_f64();
     Ok(s.cert)
 }
@@ -886,7 +900,7 @@ impl March<'_> {
                 });
                 break;
             }
-            let (q, t) = motion.sample(ua)?;
+            let (q, t) = motion.sample_local(ua)?;
             let r = rotation(&q);
             let anchor = Anchor {
                 r0: r * e,
@@ -1251,7 +1265,7 @@ mod tests {
             for _ in 0..10 {
                 let i = ((lcg(&mut st) * pieces as f64) as usize).min(pieces - 1);
                 let u0 = times[i] + (times[i + 1] - times[i]) * lcg(&mut st);
-                let (q0, t0) = motion.sample(u0).unwrap();
+                let (q0, t0) = motion.sample_local(u0).unwrap();
                 let r = rotation(&q0);
                 let anchor = Anchor {
                     r0: r * props.principal_frame,
@@ -1267,7 +1281,7 @@ mod tests {
                 let mut disp: f64 = 0.0;
                 for k in 0..=200 {
                     let u = a + (b - a) * k as f64 / 200.0;
-                    let (qq, tt) = motion.sample(u.min(times[j + 1])).unwrap();
+                    let (qq, tt) = motion.sample_local(u.min(times[j + 1])).unwrap();
                     let rr = rotation(&qq);
                     for (v, p) in verts.iter().zip(&p0) {
                         disp = disp.max((rr * v + Vector3::from(tt) - p).norm());

@@ -1062,14 +1062,24 @@ pub(crate) fn full_shape_with_field(
     let n = prep.lay.count;
     match start {
         FullShapeStart::Motion(start_motion) => {
-            if start_motion.pose_count() != n {
-                return Err(Error::internal(
-                    "full shape: the start motion has another node layout",
-                ));
-            }
-            for (i, p) in start_motion.principal_poses().iter().enumerate() {
-                if !prep.fixed[i] {
-                    prep.x[12 * i..12 * i + 12].copy_from_slice(&p.to_vec12());
+            if start_motion.pose_count() == n {
+                for (i, p) in start_motion.principal_poses().iter().enumerate() {
+                    if !prep.fixed[i] {
+                        prep.x[12 * i..12 * i + 12].copy_from_slice(&p.to_vec12());
+                    }
+                }
+            } else {
+                // Output poses resampled from a coarser optimised polygon: start from that.
+                let spline = start_motion.spline();
+                if spline.knot_count() - usize::from(opts.cyclic) != n {
+                    return Err(Error::internal(
+                        "full shape: the start motion has another node layout",
+                    ));
+                }
+                for i in 0..n {
+                    if !prep.fixed[i] {
+                        prep.x[12 * i..12 * i + 12].copy_from_slice(spline.knot_value(i));
+                    }
                 }
             }
         }

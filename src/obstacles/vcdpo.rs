@@ -61,6 +61,9 @@ pub const MAX_PAD: f64 = 0.1;
 pub const DEFAULT_FIELD_RESOLUTION: usize = 64;
 /// Largest bisection depth of the interpolant certification per node interval.
 const CERTIFY_DEPTH: usize = 24;
+/// Most point queries the certification spends on one node interval (a piece that glides
+/// along the clearance offset could otherwise bisect to depth 24 all along: 2^24 queries).
+const CERTIFY_QUERIES: usize = 4096;
 
 /// How the optimised curve started.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -222,6 +225,7 @@ pub fn certify_point_path(
             }
             (p, v.norm(), a.norm(), j.norm())
         };
+        let interval_start = cert.queries;
         let mut stack = vec![(0.0, u1 - u0, 0usize)];
         while let Some((ta, tb, depth)) = stack.pop() {
             let (p, v, a, j) = eval(ta);
@@ -231,6 +235,13 @@ pub fn certify_point_path(
             let bound = v * dl + a * dl * dl + j * dl * dl * dl + slack;
             cert.queries += 1;
             let d = scene.point_distance(&p, clearance + bound).distance;
+            if !(d.is_finite() && bound.is_finite()) {
+                // Fail closed: a non-finite distance or bound proves nothing, and bisecting
+                // it would never end.
+                cert.certified = false;
+                cert.deficit = f64::INFINITY;
+                break;
+            }
             if d < clearance {
                 cert.violated = true;
                 cert.certified = false;
@@ -241,7 +252,8 @@ pub fn certify_point_path(
                 cert.lower_bound = cert.lower_bound.min(d - bound);
                 continue;
             }
-            if depth >= CERTIFY_DEPTH {
+            if depth >= CERTIFY_DEPTH || cert.queries - interval_start >= CERTIFY_QUERIES {
+                // Undecided within the bisection depth or the interval's query budget.
                 cert.certified = false;
                 cert.deficit = cert.deficit.max(clearance - (d - bound));
                 continue;
@@ -792,6 +804,9 @@ pub fn curve_among_obstacles(
     let (t0, span, key_times) = unit_times(&user_times)?;
     let (energy_unit, energy_scale) = crate::motion::energy_in_unit_time(energy, span);
     let lay = layout(&key_times, &chords, cyclic, sample_count)?;
+    // Refused before any work when the node times cannot be told apart.
+    let mut node_times =
+        crate::motion::discretize::user_node_times(&lay, &user_times, t0, span, cyclic)?;
     let n = lay.count;
     let op = EnergyOperator::new(&lay.times, cyclic, energy_unit)?;
     let mut fixed = vec![false; n];
@@ -821,10 +836,6 @@ pub fn curve_among_obstacles(
     let (mut report, _) = optimize_path(&problem, opts, &mut x, &mut scaled)?;
     report.energy_unconstrained *= energy_scale;
     report.energy_final *= energy_scale;
-    let mut node_times: Vec<f64> = lay.times.iter().map(|u| t0 + span * u).collect();
-    for (k, &kn) in lay.key_nodes.iter().enumerate() {
-        node_times[kn] = user_times[k];
-    }
     let period_end = cyclic.then(|| user_times[user_times.len() - 1]);
     node_times.truncate(n);
     let mut pts = Vec::with_capacity(n);
