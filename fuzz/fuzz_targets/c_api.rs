@@ -275,7 +275,11 @@ fn solve_case(data: &[u8]) {
             vm_config_set_cyclic(cfg, (b.u8() % 3) as i32),
             vm_config_set_curve_scheme(cfg, (b.u8() % 3) as i32),
             vm_config_set_step_rule(cfg, (b.u8() % 3) as i32),
-            vm_config_set_sample_count(cfg, (b.u32() % 100) as usize),
+            // Mostly small; one in 16 up to 5,000 poses (CMD's cost is per pose).
+            vm_config_set_sample_count(cfg, {
+                let r = b.u32();
+                (if r % 16 == 0 { r / 16 % 5000 } else { r % 100 }) as usize
+            }),
             {
                 iterations = b.u32() % 20;
                 iterations_set = vm_config_set_iterations(cfg, iterations, b.f64().abs());
@@ -307,9 +311,41 @@ fn solve_case(data: &[u8]) {
             }
         })
         .collect();
-    let times: Vec<f64> = (0..=nk).map(|_| b.f64()).collect();
+    // Times: arbitrary numbers, or (one in two) an offset of magnitude 1e-6 … 1e12 plus
+    // increasing steps of a few ulps to seconds (epoch stamps, adjacent doubles).
+    let times: Vec<f64> = if b.u8() % 2 == 0 {
+        (0..=nk).map(|_| b.f64()).collect()
+    } else {
+        let offset = 10f64.powi(i32::from(b.u8() % 19) - 6) * if b.u8() % 2 == 0 { 1.0 } else { -1.7 };
+        let mut t = offset;
+        (0..=nk)
+            .map(|_| {
+                let ulp = f64::from_bits(t.abs().to_bits() + 1) - t.abs();
+                t += ulp * f64::from(b.u8() % 64 + 1) * 10f64.powi(i32::from(b.u8() % 17));
+                t
+            })
+            .collect()
+    };
     let use_times = b.u8() % 2 == 0;
     let with_scene = b.u8() % 4 == 0;
+    // One in four: the keys and an obstacle far from the origin (offset 10^k, k = 0 … 8).
+    let mut scene = scene;
+    let mut keys = keys;
+    if b.u8() % 4 == 0 {
+        let off = 10f64.powi(i32::from(b.u8() % 9));
+        for k in &mut keys {
+            k.translation[0] += off;
+        }
+        let (v, t) = cube(off + 0.5 * b.f64().clamp(-4.0, 4.0), 0.3);
+        // SAFETY: a fresh scene; arrays of 8 vertices and 12 triangles.
+        unsafe {
+            vm_scene_free(scene);
+            scene = ptr::null_mut();
+            assert_eq!(vm_scene_new(&mut scene), VM_OK);
+            let s = vm_scene_add_obstacle(scene, v.as_ptr(), 8, t.as_ptr(), 12, ptr::null_mut());
+            assert_eq!(s, VM_OK, "{}", last_error());
+        }
+    }
     let mut motion = ptr::dangling_mut::<vm_motion>();
     // SAFETY: arrays have key_count (+1 for the cyclic times) entries; handles are live.
     let s = unsafe {
@@ -332,23 +368,15 @@ fn solve_case(data: &[u8]) {
     if s == VM_OK {
         // SAFETY: motion is a live handle; buffers sized by the queried count.
         unsafe {
+            check_motion(motion, None);
             let mut n = 0;
             assert_eq!(vm_motion_pose_count(motion, &mut n), VM_OK);
-            let mut poses = vec![vm_pose::default(); n];
-            assert_eq!(vm_motion_poses(motion, poses.as_mut_ptr(), n), VM_OK);
-            for p in &poses {
-                let norm = p.rotation.iter().map(|c| c * c).sum::<f64>().sqrt();
-                assert!(
-                    (norm - 1.0).abs() < 1e-9,
-                    "non-unit quaternion {:?}",
-                    p.rotation
-                );
-                assert!(p.translation.iter().all(|c| c.is_finite()));
-            }
-            let (mut t0, mut t1) = (0.0, 0.0);
-            assert_eq!(vm_motion_time_range(motion, &mut t0, &mut t1), VM_OK);
-            let mut p = vm_pose::default();
-            assert_eq!(vm_motion_sample(motion, 0.5 * (t0 + t1), &mut p), VM_OK);
+            let mut ts = vec![0.0; n];
+            assert_eq!(vm_motion_times(motion, ts.as_mut_ptr(), n), VM_OK);
+            assert!(
+                ts.windows(2).all(|w| w[1] > w[0]),
+                "output times do not increase strictly"
+            );
             let mut r = vm_report {
                 struct_size: std::mem::size_of::<vm_report>() as u32,
                 ..Default::default()
@@ -366,6 +394,21 @@ fn solve_case(data: &[u8]) {
         vm_scene_free(scene);
         vm_body_free(body);
     }
+}
+
+/// A closed, outward-oriented cube of half-size `h` centred at `(cx, 0, 0)`.
+fn cube(cx: f64, h: f64) -> (Vec<f64>, Vec<u32>) {
+    let mut v = Vec::with_capacity(24);
+    for i in 0..8 {
+        v.push(cx + if i & 1 == 0 { -h } else { h });
+        v.push(if i & 2 == 0 { -h } else { h });
+        v.push(if i & 4 == 0 { -h } else { h });
+    }
+    let t = vec![
+        0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4,
+        6, 1, 3, 5, 3, 7, 5,
+    ];
+    (v, t)
 }
 
 /// The checks of a successful motion: `expected` poses (when known), finite, unit
