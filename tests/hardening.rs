@@ -422,3 +422,112 @@ fn obstacle_methods_at_large_sample_counts() {
         assert!(min >= 0.02 - 1e-9, "{method:?}: {min}");
     }
 }
+
+/// Point paths at sample counts above what the energy's system resolves: the capped polygon
+/// is optimised and the returned points, samples of its interpolant, are certified as the
+/// curve the path evaluates (before: E2 at 100,000 points ended at 30× the energy, E3 failed
+/// with an internal error from 10,000 on).
+#[test]
+fn point_paths_at_large_sample_counts() {
+    let scene = pillar_scene();
+    // Four points: E3's minimiser through three is a parabola, of energy 0.
+    let points = [[-2.0, 0.1, 0.0], [0.0, 1.0, 0.0], [2.0, 0.0, 0.0], [3.0, 1.0, 0.5]];
+    for energy in [EnergyKind::E2, EnergyKind::E3] {
+        let run = |n: usize| {
+            let opts = PathOptions {
+                clearance: 0.05,
+                ..Default::default()
+            };
+            curve_among_obstacles(
+                &scene,
+                &points,
+                None,
+                energy,
+                false,
+                Some(n),
+                &opts,
+                &mut |_, _| true,
+            )
+            .unwrap_or_else(|e| panic!("{energy:?} {n}: {e}"))
+        };
+        let (a, b) = (run(501), run(100_001));
+        assert_eq!(b.points.len(), 100_001);
+        assert!(b.report.certified, "{energy:?}");
+        assert!(b.times.windows(2).all(|w| w[1] > w[0]));
+        let (ea, eb) = (a.report.energy_final, b.report.energy_final);
+        assert!((ea - eb).abs() <= 0.05 * ea, "{energy:?}: {ea} vs {eb}");
+        for (k, &i) in b.key_indices.iter().enumerate() {
+            assert_eq!(b.points[i], points[k]);
+        }
+        // Independent check of the interpolant the path evaluates.
+        let f = b.interpolant().unwrap();
+        let (t0, t1) = f.time_range();
+        for k in 0..=20_000 {
+            let p = f.sample(t0 + (t1 - t0) * k as f64 / 20_000.0).unwrap();
+            let d = scene
+                .point_distance(&Vector3::from(p), f64::INFINITY)
+                .distance;
+            assert!(d >= 0.05 - 1e-9, "{energy:?}: {d}");
+        }
+    }
+}
+
+/// Motion smoothing: a chain of free poses longer than the energy resolves is refused with
+/// `Limit` (before: an internal error from ~70,000 free poses, non-convergence at 10,000);
+/// the smoothing energy, whose data term holds every pose, smooths 200,000 poses.
+#[test]
+fn motion_smoothing_of_long_free_chains() {
+    let body = plank();
+    let n = 200_000;
+    let q: Vec<[f64; 4]> = (0..n)
+        .map(|i| quat([0.0, 0.0, 1.0], 2.0 * i as f64 / n as f64))
+        .collect();
+    let t: Vec<[f64; 3]> = (0..n)
+        .map(|i| {
+            let u = i as f64 / n as f64;
+            [
+                3.0 * u,
+                0.1 * (7.0 * u).sin() + ((i * 7919) % 13) as f64 * 1e-3,
+                0.0,
+            ]
+        })
+        .collect();
+    let mut fixed = vec![false; n];
+    fixed[0] = true;
+    fixed[n - 1] = true;
+    let e = varmotion::motion::smooth(
+        &body,
+        &q,
+        &t,
+        None,
+        &fixed,
+        &SolveOptions::default(),
+        &mut |_| true,
+    )
+    .unwrap_err();
+    assert_eq!(e.kind, ErrorKind::Limit, "{e}");
+    assert!(e.message.contains("free poses between poses 0 and"), "{e}");
+    // Every 1000th pose fixed: chains of 999 free poses are fine.
+    for (i, f) in fixed.iter_mut().enumerate() {
+        *f = i % 1000 == 0 || i == n - 1;
+    }
+    let m = varmotion::motion::smooth(
+        &body,
+        &q,
+        &t,
+        None,
+        &fixed,
+        &SolveOptions::default(),
+        &mut |_| true,
+    )
+    .unwrap();
+    check_motion(&m, "smoothing, E2");
+    let opts = SolveOptions {
+        energy: EnergyKind::Smoothing(1e6),
+        ..Default::default()
+    };
+    let none = vec![false; n];
+    let m = varmotion::motion::smooth(&body, &q, &t, None, &none, &opts, &mut |_| true)
+        .unwrap_or_else(|e| panic!("smoothing energy: {e}"));
+    check_motion(&m, "smoothing energy");
+}

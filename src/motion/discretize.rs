@@ -237,13 +237,16 @@ pub fn user_node_times(
 /// stalls far from the minimiser) once that nears `1/ε`: measured on four keys with large
 /// rotations, E2 gave the discrete minimiser's energy up to ~2,700 steps per interval, an
 /// energy 3% high at 10,000 and a failed factorisation at 33,000; E3 up to ~270 steps, 38%
-/// high at 670 and failed factorisations from 1,300 on. The limits leave a factor of about
-/// 1.3 (E2) and 1.05 (E3) to the last good counts.
+/// high at 670 and failed factorisations from 1,300 on. The E3 minimiser through three
+/// points (a parabola, energy 0) came out at energy 1.8e-11, 1.1e-7, 2.1e-6 and 3.7e-5
+/// with 100, 200, 250 and 256 steps per interval: rounding grows like a high power of the
+/// count there. The limits leave a factor of about 1.3 (E2) to the last good count and keep
+/// E3 where its rounding is ~1e-7 of such energies.
 pub fn max_steps_per_interval(energy: EnergyKind) -> usize {
     match energy {
         EnergyKind::E1 => usize::MAX,
         EnergyKind::E2 | EnergyKind::Tension(_) | EnergyKind::Smoothing(_) => 2048,
-        EnergyKind::E3 => 256,
+        EnergyKind::E3 => 192,
     }
 }
 

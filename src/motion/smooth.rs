@@ -67,6 +67,35 @@ pub fn smooth(
             if opts.cyclic { "a cyclic" } else { "an open" }
         )));
     }
+    // Without a data term the free poses between fixed ones form a chain whose discrete
+    // system the energy resolves only up to a length (see
+    // `discretize::max_steps_per_interval`): refuse longer chains rather than return an
+    // inaccurate motion or a failed factorisation.
+    if !opts.energy.has_data() {
+        let cap = discretize::max_steps_per_interval(opts.energy);
+        let idx: Vec<usize> = (0..n).filter(|&i| fixed[i]).collect();
+        let mut chains: Vec<(usize, usize, usize)> =
+            idx.windows(2).map(|w| (w[1] - w[0], w[0], w[1])).collect();
+        let (first, last) = (idx[0], idx[idx.len() - 1]);
+        if opts.cyclic {
+            chains.push((n - last + first, last, first));
+        } else {
+            chains.push((first + 1, 0, first));
+            chains.push((n - last, last, n - 1));
+        }
+        if let Some(&(steps, a, b)) = chains.iter().find(|c| c.0 > cap) {
+            return Err(Error::new(
+                crate::error::ErrorKind::Limit,
+                format!(
+                    "{} free poses between poses {a} and {b}: this energy's discrete system \
+                     resolves chains of at most {} free poses in double precision; fix more \
+                     poses (or use the smoothing energy, whose data term holds every pose)",
+                    steps - 1,
+                    cap - 1
+                ),
+            ));
+        }
+    }
     let node_times = discretize::key_times(body, &poses, times, opts.cyclic)?;
     // Unit time inside, as in `solve` (energies reported in the caller's units).
     let (t0, span, unit_times) = discretize::unit_times(&node_times)?;

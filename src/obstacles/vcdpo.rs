@@ -803,10 +803,15 @@ pub fn curve_among_obstacles(
     };
     let (t0, span, key_times) = unit_times(&user_times)?;
     let (energy_unit, energy_scale) = crate::motion::energy_in_unit_time(energy, span);
-    let lay = layout(&key_times, &chords, cyclic, sample_count)?;
+    let out = layout(&key_times, &chords, cyclic, sample_count)?;
     // Refused before any work when the node times cannot be told apart.
     let mut node_times =
-        crate::motion::discretize::user_node_times(&lay, &user_times, t0, span, cyclic)?;
+        crate::motion::discretize::user_node_times(&out, &user_times, t0, span, cyclic)?;
+    // More steps per key interval than the energy's system resolves: the capped polygon is
+    // optimised and the output points are samples of its interpolant (certified below).
+    let coarse = crate::motion::discretize::coarsened(&out, &key_times, cyclic, energy_unit);
+    let resampled = coarse.is_some();
+    let lay = coarse.unwrap_or_else(|| out.clone());
     let n = lay.count;
     let op = EnergyOperator::new(&lay.times, cyclic, energy_unit)?;
     let mut fixed = vec![false; n];
@@ -837,21 +842,50 @@ pub fn curve_among_obstacles(
     report.energy_unconstrained *= energy_scale;
     report.energy_final *= energy_scale;
     let period_end = cyclic.then(|| user_times[user_times.len() - 1]);
-    node_times.truncate(n);
-    let mut pts = Vec::with_capacity(n);
-    for i in 0..n {
-        pts.push([x[3 * i], x[3 * i + 1], x[3 * i + 2]]);
+    let nout = out.count;
+    let mut pts = Vec::with_capacity(nout);
+    if resampled {
+        let spline = if cyclic {
+            CubicSpline::periodic(&lay.times, &x, 3)?
+        } else {
+            CubicSpline::natural(&lay.times, &x, 3)?
+        };
+        for &u in &out.times[..nout] {
+            let mut p = [0.0; 3];
+            spline.eval(u, &mut p);
+            pts.push(p);
+        }
+    } else {
+        for i in 0..nout {
+            pts.push([x[3 * i], x[3 * i + 1], x[3 * i + 2]]);
+        }
     }
     // Keys exactly as given.
-    for (k, &kn) in lay.key_nodes.iter().enumerate() {
+    for (k, &kn) in out.key_nodes.iter().enumerate() {
         pts[kn] = points[k];
     }
+    if resampled && !scene.is_empty() {
+        // The curve returned is the spline through the output points at their times
+        // (`PointCurve::interpolant`): certify that one.
+        let flat: Vec<f64> = pts.iter().flatten().copied().collect();
+        let cert = certify_point_path(scene, &flat, &node_times, cyclic, c)?;
+        report.exact_queries += cert.queries;
+        report.certified = cert.certified;
+        report.certified_distance = if cert.certified {
+            cert.lower_bound
+        } else {
+            f64::NEG_INFINITY
+        };
+        let dist = node_distances(scene, &flat, f64::INFINITY, &mut report);
+        report.min_node_distance = dist.iter().copied().fold(f64::INFINITY, f64::min);
+    }
+    node_times.truncate(nout);
     report.seconds = start.elapsed().as_secs_f64();
     Ok(PointCurve {
         times: node_times,
         period_end,
         points: pts,
-        key_indices: lay.key_nodes,
+        key_indices: out.key_nodes,
         report,
     })
 }
