@@ -166,15 +166,15 @@ class Body(OwnedHandle):
 
     def mass_properties(self) -> MassProperties:
         """The body's :class:`MassProperties` (computed by the library once, then cached)."""
-        handle = self._live()
-        cached = self._mass_properties
-        if cached is None:
-            props = _lib.vm_mass_properties()
-            props.struct_size = ctypes.sizeof(props)
-            _lib.LIB.vm_body_mass_properties(handle, ctypes.byref(props))
-            _lib.check_written(props, "vm_mass_properties")
-            cached = MassProperties._from_c(props)
-            self._mass_properties = cached
+        with self._borrow() as handle:
+            cached = self._mass_properties
+            if cached is None:
+                props = _lib.vm_mass_properties()
+                props.struct_size = ctypes.sizeof(props)
+                _lib.LIB.vm_body_mass_properties(handle, ctypes.byref(props))
+                _lib.check_written(props, "vm_mass_properties")
+                cached = MassProperties._from_c(props)
+                self._mass_properties = cached
         return cached
 
     def project(
@@ -187,18 +187,21 @@ class Body(OwnedHandle):
         input and 0 on the medial axis. Raises :class:`NearMedialAxisError` when the margin is
         below the library's ``VM_MEDIAL_AXIS_MARGIN`` (the answer would be nearly ambiguous).
         """
-        handle = self._live()
-        a = np.asarray(matrix, dtype=np.float64)
-        t = np.asarray(translation, dtype=np.float64)
-        if a.shape != (3, 3) or t.shape != (3,):
-            raise make_error(
-                VM_ERR_INVALID_ARGUMENT,
-                f"matrix must have shape (3, 3) and translation (3,), got {a.shape} and {t.shape}",
+        with self._borrow() as handle:
+            a = np.asarray(matrix, dtype=np.float64)
+            t = np.asarray(translation, dtype=np.float64)
+            if a.shape != (3, 3) or t.shape != (3,):
+                raise make_error(
+                    VM_ERR_INVALID_ARGUMENT,
+                    f"matrix must have shape (3, 3) and translation (3,), got {a.shape} and "
+                    f"{t.shape}",
+                )
+            affine = np.ascontiguousarray(np.concatenate([t, a.T.reshape(9)]), dtype=np.float64)
+            pose = _lib.vm_pose()
+            margin = ctypes.c_double()
+            _lib.LIB.vm_body_project(
+                handle, _lib.as_double_p(affine), ctypes.byref(pose), ctypes.byref(margin)
             )
-        affine = np.ascontiguousarray(np.concatenate([t, a.T.reshape(9)]), dtype=np.float64)
-        pose = _lib.vm_pose()
-        margin = ctypes.c_double()
-        _lib.LIB.vm_body_project(handle, _lib.as_double_p(affine), ctypes.byref(pose), ctypes.byref(margin))
         return (
             np.array(pose.rotation[:], dtype=np.float64),
             np.array(pose.translation[:], dtype=np.float64),

@@ -11,7 +11,7 @@ import numpy.typing as npt
 
 from . import _lib
 from ._arrays import readonly
-from ._handle import OwnedHandle
+from ._handle import OwnedHandle, _Handle, borrowed
 from ._paths import PathLike, path_bytes
 
 __all__ = ["Motion", "Report"]
@@ -224,6 +224,7 @@ class Motion(OwnedHandle):
     """
 
     _kind = "Motion"
+    _state: _Handle  # adopted by _wrap, the only way to make one
     _quaternions: np.ndarray
     _translations: np.ndarray
     _times: np.ndarray
@@ -331,7 +332,8 @@ class Motion(OwnedHandle):
             ValueError: the motion is closed.
         """
         pose = _lib.vm_pose()
-        _lib.LIB.vm_motion_sample(self._live(), float(t), ctypes.byref(pose))
+        # One use of the handle for the call (`with self._borrow()`, inlined: the hot path).
+        self._state.call(_lib.LIB.vm_motion_sample, float(t), ctypes.byref(pose))
         return (
             np.array(pose.rotation[:], dtype=np.float64),
             np.array(pose.translation[:], dtype=np.float64),
@@ -344,14 +346,14 @@ class Motion(OwnedHandle):
             ``(quaternions, translations)`` of shapes ``(m, 4)`` and ``(m, 3)``.
         """
         ts = np.asarray(times, dtype=np.float64).reshape(-1)
-        handle = self._live()
         out = np.zeros((ts.shape[0], 7), dtype=np.float64)
         pose = _lib.vm_pose()
         sample = _lib.LIB.vm_motion_sample
-        for i, t in enumerate(ts):
-            sample(handle, float(t), ctypes.byref(pose))
-            out[i, :4] = pose.rotation[:]
-            out[i, 4:] = pose.translation[:]
+        with self._borrow() as handle:
+            for i, t in enumerate(ts):
+                sample(handle, float(t), ctypes.byref(pose))
+                out[i, :4] = pose.rotation[:]
+                out[i, 4:] = pose.translation[:]
         return np.ascontiguousarray(out[:, :4]), np.ascontiguousarray(out[:, 4:])
 
     def write_gltf(
@@ -377,12 +379,13 @@ class Motion(OwnedHandle):
         """
         from ._scene import Scene
 
-        handle = self._live()
+        if self.closed:
+            raise ValueError(f"operation on a closed {self._kind}")
         if scene is not None and not isinstance(scene, Scene):
             raise TypeError(f"scene must be a varmotion.Scene or None, got {type(scene).__name__}")
-        scene_handle = scene._live() if scene is not None else None
         flags = _lib.VM_GLTF_GHOST_KEYS if ghost_keys else 0
-        _lib.LIB.vm_motion_write_gltf(handle, scene_handle, path_bytes(path), flags)
+        with borrowed(self, scene) as (handle, scene_handle):
+            _lib.LIB.vm_motion_write_gltf(handle, scene_handle, path_bytes(path), flags)
 
     def __len__(self) -> int:
         return int(self._times.shape[0])

@@ -13,7 +13,7 @@ import numpy.typing as npt
 from . import _lib
 from ._arrays import float_array, readonly
 from ._errors import VM_ERR_INVALID_ARGUMENT
-from ._handle import OwnedHandle
+from ._handle import OwnedHandle, _Handle, borrowed
 from ._motion import ENERGY_NAMES, _name
 from ._scene import Scene
 from ._solve import _SIZE_MAX, ProgressCallback, _count, _Settings, _times
@@ -108,6 +108,7 @@ class Path(OwnedHandle):
     """
 
     _kind = "Path"
+    _state: _Handle  # adopted by _wrap, the only way to make one
 
     _points: np.ndarray
     _times: np.ndarray
@@ -201,17 +202,17 @@ class Path(OwnedHandle):
             ValueError: the path is closed.
         """
         out = np.zeros(3, dtype=np.float64)
-        _lib.LIB.vm_path_sample(self._live(), float(t), _lib.as_double_p(out))
+        self._state.call(_lib.LIB.vm_path_sample, float(t), _lib.as_double_p(out))
         return out
 
     def sample_many(self, times: npt.ArrayLike) -> np.ndarray:
         """:meth:`sample` at every entry of ``times``: an array of shape ``(m, 3)``."""
         ts = np.asarray(times, dtype=np.float64).reshape(-1)
-        handle = self._live()
         out = np.zeros((ts.shape[0], 3), dtype=np.float64)
         sample = _lib.LIB.vm_path_sample
-        for i, t in enumerate(ts):
-            sample(handle, float(t), _lib.as_double_p(out[i]))
+        with self._borrow() as handle:
+            for i, t in enumerate(ts):
+                sample(handle, float(t), _lib.as_double_p(out[i]))
         return out
 
     def __len__(self) -> int:
@@ -306,27 +307,29 @@ def plan_path(
         )
     key_times = _times(times, key_count, cyclic, "points")
     lib = _lib.LIB
-    scene_handle = None if scene is None else scene._live()
 
     def configure(config: Any) -> None:
         lib.vm_config_set_sample_count(config, count)
         lib.vm_config_set_clearance(config, float(clearance))
 
-    def call(config: Any, out: Any) -> None:
-        lib.vm_plan_path(
-            scene_handle,
-            _lib.as_double_p(keys),
-            key_count,
-            _lib.optional_double_p(key_times),
-            config,
-            ctypes.byref(out),
-        )
+    # The scene stays in use (a close() from the progress callback waits) until the call ends.
+    with borrowed(scene) as (scene_handle,):
 
-    path: Path = settings.run(
-        configure,
-        call,
-        out_type=_lib.vm_path,
-        free=lib.vm_path_free,
-        wrap=lambda out: Path._wrap(out, key_count, settings.cyclic),
-    )
+        def call(config: Any, out: Any) -> None:
+            lib.vm_plan_path(
+                scene_handle,
+                _lib.as_double_p(keys),
+                key_count,
+                _lib.optional_double_p(key_times),
+                config,
+                ctypes.byref(out),
+            )
+
+        path: Path = settings.run(
+            configure,
+            call,
+            out_type=_lib.vm_path,
+            free=lib.vm_path_free,
+            wrap=lambda out: Path._wrap(out, key_count, settings.cyclic),
+        )
     return path

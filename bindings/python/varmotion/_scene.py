@@ -13,7 +13,7 @@ import numpy.typing as npt
 from . import _lib
 from ._arrays import float_array, readonly, triangle_array
 from ._errors import VM_ERR_INVALID_ARGUMENT
-from ._handle import OwnedHandle
+from ._handle import OwnedHandle, borrowed
 from ._lib import make_error
 from ._paths import PathLike, path_bytes
 
@@ -101,7 +101,8 @@ class Scene(OwnedHandle):
 
     :meth:`add_obstacle` must not run while another thread uses this scene; the distance
     queries may run concurrently. The scene owns a C object released by :meth:`close`, at the
-    end of a ``with`` block, or when the scene is garbage-collected.
+    end of a ``with`` block, or when the scene is garbage-collected; closing it while a call
+    uses it (from another thread or a progress callback) takes effect when that call returns.
     """
 
     _kind = "Scene"
@@ -127,18 +128,18 @@ class Scene(OwnedHandle):
             InvalidArgumentError: arrays of the wrong shape.
             LimitError: too many obstacles or too large a mesh.
         """
-        handle = self._live()
         v = float_array(vertices, (3,), "vertices")
         f = triangle_array(triangles, "triangles")
         out_id = ctypes.c_uint32()
-        _lib.LIB.vm_scene_add_obstacle(
-            handle,
-            _lib.as_double_p(v),
-            v.shape[0],
-            _lib.as_uint32_p(f),
-            f.shape[0],
-            ctypes.byref(out_id),
-        )
+        with self._borrow() as handle:
+            _lib.LIB.vm_scene_add_obstacle(
+                handle,
+                _lib.as_double_p(v),
+                v.shape[0],
+                _lib.as_uint32_p(f),
+                f.shape[0],
+                ctypes.byref(out_id),
+            )
         return int(out_id.value)
 
     def add_obstacle_file(self, path: PathLike) -> int:
@@ -151,9 +152,9 @@ class Scene(OwnedHandle):
             InvalidMeshError: malformed or invalid mesh (the message names the file and the
                 obstacle id). The scene is unchanged on failure.
         """
-        handle = self._live()
         out_id = ctypes.c_uint32()
-        _lib.LIB.vm_scene_add_obstacle_file(handle, path_bytes(path), ctypes.byref(out_id))
+        with self._borrow() as handle:
+            _lib.LIB.vm_scene_add_obstacle_file(handle, path_bytes(path), ctypes.byref(out_id))
         return int(out_id.value)
 
     def _pose(self, body: Any, quaternion: npt.ArrayLike, translation: npt.ArrayLike) -> Any:
@@ -190,9 +191,8 @@ class Scene(OwnedHandle):
         """
         pose = self._pose(body, quaternion, translation)
         out = ctypes.c_double()
-        _lib.LIB.vm_scene_distance(
-            self._live(), body._live(), ctypes.byref(pose), ctypes.byref(out)
-        )
+        with borrowed(self, body) as (handle, body_handle):
+            _lib.LIB.vm_scene_distance(handle, body_handle, ctypes.byref(pose), ctypes.byref(out))
         return float(out.value)
 
     def distance_info(
@@ -209,9 +209,10 @@ class Scene(OwnedHandle):
         pose = self._pose(body, quaternion, translation)
         out = _lib.vm_distance_result()
         out.struct_size = ctypes.sizeof(out)
-        _lib.LIB.vm_scene_distance_ex(
-            self._live(), body._live(), ctypes.byref(pose), float(max_distance), ctypes.byref(out)
-        )
+        with borrowed(self, body) as (handle, body_handle):
+            _lib.LIB.vm_scene_distance_ex(
+                handle, body_handle, ctypes.byref(pose), float(max_distance), ctypes.byref(out)
+            )
         _lib.check_written(out, "vm_distance_result")
         return BodyDistance(
             signed_distance=float(out.signed_distance),
@@ -235,9 +236,10 @@ class Scene(OwnedHandle):
         p = _vector(point, 3, "point")
         out = _lib.vm_point_distance()
         out.struct_size = ctypes.sizeof(out)
-        _lib.LIB.vm_scene_point_distance(
-            self._live(), _lib.as_double_p(p), float(max_distance), ctypes.byref(out)
-        )
+        with self._borrow() as handle:
+            _lib.LIB.vm_scene_point_distance(
+                handle, _lib.as_double_p(p), float(max_distance), ctypes.byref(out)
+            )
         _lib.check_written(out, "vm_point_distance")
         return PointDistance(
             signed_distance=float(out.signed_distance),
@@ -249,7 +251,8 @@ class Scene(OwnedHandle):
 
     def __len__(self) -> int:
         count = ctypes.c_size_t()
-        _lib.LIB.vm_scene_obstacle_count(self._live(), ctypes.byref(count))
+        with self._borrow() as handle:
+            _lib.LIB.vm_scene_obstacle_count(handle, ctypes.byref(count))
         return int(count.value)
 
     def __bool__(self) -> bool:
@@ -258,6 +261,8 @@ class Scene(OwnedHandle):
         return True
 
     def __repr__(self) -> str:
-        if self.closed:
+        try:
+            count = len(self)
+        except ValueError:  # closed (on another thread, since the caller's check)
             return "<varmotion.Scene (closed)>"
-        return f"<varmotion.Scene with {len(self)} obstacle(s)>"
+        return f"<varmotion.Scene with {count} obstacle(s)>"

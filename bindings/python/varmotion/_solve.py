@@ -14,6 +14,7 @@ from . import _lib
 from ._arrays import float_array
 from ._body import Body
 from ._errors import VM_ERR_INVALID_ARGUMENT, VarmotionError
+from ._handle import borrowed
 from ._motion import Motion
 from ._scene import Scene
 
@@ -330,8 +331,6 @@ def solve(
     key_times = _times(times, key_count, cyclic, "keys")
 
     lib = _lib.LIB
-    body_handle = body._live()
-    scene_handle = None if scene is None else scene._live()
 
     def configure(config: Any) -> None:
         lib.vm_config_set_method(config, method_id)
@@ -343,18 +342,22 @@ def solve(
         lib.vm_config_set_sample_count(config, sample_count)
         lib.vm_config_set_clearance(config, float(clearance))
 
-    def call(config: Any, out: Any) -> None:
-        lib.vm_solve(
-            body_handle,
-            scene_handle,
-            _lib.as_pose_p(keys),
-            _lib.optional_double_p(key_times),
-            key_count,
-            config,
-            ctypes.byref(out),
-        )
+    # The body and the scene stay in use until the solve returns: a close() meanwhile (from
+    # another thread, or from the progress callback) is carried out then.
+    with borrowed(body, scene) as (body_handle, scene_handle):
 
-    motion: Motion = settings.run(configure, call)
+        def call(config: Any, out: Any) -> None:
+            lib.vm_solve(
+                body_handle,
+                scene_handle,
+                _lib.as_pose_p(keys),
+                _lib.optional_double_p(key_times),
+                key_count,
+                config,
+                ctypes.byref(out),
+            )
+
+        motion: Motion = settings.run(configure, call)
     return motion
 
 
@@ -457,21 +460,22 @@ def smooth_motion(
         mask = np.ascontiguousarray(mask)
 
     lib = _lib.LIB
-    body_handle = body._live()
 
-    def call(config: Any, out: Any) -> None:
-        lib.vm_smooth_motion(
-            body_handle,
-            _lib.as_pose_p(poses),
-            _lib.optional_double_p(pose_times),
-            count,
-            None if mask is None else _lib.as_uint8_p(mask),
-            0 if mask is None else mask.shape[0],
-            config,
-            ctypes.byref(out),
-        )
+    with body._borrow() as body_handle:
 
-    motion: Motion = settings.run(lambda config: None, call)
+        def call(config: Any, out: Any) -> None:
+            lib.vm_smooth_motion(
+                body_handle,
+                _lib.as_pose_p(poses),
+                _lib.optional_double_p(pose_times),
+                count,
+                None if mask is None else _lib.as_uint8_p(mask),
+                0 if mask is None else mask.shape[0],
+                config,
+                ctypes.byref(out),
+            )
+
+        motion: Motion = settings.run(lambda config: None, call)
     return motion
 
 

@@ -78,10 +78,10 @@ class Surface(OwnedHandle):
     @classmethod
     def _wrap(cls, handle: Any, description: str, keep: Any = None) -> "Surface":
         self = cls.__new__(cls)
-        self._adopt(handle, _lib.LIB.vm_surface_free)
-        self._description = description
         # The implicit callback's C function pointer and its Python state must outlive the
-        # handle.
+        # handle (which may be released after this object, when a call still uses it).
+        self._adopt(handle, _lib.LIB.vm_surface_free, keep=keep)
+        self._description = description
         self._keep = keep
         return self
 
@@ -143,10 +143,12 @@ class Surface(OwnedHandle):
         """The point of the surface closest to ``point`` (shape ``(3,)``)."""
         p = float_array(np.atleast_2d(np.asarray(point, dtype=np.float64)), (3,), "point")
         out = np.zeros(3, dtype=np.float64)
-        handle = self._live()
-        self._call(
-            lambda: _lib.LIB.vm_surface_project(handle, _lib.as_double_p(p), _lib.as_double_p(out))
-        )
+        with self._borrow() as handle:
+            self._call(
+                lambda: _lib.LIB.vm_surface_project(
+                    handle, _lib.as_double_p(p), _lib.as_double_p(out)
+                )
+            )
         return out
 
     def _call(self, run: Callable[[], Any]) -> Any:
@@ -411,20 +413,22 @@ def curve_on_surface(
         )
     initial_id = INITIAL_CURVES[initial]
     sample_count = 0 if samples is None else _count(samples, "samples", _SIZE_MAX)
-    handle = surface._live()
 
-    def call(config: Any, out: Any) -> None:
-        _lib.LIB.vm_surface_curve(
-            handle,
-            _lib.as_double_p(p),
-            p.shape[0],
-            _lib.optional_double_p(t),
-            initial_id,
-            config,
-            ctypes.byref(out),
-        )
+    # The surface stays in use until the call returns (a close() from a callback waits).
+    with surface._borrow() as handle:
 
-    return _run(surface, settings, sample_count, call)
+        def call(config: Any, out: Any) -> None:
+            _lib.LIB.vm_surface_curve(
+                handle,
+                _lib.as_double_p(p),
+                p.shape[0],
+                _lib.optional_double_p(t),
+                initial_id,
+                config,
+                ctypes.byref(out),
+            )
+
+        return _run(surface, settings, sample_count, call)
 
 
 def smooth_curve_on_surface(
@@ -464,18 +468,18 @@ def smooth_curve_on_surface(
             VM_ERR_INVALID_ARGUMENT,
             f"fixed has {mask.shape[0]} entries but {p.shape[0]} points were given",
         )
-    handle = surface._live()
+    with surface._borrow() as handle:
 
-    def call(config: Any, out: Any) -> None:
-        _lib.LIB.vm_surface_smooth_curve(
-            handle,
-            _lib.as_double_p(p),
-            p.shape[0],
-            _lib.optional_double_p(t),
-            _lib.as_uint8_p(mask),
-            mask.shape[0],
-            config,
-            ctypes.byref(out),
-        )
+        def call(config: Any, out: Any) -> None:
+            _lib.LIB.vm_surface_smooth_curve(
+                handle,
+                _lib.as_double_p(p),
+                p.shape[0],
+                _lib.optional_double_p(t),
+                _lib.as_uint8_p(mask),
+                mask.shape[0],
+                config,
+                ctypes.byref(out),
+            )
 
-    return _run(surface, settings, 0, call)
+        return _run(surface, settings, 0, call)
