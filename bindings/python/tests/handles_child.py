@@ -318,6 +318,38 @@ def close_while_sampling(kind: str, threads: str, handle_class: str, rounds: str
     return {"rounds": reports}
 
 
+@scenario
+def add_obstacle_in_solve_progress() -> Dict[str, Any]:
+    """``scene.add_obstacle`` (a call that needs the scene to itself) and a distance query
+    (one that shares it) from the progress callback of a solve using the scene."""
+    body = pillar_body()
+    scene = pillar_scene()
+    q, t = pillar_keys()
+    seen: Dict[str, Any] = {}
+
+    def progress(p: Any) -> bool:
+        if not seen:
+            far_box = box_mesh(0.1, 0.1, 0.1, center=(0, 0, 9))
+            seen["add"] = attempt(lambda: scene.add_obstacle(*far_box))
+            seen["add_file"] = attempt(lambda: scene.add_obstacle_file("/nonexistent.obj"))
+            seen["distance"] = attempt(lambda: scene.distance(body, q[0], t[0]))
+            seen["count"] = attempt(lambda: len(scene))
+        return False
+
+    outcome = attempt(
+        lambda: vm.solve(
+            body, q, t, scene=scene, method="enclosing_ball", clearance=0.05, samples=100,
+            progress=progress,
+        )
+    )
+    count_after_solve = len(scene)
+    add_after = attempt(lambda: scene.add_obstacle(*box_mesh(0.1, 0.1, 0.1, center=(0, 0, 9))))
+    return {
+        "outcome": outcome, "seen": seen, "count_after_solve": count_after_solve,
+        "add_after": add_after, "count_end": len(scene),
+    }
+
+
 def main(argv: List[str]) -> None:
     name, *args = argv
     report = SCENARIOS[name](*args)

@@ -111,6 +111,31 @@ def test_garbage_collected_during_a_use_frees_when_it_ends(protocol: str) -> Non
 
 
 @pytest.mark.parametrize("protocol", HANDLE_CLASSES)
+def test_exclusive_use(protocol: str) -> None:
+    cls = getattr(_handle, HANDLE_CLASSES[protocol])
+    freed: List[Any] = []
+    thing = _Thing(freed, cls)
+    with thing._borrow():
+        with pytest.raises(RuntimeError, match="in use"):
+            with thing._borrow_exclusive():
+                pass
+    with thing._borrow_exclusive() as handle:
+        assert handle == "h"
+        with pytest.raises(RuntimeError, match="being modified"):
+            with thing._borrow():
+                pass
+        with pytest.raises(RuntimeError, match="being modified"):
+            with thing._borrow_exclusive():
+                pass
+        thing.close()
+        assert freed == []
+    assert freed == ["h"]
+    with pytest.raises(ValueError, match="closed"):
+        with thing._borrow_exclusive():
+            pass
+
+
+@pytest.mark.parametrize("protocol", HANDLE_CLASSES)
 def test_borrowed_holds_all_or_nothing(protocol: str) -> None:
     cls = getattr(_handle, HANDLE_CLASSES[protocol])
     freed: List[Any] = []
@@ -289,3 +314,15 @@ def test_close_while_threads_sample(kind: str, threads: str, handle_class: str) 
         assert round_["after"] == {"closed": True, "frees": 1, "released": True}
         assert round_["use"] == _closed_error(kind.capitalize())
         assert round_["frees_after_gc"] == 1
+
+
+def test_add_obstacle_refused_while_a_solve_uses_the_scene() -> None:
+    report = _child("add_obstacle_in_solve_progress")
+    in_use = "RuntimeError: the Scene is in use by another call"
+    assert report["seen"]["add"].startswith(in_use), report
+    assert report["seen"]["add_file"].startswith(in_use), report
+    # Shared uses nest: the callback may query the scene the solve is using.
+    assert report["seen"]["distance"] == "ok" and report["seen"]["count"] == "ok"
+    assert report["outcome"] == "ok"
+    assert report["count_after_solve"] == 4
+    assert report["add_after"] == "ok" and report["count_end"] == 5

@@ -15,6 +15,11 @@ library call, so ``close()`` from inside a callback of a call that uses the obje
 progress callback closing the body of the running solve) neither deadlocks nor frees the
 object under the call: the release happens when the solve returns.
 
+A call that needs the handle to itself (a non-const handle in the C API: ``Scene.add_obstacle``)
+takes an exclusive use, ``with self._borrow_exclusive() as handle:``. It raises
+:class:`RuntimeError` while another use is outstanding, and uses starting while it lasts
+raise :class:`RuntimeError`: two overlapping calls are refused rather than left to race.
+
 Counting uses is cheap enough for a tight ``motion.sample(t)`` loop: with the GIL a use is
 one ``list.append`` and one ``list.pop`` on the handle's list of uses (each a single atomic
 operation), and ``close()`` sets its flag before it looks at the list while a use appends
@@ -37,7 +42,7 @@ class _Handle:
     use (``with state as handle:``), which any number of threads may enter at once.
     """
 
-    __slots__ = ("handle", "free", "kind", "keep", "uses", "closed", "unfreed")
+    __slots__ = ("handle", "free", "kind", "keep", "uses", "closed", "writing", "writer", "unfreed")
 
     def __init__(
         self, handle: Any, free: Callable[[Any], None], kind: str, keep: Any = None
@@ -49,16 +54,23 @@ class _Handle:
         self.keep = keep
         self.uses: List[None] = []  # one entry per outstanding use
         self.closed = False  # set once by close(): no new use
+        self.writing = False  # an exclusive use is outstanding: no other use
+        self.writer = threading.Lock()  # held by the exclusive use
         self.unfreed = [handle]  # emptied by the one release (list.pop is atomic)
 
     def _refusal(self) -> Exception:
-        return ValueError(f"operation on a closed {self.kind}")
+        if self.closed:
+            return ValueError(f"operation on a closed {self.kind}")
+        return RuntimeError(
+            f"the {self.kind} is being modified by another call (on this or another thread); "
+            f"it cannot be used until that call returns"
+        )
 
     def acquire(self) -> Any:
         """Starts a use and returns the handle; :class:`ValueError` when closed."""
         uses = self.uses
         uses.append(None)
-        if self.closed:
+        if self.closed or self.writing:
             self.release()
             raise self._refusal()
         return self.handle
@@ -76,7 +88,7 @@ class _Handle:
         uses = self.uses
         uses.append(None)
         try:
-            if self.closed:
+            if self.closed or self.writing:
                 raise self._refusal()
             return function(self.handle, a, b)
         finally:
@@ -89,6 +101,40 @@ class _Handle:
         self.closed = True
         if not self.uses:
             self._release_now()
+
+    def _start_writing(self) -> bool:
+        """Marks the exclusive use (already counted among :attr:`uses`); ``False`` when
+        another use is outstanding."""
+        self.writing = True
+        if len(self.uses) == 1:
+            return True
+        self.writing = False
+        return False
+
+    def acquire_exclusive(self) -> Any:
+        """Starts a use that no other use may overlap (a call taking a non-const handle);
+        :class:`RuntimeError` when another use is outstanding, :class:`ValueError` when
+        closed. Uses started while it lasts raise :class:`RuntimeError`."""
+        if not self.writer.acquire(blocking=False):
+            raise self._refusal()
+        try:
+            handle = self.acquire()
+        except BaseException:
+            self.writer.release()
+            raise
+        if not self._start_writing():
+            self.writer.release()
+            self.release()
+            raise RuntimeError(
+                f"the {self.kind} is in use by another call (on this or another thread); "
+                f"it can only be modified while nothing else uses it"
+            )
+        return handle
+
+    def release_exclusive(self) -> None:
+        self.writing = False
+        self.writer.release()
+        self.release()
 
     def _release_now(self) -> None:
         try:
@@ -131,7 +177,7 @@ class _LockedHandle(_Handle):
 
     def acquire(self) -> Any:
         with self.lock:
-            if self.closed:
+            if self.closed or self.writing:
                 raise self._refusal()
             self.uses.append(None)
             return self.handle
@@ -157,6 +203,10 @@ class _LockedHandle(_Handle):
         if last:
             self._release_now()
 
+    def _start_writing(self) -> bool:
+        with self.lock:
+            return super()._start_writing()
+
     __enter__ = acquire
 
 
@@ -167,6 +217,26 @@ def _gil_disabled() -> bool:
 
 #: The state class new handles get (tests may switch it to exercise the other one).
 HANDLE_CLASS: Type[_Handle] = _LockedHandle if _gil_disabled() else _Handle
+
+
+class _Exclusive:
+    """The context manager of one exclusive use (see :meth:`_Handle.acquire_exclusive`)."""
+
+    __slots__ = ("state",)
+
+    def __init__(self, state: _Handle) -> None:
+        self.state = state
+
+    def __enter__(self) -> Any:
+        return self.state.acquire_exclusive()
+
+    def __exit__(
+        self,
+        exc_type: Optional[Type[BaseException]],
+        exc: Optional[BaseException],
+        tb: Optional[TracebackType],
+    ) -> None:
+        self.state.release_exclusive()
 
 
 class OwnedHandle:
@@ -193,6 +263,12 @@ class OwnedHandle:
         if state is None:
             raise ValueError(f"operation on a closed {self._kind}")
         return state
+
+    def _borrow_exclusive(self) -> _Exclusive:
+        """Like :meth:`_borrow` for a call that needs exclusive access to the handle (a
+        non-const handle in the C API): :class:`RuntimeError` instead of a data race when
+        another use is outstanding."""
+        return _Exclusive(self._borrow())
 
     @property
     def closed(self) -> bool:

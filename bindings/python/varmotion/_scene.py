@@ -99,10 +99,13 @@ class Scene(OwnedHandle):
     it does, else by the enclosing-ball method); :func:`varmotion.plan_path` designs point
     paths among them. An empty scene equals ``scene=None``.
 
-    :meth:`add_obstacle` must not run while another thread uses this scene; the distance
-    queries may run concurrently. The scene owns a C object released by :meth:`close`, at the
-    end of a ``with`` block, or when the scene is garbage-collected; closing it while a call
-    uses it (from another thread or a progress callback) takes effect when that call returns.
+    The distance queries and solves may use a scene concurrently. :meth:`add_obstacle` and
+    :meth:`add_obstacle_file` need it to themselves: they raise :class:`RuntimeError` while
+    another call uses the scene (a solve, also from inside its progress callback, or a query on
+    another thread), and calls starting while they run raise :class:`RuntimeError` too. The
+    scene owns a C object released by :meth:`close`, at the end of a ``with`` block, or when
+    the scene is garbage-collected; closing it while a call uses it (from another thread or a
+    progress callback) takes effect when that call returns.
     """
 
     _kind = "Scene"
@@ -127,11 +130,14 @@ class Scene(OwnedHandle):
             InvalidMeshError: the mesh is invalid (the message names the obstacle id).
             InvalidArgumentError: arrays of the wrong shape.
             LimitError: too many obstacles or too large a mesh.
+            RuntimeError: another call is using the scene.
         """
+        if self.closed:
+            raise ValueError(f"operation on a closed {self._kind}")
         v = float_array(vertices, (3,), "vertices")
         f = triangle_array(triangles, "triangles")
         out_id = ctypes.c_uint32()
-        with self._borrow() as handle:
+        with self._borrow_exclusive() as handle:
             _lib.LIB.vm_scene_add_obstacle(
                 handle,
                 _lib.as_double_p(v),
@@ -151,9 +157,10 @@ class Scene(OwnedHandle):
             InvalidArgumentError: unknown extension, missing or unreadable file.
             InvalidMeshError: malformed or invalid mesh (the message names the file and the
                 obstacle id). The scene is unchanged on failure.
+            RuntimeError: another call is using the scene.
         """
         out_id = ctypes.c_uint32()
-        with self._borrow() as handle:
+        with self._borrow_exclusive() as handle:
             _lib.LIB.vm_scene_add_obstacle_file(handle, path_bytes(path), ctypes.byref(out_id))
         return int(out_id.value)
 
@@ -263,6 +270,6 @@ class Scene(OwnedHandle):
     def __repr__(self) -> str:
         try:
             count = len(self)
-        except ValueError:  # closed (on another thread, since the caller's check)
-            return "<varmotion.Scene (closed)>"
+        except (ValueError, RuntimeError):  # closed, or being modified
+            return "<varmotion.Scene (closed)>" if self.closed else "<varmotion.Scene>"
         return f"<varmotion.Scene with {count} obstacle(s)>"
