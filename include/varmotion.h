@@ -649,6 +649,19 @@ typedef struct vm_report {
    * Samples the narrow-passage planner drew over all key intervals (0 when it did not run).
    */
   uint32_t planner_samples;
+  /**
+   * Nodes of the polygon that was optimised: the pose count, or fewer when the sample count
+   * asks for more steps per key interval than the energy's discrete system resolves in
+   * double precision (E2, tension and smoothing: 2048; E3: 192; E1: no limit). The output
+   * poses are then samples of `vm_motion_sample`'s interpolant through the optimised
+   * polygon, and the energies are those of the optimised polygon. CMD evaluates its scheme
+   * at every output time (then `energy_affine` is computed on the resolvable layout).
+   */
+  uint32_t optimised_nodes;
+  /**
+   * Padding, always 0.
+   */
+  uint32_t reserved3;
 } vm_report;
 
 /**
@@ -1217,7 +1230,10 @@ vm_status vm_config_set_subdivision_rounds(struct vm_config *config,
 /**
  * Sets the total number of output poses (keys included; cyclic: without the closing pose).
  * 0 restores the default of 50 per key interval (+1 for open motions). `vm_solve` rejects a
- * count that leaves a key interval without an interior pose.
+ * count that leaves a key interval without an interior pose. Every count up to the limit
+ * works: above the steps per key interval that the energy's discrete system resolves (E2,
+ * tension, smoothing: 2048; E3: 192) VMD and the obstacle methods optimise that many and
+ * sample the rest from the interpolant (`vm_report.optimised_nodes`).
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_LIMIT` (above 4,000,000).
  */
@@ -1376,6 +1392,12 @@ vm_status vm_motion_write_gltf(const struct vm_motion *motion,
  * - `key_times`: NULL for chord-length times in the body metric starting at 0 (then
  *   consecutive keys must differ), or strictly increasing times: `key_count` of them for open
  *   motions, `key_count + 1` for cyclic ones (the last is when the motion is back at key 0).
+ *   Any magnitude works (the motion is computed in local time `(t − t0) / span`, so epoch
+ *   seconds give the motion that the same times relative to the first key give), as long as
+ *   the output times can be told apart in double precision: `VM_ERR_INVALID_ARGUMENT`
+ *   (naming the key interval and the spacing of doubles there) when a key interval holds
+ *   more output poses than distinct doubles lie between its times (e.g. epoch times 1e-5 s
+ *   apart with the default 50 poses per interval, or adjacent doubles).
  * - `config`: the settings (shared, read only; its progress callback runs on this thread).
  * - `out_motion`: receives a new motion owned by the caller (release with `vm_motion_free`);
  *   NULL on failure.
@@ -1443,8 +1465,10 @@ vm_status vm_solve(const struct vm_body *body,
  * `mask_len` not `count`, a mask value other than 0/1, non-finite value, quaternion norm
  * off, times not increasing or of the wrong count, equal consecutive poses with NULL times,
  * a smoothing weight too small for the motion: its system numerically singular),
- * `VM_ERR_CANCELLED`, `VM_ERR_LIMIT` (more than `VM_MAX_SAMPLE_COUNT` poses),
- * `VM_ERR_INTERNAL`.
+ * `VM_ERR_CANCELLED`, `VM_ERR_LIMIT` (more than `VM_MAX_SAMPLE_COUNT` poses; or, with an
+ * energy without data term, more than 2047 free poses in a row for E2 and tension, 191 for
+ * E3: their discrete system is not resolved in double precision, so fix more poses or use
+ * the smoothing energy), `VM_ERR_INTERNAL`.
  */
 vm_status vm_smooth_motion(const struct vm_body *body,
                            const struct vm_pose *poses,
@@ -1515,10 +1539,11 @@ vm_status vm_motion_time_range(const struct vm_motion *motion,
 
 /**
  * Evaluates the motion at time `t`: the C² interpolant through the output poses (CMD with
- * the natural, or for cyclic motions periodic, cubic spline through them), which hits every
- * output pose exactly. Open motions: `t` must lie in the time range; cyclic motions wrap `t`
- * modulo the period. The quaternion's sign follows the output pose at the start of the
- * interval containing `t`.
+ * the natural, or for cyclic motions periodic, cubic spline through them, in local time),
+ * which returns every output pose exactly at its time. When `vm_report.optimised_nodes` is
+ * below the pose count, the spline runs through the optimised polygon's nodes and the output
+ * poses are its samples. Open motions: `t` must lie in the time range; cyclic motions wrap
+ * `t` modulo the period. The quaternion's sign follows the output pose at or before `t`.
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (t not finite or out of range).
  */
@@ -1553,7 +1578,9 @@ void vm_motion_free(struct vm_motion *motion);
  *   differ), or strictly increasing times: `point_count` of them for open paths,
  *   `point_count + 1` for cyclic ones.
  * - `config`: energy (E1, E2, tension or E3; not smoothing), cyclic flag, sample count (the
- *   number of path points; 0: 50 per key interval, + 1 when open), clearance, iteration
+ *   number of path points; 0: 50 per key interval, + 1 when open; above 2048 steps per key
+ *   interval for E2 and tension, 192 for E3, that many are optimised and the rest sampled
+ *   from their interpolant, then the returned points are certified), clearance, iteration
  *   limit and tolerance of the last round, step rule, progress callback (`blend_radius` in
  *   the progress struct shows the rounds). The method and curve scheme are not used.
  * - `out_path`: receives a new path owned by the caller (release with `vm_path_free`); NULL

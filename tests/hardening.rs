@@ -431,7 +431,12 @@ fn obstacle_methods_at_large_sample_counts() {
 fn point_paths_at_large_sample_counts() {
     let scene = pillar_scene();
     // Four points: E3's minimiser through three is a parabola, of energy 0.
-    let points = [[-2.0, 0.1, 0.0], [0.0, 1.0, 0.0], [2.0, 0.0, 0.0], [3.0, 1.0, 0.5]];
+    let points = [
+        [-2.0, 0.1, 0.0],
+        [0.0, 1.0, 0.0],
+        [2.0, 0.0, 0.0],
+        [3.0, 1.0, 0.5],
+    ];
     for energy in [EnergyKind::E2, EnergyKind::E3] {
         let run = |n: usize| {
             let opts = PathOptions {

@@ -464,7 +464,10 @@ pub unsafe extern "C" fn vm_config_set_subdivision_rounds(
 
 /// Sets the total number of output poses (keys included; cyclic: without the closing pose).
 /// 0 restores the default of 50 per key interval (+1 for open motions). `vm_solve` rejects a
-/// count that leaves a key interval without an interior pose.
+/// count that leaves a key interval without an interior pose. Every count up to the limit
+/// works: above the steps per key interval that the energy's discrete system resolves (E2,
+/// tension, smoothing: 2048; E3: 192) VMD and the obstacle methods optimise that many and
+/// sample the rest from the interpolant (`vm_report.optimised_nodes`).
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_LIMIT` (above 4,000,000).
 #[unsafe(no_mangle)]

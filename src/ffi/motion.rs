@@ -169,6 +169,15 @@ pub struct vm_report {
     pub start: i32,
     /// Samples the narrow-passage planner drew over all key intervals (0 when it did not run).
     pub planner_samples: u32,
+    /// Nodes of the polygon that was optimised: the pose count, or fewer when the sample count
+    /// asks for more steps per key interval than the energy's discrete system resolves in
+    /// double precision (E2, tension and smoothing: 2048; E3: 192; E1: no limit). The output
+    /// poses are then samples of `vm_motion_sample`'s interpolant through the optimised
+    /// polygon, and the energies are those of the optimised polygon. CMD evaluates its scheme
+    /// at every output time (then `energy_affine` is computed on the resolvable layout).
+    pub optimised_nodes: u32,
+    /// Padding, always 0.
+    pub reserved3: u32,
 }
 
 /// `vm_report.start`: the optimisation started from the curve scheme's motion (CMD).
@@ -211,6 +220,8 @@ const REPORT_FIELDS: &[usize] = &[
     offset_of!(vm_report, reserved2) + 4,
     offset_of!(vm_report, start) + 4,
     offset_of!(vm_report, planner_samples) + 4,
+    offset_of!(vm_report, optimised_nodes) + 4,
+    offset_of!(vm_report, reserved3) + 4,
 ];
 
 pub(crate) fn energy_id(kind: EnergyKind) -> i32 {
@@ -262,6 +273,12 @@ pub(crate) fn energy_id(kind: EnergyKind) -> i32 {
 /// - `key_times`: NULL for chord-length times in the body metric starting at 0 (then
 ///   consecutive keys must differ), or strictly increasing times: `key_count` of them for open
 ///   motions, `key_count + 1` for cyclic ones (the last is when the motion is back at key 0).
+///   Any magnitude works (the motion is computed in local time `(t − t0) / span`, so epoch
+///   seconds give the motion that the same times relative to the first key give), as long as
+///   the output times can be told apart in double precision: `VM_ERR_INVALID_ARGUMENT`
+///   (naming the key interval and the spacing of doubles there) when a key interval holds
+///   more output poses than distinct doubles lie between its times (e.g. epoch times 1e-5 s
+///   apart with the default 50 poses per interval, or adjacent doubles).
 /// - `config`: the settings (shared, read only; its progress callback runs on this thread).
 /// - `out_motion`: receives a new motion owned by the caller (release with `vm_motion_free`);
 ///   NULL on failure.
@@ -467,8 +484,10 @@ pub(crate) fn progress_adapter(
 /// `mask_len` not `count`, a mask value other than 0/1, non-finite value, quaternion norm
 /// off, times not increasing or of the wrong count, equal consecutive poses with NULL times,
 /// a smoothing weight too small for the motion: its system numerically singular),
-/// `VM_ERR_CANCELLED`, `VM_ERR_LIMIT` (more than `VM_MAX_SAMPLE_COUNT` poses),
-/// `VM_ERR_INTERNAL`.
+/// `VM_ERR_CANCELLED`, `VM_ERR_LIMIT` (more than `VM_MAX_SAMPLE_COUNT` poses; or, with an
+/// energy without data term, more than 2047 free poses in a row for E2 and tension, 191 for
+/// E3: their discrete system is not resolved in double precision, so fix more poses or use
+/// the smoothing energy), `VM_ERR_INTERNAL`.
 #[unsafe(no_mangle)]
 #[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn vm_smooth_motion(
@@ -675,10 +694,11 @@ pub unsafe extern "C" fn vm_motion_time_range(
 }
 
 /// Evaluates the motion at time `t`: the C² interpolant through the output poses (CMD with
-/// the natural, or for cyclic motions periodic, cubic spline through them), which hits every
-/// output pose exactly. Open motions: `t` must lie in the time range; cyclic motions wrap `t`
-/// modulo the period. The quaternion's sign follows the output pose at the start of the
-/// interval containing `t`.
+/// the natural, or for cyclic motions periodic, cubic spline through them, in local time),
+/// which returns every output pose exactly at its time. When `vm_report.optimised_nodes` is
+/// below the pose count, the spline runs through the optimised polygon's nodes and the output
+/// poses are its samples. Open motions: `t` must lie in the time range; cyclic motions wrap
+/// `t` modulo the period. The quaternion's sign follows the output pose at or before `t`.
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (t not finite or out of range).
 #[unsafe(no_mangle)]
@@ -746,6 +766,8 @@ pub unsafe extern "C" fn vm_motion_report(
             reserved2: 0,
             start: m.obstacle.start,
             planner_samples: m.obstacle.planner_samples,
+            optimised_nodes: r.optimised_nodes.min(u32::MAX as usize) as u32,
+            reserved3: 0,
         };
         // SAFETY: `report` is valid for its declared struct_size (contract).
         unsafe { write_sized(report, &out, REPORT_FIELDS, "report") }

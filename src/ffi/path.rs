@@ -100,7 +100,9 @@ const PATH_REPORT_FIELDS: &[usize] = &[
 ///   differ), or strictly increasing times: `point_count` of them for open paths,
 ///   `point_count + 1` for cyclic ones.
 /// - `config`: energy (E1, E2, tension or E3; not smoothing), cyclic flag, sample count (the
-///   number of path points; 0: 50 per key interval, + 1 when open), clearance, iteration
+///   number of path points; 0: 50 per key interval, + 1 when open; above 2048 steps per key
+///   interval for E2 and tension, 192 for E3, that many are optimised and the rest sampled
+///   from their interpolant, then the returned points are certified), clearance, iteration
 ///   limit and tolerance of the last round, step rule, progress callback (`blend_radius` in
 ///   the progress struct shows the rounds). The method and curve scheme are not used.
 /// - `out_path`: receives a new path owned by the caller (release with `vm_path_free`); NULL

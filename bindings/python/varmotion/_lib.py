@@ -196,6 +196,8 @@ class vm_report(Structure):
         ("reserved2", c_uint32),
         ("start", c_int32),
         ("planner_samples", c_uint32),
+        ("optimised_nodes", c_uint32),
+        ("reserved3", c_uint32),
     ]
 
     #: The last field every ABI-1 library writes; later fields may be missing from older
@@ -323,7 +325,7 @@ vm_progress_fn = CFUNCTYPE(c_int32, c_void_p, POINTER(vm_progress))
 assert ctypes.sizeof(vm_pose) == 56
 assert ctypes.sizeof(vm_mass_properties) == 152
 assert ctypes.sizeof(vm_progress) == 40
-assert ctypes.sizeof(vm_report) == 160
+assert ctypes.sizeof(vm_report) == 168
 assert ctypes.sizeof(vm_plan_report) == 96
 assert ctypes.sizeof(vm_distance_result) == 96
 assert ctypes.sizeof(vm_point_distance) == 72

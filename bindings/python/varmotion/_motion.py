@@ -121,6 +121,10 @@ class Report:
             ``"sampling"`` (the full-shape method from the narrow-passage planner, when the
             enclosing ball cannot pass).
         planner_samples: samples the narrow-passage planner drew (0 when it did not run).
+        optimised_nodes: nodes of the optimised polygon: the pose count, or fewer when the
+            sample count asks for more steps per key interval than the energy's discrete
+            system resolves (E2, tension, smoothing: 2048; E3: 192); the poses are then
+            samples of :meth:`Motion.sample`'s interpolant through the optimised polygon.
     """
 
     method: str
@@ -148,6 +152,7 @@ class Report:
     geodesic_intervals: Optional[int] = None
     start: Optional[str] = None
     planner_samples: Optional[int] = None
+    optimised_nodes: Optional[int] = None
 
     @classmethod
     def _from_c(cls, r: _lib.vm_report) -> "Report":
@@ -186,6 +191,9 @@ class Report:
             start=(_name(START_NAMES, int(r.start)) if _lib.field_written(r, "start") else None),
             planner_samples=(
                 int(r.planner_samples) if _lib.field_written(r, "planner_samples") else None
+            ),
+            optimised_nodes=(
+                int(r.optimised_nodes) if _lib.field_written(r, "optimised_nodes") else None
             ),
         )
 
