@@ -184,8 +184,9 @@ pub fn solve(
     progress: &mut dyn FnMut(&IterationInfo) -> bool,
 ) -> Result<Motion> {
     let start = Instant::now();
-    let mut prep = prepare(body, quaternions, translations, times, opts)?;
-    if opts.method == Method::Vmd {
+    let optimise = opts.method == Method::Vmd;
+    let mut prep = prepare_with(body, quaternions, translations, times, opts, optimise)?;
+    if optimise {
         prep.fix_keys();
         optimize_into_report(
             &prep.op,
@@ -236,13 +237,28 @@ pub(crate) struct Prepared {
     pub(crate) report: SolveReport,
 }
 
-/// Validates the input, lays out the nodes and runs CMD (see [`solve`]).
+/// Validates the input, lays out the nodes and runs CMD (see [`solve`]) on the layout an
+/// optimisation resolves (the obstacle methods optimise whatever `opts.method` says).
 pub(crate) fn prepare(
     body: &Body,
     quaternions: &[[f64; 4]],
     translations: &[[f64; 3]],
     times: Option<&[f64]>,
     opts: &SolveOptions,
+) -> Result<Prepared> {
+    prepare_with(body, quaternions, translations, times, opts, true)
+}
+
+/// [`prepare`]; with `optimise = false` (CMD's own motion) the layout is the output's
+/// whatever its size (nothing is solved on it but the affine bound, which then uses the
+/// resolvable layout).
+pub(crate) fn prepare_with(
+    body: &Body,
+    quaternions: &[[f64; 4]],
+    translations: &[[f64; 3]],
+    times: Option<&[f64]>,
+    opts: &SolveOptions,
+    optimise: bool,
 ) -> Result<Prepared> {
     validate_energy(opts.energy)?;
     let keys = discretize::validate_keys(body, quaternions, translations)?;
@@ -278,7 +294,7 @@ pub(crate) fn prepare(
     // steps per key interval that the energy's discrete system resolves.
     let coarse = discretize::coarsened(&out_lay, &key_times, opts.cyclic, energy);
     let (lay, out) = match coarse {
-        Some(c) if opts.method != Method::Cmd => (c, Some(out_lay)),
+        Some(c) if optimise => (c, Some(out_lay)),
         _ => (out_lay, None),
     };
     let n = lay.count;
