@@ -105,6 +105,13 @@
 //! about every pose the motion takes (each is clear), but it does not make a jumping motion
 //! continuous.
 //!
+//! `s_abs` grows with `|c0|`: at world coordinates of 1e8 it is 1e-2, more than the
+//! full-shape method's clearance pad. [`super::solve_in_scene`] therefore certifies motions
+//! far from the origin in its local frame, where `|c0|` is the size of the problem, and
+//! covers the moved-back motion's rounding at world coordinates by a separate, smaller
+//! allowance (`1e-13 (|ref| + |c0| + r)`, from a count of the roundings that differ between
+//! the two evaluations; [`super::frame`]).
+//!
 //! # From displacement to distance
 //!
 //! Let `d0 ≥ 0` be a lower bound on the Euclidean distance between the body solid at `P0`

@@ -2,13 +2,15 @@
 //! ([`solve_in_scene`]): key validation ([`check_keys`]), the method (unconstrained, or the
 //! enclosing-ball method of [`super::ball`]), and the distance of the result to the
 //! obstacles at the output poses and at evenly spaced samples of the motion's interpolant
-//! between them ([`motion_clearance`]).
+//! between them ([`motion_clearance`]); far from the origin all of it in a local frame
+//! ([`super::frame`]).
 
 use std::time::Instant;
 
 use nalgebra::{Quaternion, UnitQuaternion};
 
 use super::certify::{Certificate, CertifyBudget, certify_motion};
+use super::frame::LocalFrame;
 use super::geom::V3;
 use super::scene::Scene;
 use crate::error::{Error, ErrorKind, Result};
@@ -306,6 +308,8 @@ pub struct SceneReport {
     /// Seconds of distance work (key checks, clearance checks, the obstacle method's
     /// queries, grid and geodesics).
     pub distance_seconds: f64,
+    /// The local frame the solve ran in, far from the origin ([`super::frame`]).
+    pub local_frame: Option<super::frame::LocalFrameReport>,
 }
 
 /// What the narrow-passage initialiser did (one planner run per key interval).
@@ -472,8 +476,152 @@ fn ball_full_body_certificate(
 /// keeps the clearance at every checked pose ([`motion_clearance`]) or an error says where it
 /// does not. The motion's reported seconds include the checks. `progress` is called once per
 /// optimiser iterate (with the blend radius for the obstacle methods); `false` cancels.
+///
+/// Far from the origin (the keys' centre farther than [`super::frame::SHIFT_RATIO`] times
+/// the problem's extent) the solve runs in a local frame about the keys and the motion is
+/// moved back, certified for its world coordinates ([`super::frame`]); nearer, in the
+/// caller's coordinates.
 #[allow(clippy::too_many_arguments)]
 pub fn solve_in_scene(
+    body: &Body,
+    scene: &Scene,
+    quaternions: &[[f64; 4]],
+    translations: &[[f64; 3]],
+    times: Option<&[f64]>,
+    opts: &SolveOptions,
+    scene_opts: &SceneOptions,
+    progress: &mut dyn FnMut(&IterationInfo) -> bool,
+) -> Result<(Motion, SceneReport)> {
+    let start = Instant::now();
+    check_clearance(scene_opts.clearance)?;
+    let frame = if scene.is_empty() {
+        None
+    } else {
+        let keys = validate_keys(body, quaternions, translations)?;
+        LocalFrame::choose(body, &keys).map(|f| (f, keys))
+    };
+    let Some((frame, world_keys)) = frame else {
+        return solve_in_frame(
+            body,
+            scene,
+            quaternions,
+            translations,
+            times,
+            opts,
+            scene_opts,
+            progress,
+        );
+    };
+    let t = Instant::now();
+    let (local_scene, vertex_error) = scene.translated(&V3::from(frame.offset))?;
+    let scene_seconds = t.elapsed().as_secs_f64();
+    let local_translations = frame.local_translations(translations);
+    let local_keys = validate_keys(body, quaternions, &local_translations)?;
+    let (local, mut report) = solve_in_frame(
+        body,
+        &local_scene,
+        quaternions,
+        &local_translations,
+        times,
+        opts,
+        scene_opts,
+        progress,
+    )?;
+    let (mut world, snapped) = frame.to_world(body, &local, &world_keys, &local_keys)?;
+    let slack = match &snapped {
+        Some(m) => frame.slack(body, m, vertex_error),
+        None => 0.0,
+    };
+    let clearance = scene_opts.clearance;
+    let (cert, seconds) = super::frame::certify_moved_back(
+        &local_scene,
+        scene,
+        snapped.as_ref(),
+        &world,
+        clearance,
+        slack,
+    )?;
+    report.distance_seconds += seconds;
+    let mut certified = cert.certified;
+    let mut bound = if cert.certified {
+        cert.min_distance_lower_bound
+    } else {
+        f64::NEG_INFINITY
+    };
+    if report.method == MethodRan::EnclosingBall {
+        // The ball's own certificate, moved back the same way.
+        let t = Instant::now();
+        let (m, s, sc) = match &snapped {
+            Some(m) => (m, slack, &local_scene),
+            None => (&world, 0.0, scene),
+        };
+        let radius = body.mass_properties().bounding_radius;
+        let mut bary = Vec::with_capacity(m.pose_count() * 3);
+        for p in m.principal_poses() {
+            bary.extend_from_slice(p.translation.as_slice());
+        }
+        let mut knots = m.times().to_vec();
+        if let Some(end) = m.period_end() {
+            knots.push(end);
+        }
+        let c = super::vcdpo::certify_point_path(
+            sc,
+            &bary,
+            &knots,
+            m.cyclic(),
+            radius + clearance + s,
+        )?;
+        report.distance_seconds += t.elapsed().as_secs_f64();
+        if c.certified {
+            certified = true;
+            bound = bound.max((c.lower_bound - radius - s).max(clearance));
+        }
+    }
+    let obstacle_method = matches!(
+        report.method,
+        MethodRan::EnclosingBall | MethodRan::FullShape
+    );
+    if obstacle_method && !certified {
+        return Err(Error::new(
+            ErrorKind::Infeasible,
+            format!(
+                "the {} motion, found in a local frame about {:?} (the scene is far from the \
+                 origin), keeps the clearance {clearance} there but could not be certified \
+                 after moving it back to world coordinates (rounding allowance {slack:e}; \
+                 certified bound {}); no motion is returned",
+                method_name(report.method),
+                frame.offset,
+                cert.min_distance_lower_bound
+            ),
+        ));
+    }
+    report.certified = certified;
+    report.certified_distance = bound;
+    report.certificate = Some(cert);
+    report.local_frame = Some(super::frame::LocalFrameReport {
+        offset: frame.offset,
+        slack,
+        vertex_error,
+        exact: snapped.is_some(),
+        scene_seconds,
+    });
+    world.set_seconds(start.elapsed().as_secs_f64());
+    Ok((world, report))
+}
+
+/// The method's name in messages.
+fn method_name(m: MethodRan) -> &'static str {
+    match m {
+        MethodRan::Cmd => "CMD",
+        MethodRan::Vmd => "VMD",
+        MethodRan::EnclosingBall => "enclosing-ball",
+        MethodRan::FullShape => "full-shape",
+    }
+}
+
+/// [`solve_in_scene`] in the coordinates given.
+#[allow(clippy::too_many_arguments)]
+fn solve_in_frame(
     body: &Body,
     scene: &Scene,
     quaternions: &[[f64; 4]],
@@ -518,6 +666,7 @@ pub fn solve_in_scene(
         planner: None,
         certificate: None,
         distance_seconds: 0.0,
+        local_frame: None,
     };
     let mut motion = None;
     let mut fallback = None;

@@ -49,6 +49,7 @@ pub mod certify;
 pub mod check;
 mod distance;
 pub mod field;
+pub mod frame;
 pub mod full_shape;
 pub mod geom;
 pub mod sampling;
@@ -63,6 +64,7 @@ pub use check::{
     check_keys, motion_clearance, solve_in_scene,
 };
 pub use field::{DistanceField, FieldBound, GeodesicField, initial_curve};
+pub use frame::{LocalFrame, LocalFrameReport};
 pub use scene::{BodyDistance, PointDistance, Scene};
 pub use shape::{BodyShape, MeshShape, PointShape};
 

@@ -59,6 +59,9 @@ pub struct PointDistance {
     pub gradient: V3,
 }
 
+/// Scenes with at most this many triangles are rebuilt when moved ([`Scene::translated`]).
+pub(crate) const REBUILD_TRIANGLES: usize = 50_000;
+
 impl Scene {
     /// An empty scene.
     pub fn new() -> Scene {
@@ -94,6 +97,57 @@ impl Scene {
             .map_err(|_| Error::new(ErrorKind::Limit, "cannot allocate obstacles"))?;
         self.obstacles.push(shape);
         Ok(id as u32)
+    }
+
+    /// The scene moved by `−offset` (every vertex `v ↦ v − offset`, rounded; the same ids),
+    /// and the largest Euclidean distance between a moved vertex and the exact `v − offset`
+    /// (0 when every vertex moved exactly, as vertices of about the magnitude of `offset` do
+    /// by Sterbenz's lemma: then the result is the exact translate).
+    ///
+    /// Scenes of up to [`REBUILD_TRIANGLES`] triangles are rebuilt from the moved vertices
+    /// and the outward triangles: the same geometry, hierarchies included, as a scene built at
+    /// the moved coordinates, so that an exact translate of a problem is, in the local
+    /// frame, bitwise the same problem. Larger ones copy the prepared geometry of every
+    /// obstacle that moves exactly ([`MeshShape::translated_exactly`], linear in its size)
+    /// and rebuild the others. Measured (one thread, busy host): 328k triangles rebuilt in
+    /// 1.0–1.5 s, copied in 0.08–0.13 s; 82k in 0.28–0.32 s and 0.02–0.03 s. The copy keeps
+    /// the hierarchy built at the old coordinates, which can break ties between equally
+    /// close triangle pairs differently, and the full-shape method amplifies such
+    /// differences (the 12-triangle test scene of `tests/offsets.rs` with the copy forced:
+    /// motions 5e-8–1e-7 apart instead of the rounding of the offset).
+    pub(crate) fn translated(&self, offset: &V3) -> Result<(Scene, f64)> {
+        let mut out = Scene::new();
+        out.obstacles
+            .try_reserve_exact(self.obstacles.len())
+            .map_err(|_| Error::new(ErrorKind::Limit, "cannot allocate obstacles"))?;
+        let triangles: usize = self.obstacles.iter().map(|o| o.triangles.len()).sum();
+        let copy = triangles > REBUILD_TRIANGLES;
+        let mut worst: f64 = 0.0;
+        for (id, o) in self.obstacles.iter().enumerate() {
+            if copy && let Some(shape) = o.translated_exactly(offset)? {
+                out.obstacles.push(shape);
+                continue;
+            }
+            let mut vertices = Vec::new();
+            vertices
+                .try_reserve_exact(o.vertices.len())
+                .map_err(|_| Error::new(ErrorKind::Limit, "cannot allocate mesh vertices"))?;
+            for v in &o.vertices {
+                let mut moved = [0.0; 3];
+                let mut err2 = 0.0;
+                for k in 0..3 {
+                    let (s, e) = two_sum(v[k], -offset[k]);
+                    moved[k] = s;
+                    err2 += e * e;
+                }
+                worst = worst.max(err2.sqrt());
+                vertices.push(moved);
+            }
+            let shape = MeshShape::from_validated(&vertices, &o.triangles)
+                .map_err(|e| Error::new(e.kind, format!("obstacle {id}: {}", e.message)))?;
+            out.obstacles.push(shape);
+        }
+        Ok((out, worst))
     }
 
     /// Number of obstacles.
@@ -312,5 +366,122 @@ impl Scene {
             result.exact = false;
         }
         result
+    }
+}
+
+/// `(s, e)` with `s = fl(a + b)` and `s + e = a + b` exactly (Knuth's TwoSum; no branch,
+/// correct for any finite `a`, `b` whose sum does not overflow).
+pub(crate) fn two_sum(a: f64, b: f64) -> (f64, f64) {
+    let s = a + b;
+    let bb = s - a;
+    let e = (a - (s - bb)) + (b - bb);
+    (s, e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A non-convex obstacle (a bumpy sphere) and a box, far from the origin.
+    fn far_scene(at: [f64; 3]) -> Scene {
+        let mut s = Scene::new();
+        let (v, t) = crate::shapes::icosphere([1.0; 3], at, 3, |d| 1.0 + 0.3 * (5.0 * d.x).sin());
+        s.add_obstacle(&v, &t).unwrap();
+        let (v, t) =
+            crate::shapes::icosphere([0.5, 0.2, 0.1], [at[0] + 2.0, at[1], at[2]], 1, |_| 1.0);
+        s.add_obstacle(&v, &t).unwrap();
+        s
+    }
+
+    /// The moved copy of exactly moving obstacles ([`MeshShape::translated_exactly`])
+    /// answers point and body queries with the same distances as the obstacles rebuilt from
+    /// the moved vertices ([`Scene::translated`] of a small scene), and as the original at
+    /// the moved-back pose up to rounding; an inexact move is rebuilt and its rounding error
+    /// reported.
+    #[test]
+    fn translated_scene_is_the_translate() {
+        let at = [1e5 + 0.25, -2e5, 3e5 + 0.5];
+        let s = far_scene(at);
+        let offset = V3::new(1e5, -2e5, 3e5);
+        let (rebuilt, err) = s.translated(&offset).unwrap();
+        assert_eq!(err, 0.0);
+        let copied = Scene {
+            obstacles: s
+                .obstacles
+                .iter()
+                .map(|o| o.translated_exactly(&offset).unwrap().expect("exact"))
+                .collect(),
+        };
+        let (bv, bt) = crate::shapes::icosphere([0.3, 0.2, 0.1], [0.0; 3], 2, |_| 1.0);
+        let body = Body::from_mesh(&bv, &bt).unwrap();
+        let mut state = 7u64;
+        let mut rnd = || crate::obstacles::test_lcg(&mut state) - 0.5;
+        for _ in 0..2000 {
+            let p = V3::new(0.25 + 6.0 * rnd(), 3.0 * rnd(), 0.5 + 3.0 * rnd());
+            let a = copied.point_distance(&p, f64::INFINITY);
+            let b = rebuilt.point_distance(&p, f64::INFINITY);
+            assert_eq!(a.distance, b.distance, "at {p:?}");
+            assert_eq!(a.obstacle, b.obstacle);
+            let c = s.point_distance(&(p + offset), f64::INFINITY);
+            assert!(
+                (a.distance - c.distance).abs() <= 1e-9,
+                "{} {}",
+                a.distance,
+                c.distance
+            );
+        }
+        for _ in 0..300 {
+            let p = V3::new(0.25 + 6.0 * rnd(), 3.0 * rnd(), 0.5 + 3.0 * rnd());
+            let r = nalgebra::Rotation3::from_scaled_axis(V3::new(rnd(), rnd(), rnd()) * 6.0)
+                .into_inner();
+            let a = copied.body_distance(&body, &r, &p, f64::INFINITY);
+            let b = rebuilt.body_distance(&body, &r, &p, f64::INFINITY);
+            assert_eq!(a.distance, b.distance, "at {p:?}");
+            let c = s.body_distance(&body, &r, &(p + offset), f64::INFINITY);
+            assert!(
+                (a.distance - c.distance).abs() <= 1e-9,
+                "{} {}",
+                a.distance,
+                c.distance
+            );
+        }
+        // An obstacle near the origin does not move exactly: rebuilt, error reported.
+        let near_origin = far_scene([0.1, 0.2, 0.3]);
+        assert!(
+            near_origin.obstacles[0]
+                .translated_exactly(&offset)
+                .unwrap()
+                .is_none()
+        );
+        let (n, err) = near_origin.translated(&offset).unwrap();
+        assert!(err > 0.0 && err < 1e-10, "{err}");
+        let p = V3::new(0.1, 0.2, 0.3) - offset;
+        let d = n.point_distance(&p, f64::INFINITY).distance;
+        assert!((d + 1.0).abs() < 0.31, "{d}");
+    }
+
+    /// The cost of moving a scene (`cargo test --release --lib translate_cost -- --ignored
+    /// --nocapture`).
+    #[test]
+    #[ignore]
+    fn translate_cost() {
+        for sub in [4u32, 6, 7] {
+            let (v, t) = crate::shapes::icosphere([1.0; 3], [1e5, 2e5, 3e5], sub, |_| 1.0);
+            let mut s = Scene::new();
+            s.add_obstacle(&v, &t).unwrap();
+            let offset = V3::new(1e5, 2e5, 3e5);
+            let t1 = std::time::Instant::now();
+            let copied = s.obstacles[0].translated_exactly(&offset).unwrap();
+            let copy = t1.elapsed().as_secs_f64();
+            assert!(copied.is_some());
+            let t2 = std::time::Instant::now();
+            let (_, err) = s.translated(&V3::new(3e5, 2e5, 1e5)).unwrap();
+            eprintln!(
+                "triangles {}: copied in {copy:.3} s, rebuilt (inexact move, error {err:e}) in \
+                 {:.3} s",
+                t.len(),
+                t2.elapsed().as_secs_f64()
+            );
+        }
     }
 }

@@ -299,6 +299,100 @@ impl MeshShape {
         Ok(shape)
     }
 
+    /// The mesh moved by `−offset` when every vertex moves exactly (`None` when one does
+    /// not): the prepared geometry copied with the vertices, leaf corners, box, interior point
+    /// and hierarchy centres moved — normals, topology and the hierarchy's shape do not change
+    /// under a translation, so this is what [`MeshShape::from_validated`] gives for the moved
+    /// vertices up to the hierarchy's choice of boxes. A hierarchy centre that does not move
+    /// exactly (a node's centre is a computed point, not a vertex) keeps its node's vertices
+    /// inside once the sphere radius and the box half-extents grow by twice its rounding
+    /// error (the exact error of the subtraction); an interior point that does not move
+    /// exactly is kept only when it is still strictly inside.
+    pub(crate) fn translated_exactly(&self, offset: &V3) -> Result<Option<MeshShape>> {
+        fn moved(p: &V3, offset: &V3) -> (V3, f64) {
+            let mut out = V3::zeros();
+            let mut err2 = 0.0;
+            for k in 0..3 {
+                let (s, e) = super::scene::two_sum(p[k], -offset[k]);
+                out[k] = s;
+                err2 += e * e;
+            }
+            (out, err2.sqrt())
+        }
+        fn copy<T: Clone>(v: &[T], what: &str) -> Result<Vec<T>> {
+            let mut out = try_with_capacity(v.len(), what)?;
+            out.extend_from_slice(v);
+            Ok(out)
+        }
+        let mut vertices: Vec<V3> = try_with_capacity(self.vertices.len(), "mesh vertices")?;
+        for v in &self.vertices {
+            let (m, e) = moved(v, offset);
+            if e != 0.0 {
+                return Ok(None);
+            }
+            vertices.push(m);
+        }
+        let mut leaves: Vec<LeafTri> = try_with_capacity(self.leaves.len(), "mesh hierarchy")?;
+        for l in &self.leaves {
+            let mut v = l.v;
+            for c in &mut v {
+                let (m, e) = moved(c, offset);
+                if e != 0.0 {
+                    return Ok(None);
+                }
+                *c = m;
+            }
+            leaves.push(LeafTri { v, ..*l });
+        }
+        let (lo, e_lo) = moved(&self.lo, offset);
+        let (hi, e_hi) = moved(&self.hi, offset);
+        if e_lo != 0.0 || e_hi != 0.0 {
+            return Ok(None);
+        }
+        let mut nodes: Vec<Node> = try_with_capacity(self.nodes.len(), "mesh hierarchy")?;
+        for n in &self.nodes {
+            let (center, e) = moved(&n.center, offset);
+            nodes.push(Node {
+                center,
+                radius: n.radius + 2.0 * e,
+                half: n.half + V3::repeat(2.0 * e),
+                ..*n
+            });
+        }
+        let mut shape = MeshShape {
+            vertices,
+            triangles: copy(&self.triangles, "mesh triangles")?,
+            tri_edges: copy(&self.tri_edges, "mesh edges")?,
+            owned: copy(&self.owned, "mesh edges")?,
+            edges: copy(&self.edges, "mesh edges")?,
+            normals: copy(&self.normals, "mesh normals")?,
+            edge_normals: copy(&self.edge_normals, "mesh normals")?,
+            vertex_normals: copy(&self.vertex_normals, "mesh normals")?,
+            adj_start: copy(&self.adj_start, "mesh adjacency")?,
+            adj: copy(&self.adj, "mesh adjacency")?,
+            component: copy(&self.component, "mesh components")?,
+            representatives: copy(&self.representatives, "mesh components")?,
+            interior: None,
+            nodes,
+            leaves,
+            volume: self.volume,
+            lo,
+            hi,
+        };
+        if let Some(p) = self.interior {
+            let (m, e) = moved(&p, offset);
+            let inside = e == 0.0
+                || matches!(
+                    shape.closest(&m, f64::NEG_INFINITY, f64::INFINITY),
+                    Some(c) if c.inside && c.distance > 0.0
+                );
+            if inside {
+                shape.interior = Some(m);
+            }
+        }
+        Ok(Some(shape))
+    }
+
     /// Number of vertices.
     pub fn vertex_count(&self) -> usize {
         self.vertices.len()
