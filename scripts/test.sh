@@ -106,9 +106,12 @@ echo "gltf-validator $GLTF_VALIDATOR_VERSION at $VARMOTION_GLTF_VALIDATOR"
 stage "cargo test"
 cargo test
 
-stage "cargo test --features panic-test-hook --test panic_guard"
+stage "cargo test --features panic-test-hook --test panic_guard / offsets"
 # A forced panic inside vm_solve must come back as VM_ERR_INTERNAL (issue 7).
 cargo test --features panic-test-hook --test panic_guard
+# A forced breakdown of the full-shape refinement: auto returns the certified enclosing-ball
+# motion (issue 17).
+cargo test --features panic-test-hook --test offsets auto_falls_back
 
 stage "cargo build --release"
 cargo build --release

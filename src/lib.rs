@@ -58,4 +58,25 @@ pub mod testing {
             panic!("forced panic inside a solve (panic-test-hook)");
         }
     }
+
+    thread_local! {
+        static FAIL_REFINEMENT: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    }
+
+    /// While set (on the calling thread only, so that tests running in parallel are not
+    /// affected), the full-shape refinement of the enclosing-ball motion (auto and the
+    /// full-shape method) fails at once with an internal error, as a numerical breakdown
+    /// would.
+    pub fn force_refinement_failure(on: bool) {
+        FAIL_REFINEMENT.with(|f| f.set(on));
+    }
+
+    pub(crate) fn refinement_failure() -> Option<crate::Error> {
+        FAIL_REFINEMENT.with(|f| f.get()).then(|| {
+            crate::Error::internal(
+                "forced failure of the full-shape refinement (panic-test-hook): banded system \
+                 is not positive definite",
+            )
+        })
+    }
 }

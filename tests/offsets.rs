@@ -1,10 +1,12 @@
 //! Scenes far from the origin (issue 17 item 3): the solve runs in a local frame and the
-//! motion moved back is certified for its world coordinates.
+//! motion moved back is certified for its world coordinates; auto's fallback to the
+//! enclosing-ball motion when the full-shape refinement fails.
 
 mod common;
 
 use common::box_mesh;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use varmotion::ErrorKind;
 use varmotion::kinematics::Body;
 use varmotion::motion::{Motion, SolveOptions};
 use varmotion::obstacles::{
@@ -194,4 +196,64 @@ fn translated_scenes_give_the_same_certified_motion() {
             m0.report().energy_final
         );
     }
+}
+
+/// The box scene with 8 output poses: the full-shape refinement cannot be certified between
+/// such coarse poses (`Infeasible` from VMDPO II after its paddings), and the automatic and
+/// the full-shape method return the certified enclosing-ball motion instead, the reason in
+/// the report (the full-shape method returned the error before, against its documented
+/// fallback).
+#[test]
+fn a_failed_refinement_falls_back_to_the_certified_enclosing_ball_motion() {
+    let (mb, rb) = solve_with(0.0, SceneMethod::EnclosingBall, 8).unwrap();
+    assert!(rb.certified && rb.refinement_error.is_none());
+    for method in [SceneMethod::Auto, SceneMethod::FullShape] {
+        let (m, r) = solve_with(0.0, method, 8)
+            .unwrap_or_else(|e| panic!("{method:?}: {:?} {}", e.kind, e.message));
+        assert_eq!(r.method, MethodRan::EnclosingBall, "{method:?}");
+        assert!(
+            r.certified && r.certified_distance >= CLEARANCE,
+            "{method:?}"
+        );
+        let e = r.refinement_error.as_ref().expect("the refinement's error");
+        assert_eq!(e.kind, ErrorKind::Infeasible, "{}", e.message);
+        assert!(
+            e.message.contains("could not be certified"),
+            "{}",
+            e.message
+        );
+        assert!(r.full_shape.is_none());
+        assert_eq!(m.translations(), mb.translations());
+        assert_eq!(m.quaternions(), mb.quaternions());
+        assert!(sampled_clearance(&scene_at(0.0), &m) >= CLEARANCE);
+    }
+}
+
+/// A numerical breakdown of the refinement (forced by the test hook: an internal error, as
+/// the banded solve far from the origin gave): auto returns the certified enclosing-ball
+/// motion, never `Internal`; the full-shape method, asked for explicitly, reports the error.
+/// Run by `scripts/test.sh` (`--features panic-test-hook`).
+#[cfg(feature = "panic-test-hook")]
+#[test]
+fn auto_falls_back_when_the_refinement_breaks_down() {
+    let run = |method| {
+        varmotion::testing::force_refinement_failure(true);
+        let r = solve_at(1.0, method);
+        varmotion::testing::force_refinement_failure(false);
+        r
+    };
+    let (m, r) = run(SceneMethod::Auto).unwrap();
+    assert_eq!(r.method, MethodRan::EnclosingBall);
+    assert!(r.certified && r.certified_distance >= CLEARANCE);
+    assert_eq!(
+        r.refinement_error.as_ref().unwrap().kind,
+        ErrorKind::Internal
+    );
+    assert!(sampled_clearance(&scene_at(1.0), &m) >= CLEARANCE);
+    // The same motion as the enclosing-ball method's.
+    let (mb, _) = solve_at(1.0, SceneMethod::EnclosingBall).unwrap();
+    assert_eq!(m.translations(), mb.translations());
+    assert_eq!(m.quaternions(), mb.quaternions());
+    let e = run(SceneMethod::FullShape).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::Internal);
 }

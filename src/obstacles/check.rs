@@ -225,9 +225,10 @@ fn in_parts<T: Sync, R: Send>(
 pub enum SceneMethod {
     /// The unconstrained motion (`SolveOptions::method`) when it keeps the clearance at the
     /// checked poses and is certified between them, else the enclosing-ball motion refined
-    /// by the full-shape method (the refinement kept when certified and lower in energy);
-    /// where the enclosing ball cannot pass, the full-shape method from the narrow-passage
-    /// planner.
+    /// by the full-shape method (the refinement kept when certified and lower in energy; the
+    /// certified enclosing-ball motion returned when the refinement fails for any reason but
+    /// a cancellation, the reason in [`SceneReport::refinement_error`]); where the enclosing
+    /// ball cannot pass, the full-shape method from the narrow-passage planner.
     #[default]
     Auto,
     /// The unconstrained motion (CMD or VMD, `SolveOptions::method`); a motion that comes
@@ -238,7 +239,9 @@ pub enum SceneMethod {
     /// VMDPO I ([`super::ball`]).
     EnclosingBall,
     /// VMDPO II ([`super::full_shape`]) started from VMDPO I; VMDPO I's motion is returned
-    /// when VMDPO II does not lower its energy.
+    /// when VMDPO II does not lower its energy or finds no certified motion
+    /// ([`ErrorKind::Infeasible`], in [`SceneReport::refinement_error`]); its other errors
+    /// are returned.
     FullShape,
 }
 
@@ -308,6 +311,10 @@ pub struct SceneReport {
     /// Seconds of distance work (key checks, clearance checks, the obstacle method's
     /// queries, grid and geodesics).
     pub distance_seconds: f64,
+    /// Why the full-shape refinement of the enclosing-ball motion failed when the
+    /// enclosing-ball motion was returned instead (auto: any error but a cancellation;
+    /// full shape: no certified motion).
+    pub refinement_error: Option<Error>,
     /// The local frame the solve ran in, far from the origin ([`super::frame`]).
     pub local_frame: Option<super::frame::LocalFrameReport>,
 }
@@ -446,6 +453,51 @@ fn record_full_shape(
     report.certificate = Some(cert);
     report.full_shape = Some(full);
     Ok(())
+}
+
+/// VMDPO II from VMDPO I's motion `m` (with VMDPO I's field): the certified full-shape motion
+/// recorded in `report` when it is not higher in energy, `None` (its report recorded) when
+/// it is.
+#[allow(clippy::too_many_arguments)]
+fn refine(
+    body: &Body,
+    scene: &Scene,
+    quaternions: &[[f64; 4]],
+    translations: &[[f64; 3]],
+    times: Option<&[f64]>,
+    vmd: &SolveOptions,
+    clearance: f64,
+    m: &Motion,
+    field: Option<&super::field::DistanceField>,
+    progress: &mut dyn FnMut(&IterationInfo) -> bool,
+    report: &mut SceneReport,
+    distance_seconds: &mut f64,
+) -> Result<Option<Motion>> {
+    #[cfg(feature = "panic-test-hook")]
+    if let Some(e) = crate::testing::refinement_failure() {
+        return Err(e);
+    }
+    let (fm, fr) = super::full_shape::full_shape_with_field(
+        body,
+        scene,
+        quaternions,
+        translations,
+        times,
+        vmd,
+        clearance,
+        super::full_shape::FullShapeStart::Motion(m),
+        field,
+        progress,
+    )?;
+    if fm.report().energy_final <= m.report().energy_final {
+        record_full_shape(scene, &fm, fr, clearance, report, distance_seconds)?;
+        Ok(Some(fm))
+    } else {
+        // Not better than the start: keep VMDPO I.
+        *distance_seconds += fr.stats.distance_seconds;
+        report.full_shape = Some(fr);
+        Ok(None)
+    }
 }
 
 /// The full-body certificate of VMDPO I's motion `m` in `report` (with `ball_distance`, the
@@ -666,6 +718,7 @@ fn solve_in_frame(
         planner: None,
         certificate: None,
         distance_seconds: 0.0,
+        refinement_error: None,
         local_frame: None,
     };
     let mut motion = None;
@@ -879,7 +932,7 @@ fn solve_in_frame(
             // whole bounding ball off the obstacles and leaves energy on the table (the
             // pillars: E2 14.3 -> 11.6). Kept only when certified and not higher in energy.
             let full = if wants_full {
-                match super::full_shape::full_shape_with_field(
+                let refined = refine(
                     body,
                     scene,
                     quaternions,
@@ -887,31 +940,28 @@ fn solve_in_frame(
                     times,
                     &vmd,
                     clearance,
-                    super::full_shape::FullShapeStart::Motion(&m),
+                    &m,
                     field.as_ref(),
                     progress,
-                ) {
-                    Ok((fm, fr)) if fm.report().energy_final <= m.report().energy_final => {
-                        record_full_shape(
-                            scene,
-                            &fm,
-                            fr,
-                            clearance,
-                            &mut report,
-                            &mut distance_seconds,
-                        )?;
-                        Some(fm)
-                    }
-                    Ok((_, fr)) => {
-                        // Not better than the start: keep VMDPO I.
-                        distance_seconds += fr.stats.distance_seconds;
-                        report.full_shape = Some(fr);
-                        None
-                    }
+                    &mut report,
+                    &mut distance_seconds,
+                );
+                match refined {
+                    Ok(full) => full,
+                    // The refinement failed; VMDPO I's motion is certified (or certified
+                    // below) and returned instead: by auto whatever the reason but a
+                    // cancellation (a numerical failure of VMDPO II included), by the
+                    // full-shape method when VMDPO II found no certified motion (its
+                    // documented fallback).
                     Err(e)
-                        if e.kind == ErrorKind::Infeasible
-                            && scene_opts.method == SceneMethod::Auto =>
+                        if e.kind != ErrorKind::Cancelled
+                            && (scene_opts.method == SceneMethod::Auto
+                                || e.kind == ErrorKind::Infeasible) =>
                     {
+                        report.method = MethodRan::EnclosingBall;
+                        report.certified = true;
+                        report.certified_distance = ball_distance;
+                        report.refinement_error = Some(e);
                         None
                     }
                     Err(e) => return Err(e),
