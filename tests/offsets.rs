@@ -1,6 +1,7 @@
 //! Scenes far from the origin (issue 17 item 3): the solve runs in a local frame and the
-//! motion moved back is certified for its world coordinates; auto's fallback to the
-//! enclosing-ball motion when the full-shape refinement fails.
+//! motion moved back is certified for its world coordinates; keys at exactly the clearance
+//! (item 5): one answer from every method; auto's fallback to the enclosing-ball motion when
+//! the full-shape refinement fails.
 
 mod common;
 
@@ -8,7 +9,7 @@ use common::box_mesh;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use varmotion::ErrorKind;
 use varmotion::kinematics::Body;
-use varmotion::motion::{Motion, SolveOptions};
+use varmotion::motion::{Method, Motion, SolveOptions};
 use varmotion::obstacles::{
     MethodRan, Scene, SceneMethod, SceneOptions, SceneReport, solve_in_scene,
 };
@@ -256,4 +257,70 @@ fn auto_falls_back_when_the_refinement_breaks_down() {
     assert_eq!(m.quaternions(), mb.quaternions());
     let e = run(SceneMethod::FullShape).unwrap_err();
     assert_eq!(e.kind, ErrorKind::Internal);
+}
+
+/// A key at exactly the clearance (a cube resting on a slab, clearance 0; and 0.25 above it
+/// with clearance 0.25; dyadic coordinates, so the distance is exactly the clearance): a
+/// valid key, refused by every method with one answer, `Infeasible` naming the key. Keys
+/// closer than the clearance are key collisions, for every method too.
+#[test]
+fn a_key_at_exactly_the_clearance_gets_one_answer_from_every_method() {
+    let cube = box_mesh(0.25, 0.25, 0.25, [0.0; 3]);
+    let body = Body::from_mesh(&cube.0, &cube.1).unwrap();
+    let slab = box_mesh(4.0, 4.0, 0.5, [0.0, 0.0, -0.5]); // top face z = 0
+    let mut scene = Scene::new();
+    scene.add_obstacle(&slab.0, &slab.1).unwrap();
+    let q = vec![[1.0, 0.0, 0.0, 0.0]; 2];
+    let methods = [
+        (SceneMethod::Unconstrained, Method::Cmd),
+        (SceneMethod::Unconstrained, Method::Vmd),
+        (SceneMethod::EnclosingBall, Method::Vmd),
+        (SceneMethod::FullShape, Method::Vmd),
+        (SceneMethod::Auto, Method::Vmd),
+    ];
+    let run = |t: &[[f64; 3]], clearance: f64, (scene_method, method): (SceneMethod, Method)| {
+        let opts = SolveOptions {
+            method,
+            sample_count: Some(41),
+            ..Default::default()
+        };
+        let so = SceneOptions {
+            method: scene_method,
+            clearance,
+            ..Default::default()
+        };
+        solve_in_scene(&body, &scene, &q, t, None, &opts, &so, &mut |_| true)
+    };
+    for (lift, clearance, what) in [
+        (0.0, 0.0, "key 0 touches obstacle 0"),
+        (
+            0.25,
+            0.25,
+            "key 0 is exactly the clearance 0.25 from obstacle 0",
+        ),
+    ] {
+        // Resting on the slab (or `lift` above it), then lifted off and moved.
+        let t = [[0.0, 0.0, 0.25 + lift], [1.0, 0.5, 1.5 + lift]];
+        for m in methods {
+            let e = run(&t, clearance, m).expect_err("a key at the clearance");
+            assert_eq!(e.kind, ErrorKind::Infeasible, "{m:?}: {}", e.message);
+            assert!(e.message.starts_with(what), "{m:?}: {}", e.message);
+            assert!(e.message.contains("a valid key"), "{}", e.message);
+            assert!(!e.message.contains("once built"), "{}", e.message);
+        }
+        // A hair closer: a key collision, for every method.
+        let t = [
+            [0.0, 0.0, 0.25 + lift - 1.0 / 1024.0],
+            [1.0, 0.5, 1.5 + lift],
+        ];
+        for m in methods {
+            let e = run(&t, clearance, m).expect_err("a key closer than the clearance");
+            assert_eq!(e.kind, ErrorKind::KeyCollision, "{m:?}: {}", e.message);
+            assert!(e.message.contains("key 0"), "{}", e.message);
+        }
+        // A hair farther: solved, certified (the automatic method).
+        let t = [[0.0, 0.0, 0.25 + lift + 1.0 / 64.0], [1.0, 0.5, 1.5 + lift]];
+        let (_, r) = run(&t, clearance, (SceneMethod::Auto, Method::Vmd)).unwrap();
+        assert!(r.certified);
+    }
 }

@@ -63,8 +63,8 @@ fn check_ball_keys(scene: &Scene, centers: &[V3], radius: f64, clearance: f64) -
                 format!(
                     "enclosing ball: key {i}'s barycenter is {} from obstacle {id}, but the \
                      ball about it (radius {radius}) needs {} with clearance {clearance}; the \
-                     enclosing-ball method cannot interpolate this key (the full-shape method \
-                     can, once built)",
+                     enclosing-ball method cannot interpolate this key (the automatic and the \
+                     full-shape method start from the narrow-passage planner instead)",
                     d.distance,
                     radius + clearance
                 ),

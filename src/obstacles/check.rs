@@ -40,12 +40,32 @@ pub(crate) fn check_clearance(clearance: f64) -> Result<()> {
 }
 
 /// Rejects key poses closer to an obstacle than `clearance` (or penetrating one) with
-/// [`ErrorKind::KeyCollision`], naming the key, the obstacle and the signed distance.
+/// [`ErrorKind::KeyCollision`], naming the key, the obstacle and the signed distance. A key
+/// at exactly the clearance (touching when it is 0) passes; [`solve_in_scene`] then refuses
+/// it with [`ErrorKind::Infeasible`] whatever the method, since no motion leaving it can be
+/// certified.
 pub fn check_keys(scene: &Scene, body: &Body, keys: &[Key], clearance: f64) -> Result<()> {
+    check_key_distances(scene, body, keys, clearance).map(|_| ())
+}
+
+/// [`check_keys`], also returning the first key at exactly the clearance (its index and
+/// distance), if any.
+fn check_key_distances(
+    scene: &Scene,
+    body: &Body,
+    keys: &[Key],
+    clearance: f64,
+) -> Result<Option<(usize, super::scene::BodyDistance)>> {
     check_clearance(clearance)?;
+    // Cut off just above the clearance, so that a key exactly at it is measured exactly.
+    let cutoff = f64::from_bits(clearance.to_bits() + 1);
+    let mut at = None;
     for (i, k) in keys.iter().enumerate() {
         let r = k.quaternion.to_rotation_matrix().into_inner();
-        let d = scene.body_distance(body, &r, &k.translation, clearance);
+        let d = scene.body_distance(body, &r, &k.translation, cutoff);
+        if d.exact && d.distance == clearance && at.is_none() {
+            at = Some((i, d));
+        }
         if d.distance < clearance {
             let id = d.obstacle.map_or(u32::MAX, |o| o);
             let message = if d.distance < 0.0 {
@@ -68,7 +88,35 @@ pub fn check_keys(scene: &Scene, body: &Body, keys: &[Key], clearance: f64) -> R
             return Err(Error::new(ErrorKind::KeyCollision, message));
         }
     }
-    Ok(())
+    Ok(at)
+}
+
+/// The answer of every method for key `i` at exactly the clearance from obstacle `id`
+/// (found by [`check_keys`]'s queries): the key is valid (only keys closer than the
+/// clearance are key collisions), but no motion leaving it can be shown to keep the
+/// clearance — the certificate needs the body strictly farther than the clearance on a
+/// neighbourhood of every time it advances from, the narrow-passage planner's edges
+/// likewise, the enclosing ball about such a key reaches into the obstacle, and the
+/// motion's own samples at the key's time round to either side of it (measured: a box
+/// resting on a table, sampled at its key's time, −1.3e-16: VMD "refuted", while the
+/// enclosing ball and the planner answered otherwise — three answers before).
+pub(crate) fn key_at_clearance(i: usize, id: Option<u32>, clearance: f64) -> Error {
+    let id = id.map_or(u32::MAX, |o| o);
+    let what = if clearance == 0.0 {
+        "touches".to_string()
+    } else {
+        format!("is exactly the clearance {clearance} from")
+    };
+    Error::new(
+        ErrorKind::Infeasible,
+        format!(
+            "key {i} {what} obstacle {id}: a valid key (only keys closer than the clearance \
+             are key collisions), but no motion leaving it can be certified to keep the \
+             clearance {clearance}, by any method (the certificate needs the body strictly \
+             farther than the clearance around every time); move the key off the obstacle by \
+             a small margin or lower the clearance"
+        ),
+    )
 }
 
 /// The smallest distance found along a motion.
@@ -375,8 +423,15 @@ fn narrow_passage_motion(
         let a = (keys[i].quaternion, keys[i].translation);
         let b = (keys[(i + 1) % n].quaternion, keys[(i + 1) % n].translation);
         let p = super::sampling::connect_keys(scene, body, &a, &b, &sopts).map_err(|e| {
+            // The keys passed validation: a planner that cannot start from one (its distance
+            // bound not above the clearance) found no way, it did not find a key collision.
+            let kind = if e.kind == ErrorKind::KeyCollision {
+                ErrorKind::Infeasible
+            } else {
+                e.kind
+            };
             Error::new(
-                e.kind,
+                kind,
                 format!(
                     "{}; the narrow-passage planner found no way from key {i} to key {} \
                      either: {}",
@@ -690,8 +745,11 @@ fn solve_in_frame(
     if !scene.is_empty() {
         let t = Instant::now();
         let keys = validate_keys(body, quaternions, translations)?;
-        check_keys(scene, body, &keys, clearance)?;
+        let at = check_key_distances(scene, body, &keys, clearance)?;
         distance_seconds += t.elapsed().as_secs_f64();
+        if let Some((i, d)) = at {
+            return Err(key_at_clearance(i, d.obstacle, clearance));
+        }
     }
     let unconstrained_kind = if opts.method == crate::motion::Method::Cmd {
         MethodRan::Cmd
