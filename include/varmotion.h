@@ -1343,11 +1343,16 @@ vm_status vm_motion_write_gltf(const struct vm_motion *motion,
  * - `scene`: obstacles, or NULL (an empty scene is the same as NULL). With obstacles, every
  *   key pose must keep the configured clearance (`vm_config_set_clearance`, default 0: no
  *   overlap) from every obstacle, else `VM_ERR_KEY_COLLISION` naming the key, the obstacle
- *   and the signed distance. Then the configured method runs:
+ *   and the signed distance. A key at exactly the clearance (touching when it is 0) is valid,
+ *   but no motion leaving it can be certified: every method returns `VM_ERR_INFEASIBLE`
+ *   naming it. Far from the origin (the keys' centre farther than 8 times their extent) the
+ *   solve runs in a local frame about the keys, and the motion returned is certified for its
+ *   world coordinates. Then the configured method runs:
  *   - `VM_METHOD_AUTO`: the unconstrained VMD motion when it keeps the clearance at every
  *     output pose and at `VM_CLEARANCE_SUBSTEPS − 1` points of `vm_motion_sample` between
  *     consecutive poses and is certified between them; otherwise the enclosing-ball method
- *     refined by the full-shape method (as `VM_METHOD_FULL_SHAPE` below);
+ *     refined by the full-shape method (as `VM_METHOD_FULL_SHAPE` below; the certified
+ *     enclosing-ball motion when the refinement fails for any reason but a cancellation);
  *     if the ball is infeasible (a passage narrower than the ball), the full-shape method from
  *     the narrow-passage planner (below); if that fails too, the unconstrained motion when
  *     it was clear at the checked poses and not refuted, with `certified = 0`;
@@ -1402,7 +1407,7 @@ vm_status vm_motion_write_gltf(const struct vm_motion *motion,
  * sample count too small, fewer keys than a clamped B-spline's degree + 1 or than E3 needs
  * (3, open), a ν count other than 0, 1 or `key_count`, a smoothing weight too small for the
  * motion: its system numerically singular), `VM_ERR_KEY_COLLISION` (a key
- * within the clearance of an obstacle or overlapping it), `VM_ERR_INFEASIBLE` (see the
+ * closer than the clearance to an obstacle or overlapping it), `VM_ERR_INFEASIBLE` (see the
  * methods above; the message says where and how close), `VM_ERR_CANCELLED`,
  * `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
  */
