@@ -199,6 +199,51 @@ fn translated_scenes_give_the_same_certified_motion() {
     }
 }
 
+/// Georeferenced coordinates (UTM-like, decimal, so nothing is dyadic): far out in x and y
+/// only. The local frame moves x and y (z, a height of 1.3, stays), every node moves back
+/// exactly, and the three methods return certified motions through the caller's keys that
+/// keep the clearance under the independent check (before: internal error / infeasible).
+#[test]
+fn georeferenced_coordinates_far_out_in_two_axes() {
+    let (ox, oy, z) = (512_345.123, 6_123_456.789, 1.3);
+    let b = box_mesh(0.375, 0.375, 0.375, [ox + 0.125, oy + 0.375, z + 0.125]);
+    let mut scene = Scene::new();
+    scene.add_obstacle(&b.0, &b.1).unwrap();
+    let (q, _) = keys_at(0.0);
+    let t = vec![[ox - 3.0, oy, z], [ox + 3.0, oy, z]];
+    for method in [
+        SceneMethod::EnclosingBall,
+        SceneMethod::FullShape,
+        SceneMethod::Auto,
+    ] {
+        let opts = SolveOptions {
+            sample_count: Some(101),
+            ..Default::default()
+        };
+        let so = SceneOptions {
+            method,
+            clearance: CLEARANCE,
+            ..Default::default()
+        };
+        let (m, r) = solve_in_scene(&plank(), &scene, &q, &t, None, &opts, &so, &mut |_| true)
+            .unwrap_or_else(|e| panic!("{method:?}: {:?} {}", e.kind, e.message));
+        assert!(
+            r.certified && r.certified_distance >= CLEARANCE,
+            "{method:?}"
+        );
+        let f = r.local_frame.as_ref().expect("a local frame");
+        assert!((f.offset[0] - ox).abs() < 1e-9 && (f.offset[1] - oy).abs() < 1e-8);
+        assert_eq!(f.offset[2], 0.0);
+        assert!(f.exact, "{f:?}");
+
+        for (i, &kn) in m.key_indices().iter().enumerate() {
+            assert_eq!(m.translations()[kn], t[i]);
+        }
+        let d = sampled_clearance(&scene, &m);
+        assert!(d >= CLEARANCE - 1e-12 - 1e-14 * oy, "{method:?}: {d}");
+    }
+}
+
 /// The box scene with 8 output poses: the full-shape refinement cannot be certified between
 /// such coarse poses (`Infeasible` from VMDPO II after its paddings), and the automatic and
 /// the full-shape method return the certified enclosing-ball motion instead, the reason in

@@ -22,8 +22,9 @@
 //! So [`super::solve_in_scene`] solves far from the origin in a local frame: when the
 //! centre `c` of the key barycenters' bounding box is farther than [`SHIFT_RATIO`] times the
 //! problem's extent `E` (the box's largest side plus the body's diameter) from the origin in
-//! some coordinate, the keys and the scene are moved by `−ref` (`ref` is `c` with its two
-//! lowest bits cleared), the solve runs there, and the motion is moved back. Nearer to the
+//! some coordinate, the keys and the scene are moved by `−ref` (`ref_j` is `c_j` with its
+//! two lowest bits cleared in the coordinates where `|c_j| > 8E`, 0 in the others), the solve
+//! runs there, and the motion is moved back. Nearer to the
 //! origin nothing changes (bitwise: the shipped scenes are centred at the origin). Moving the
 //! scene (`Scene::translated`) rebuilds it from the moved vertices when it has at most 50k
 //! triangles, so that an exact translate of a problem is bitwise the same local problem;
@@ -117,9 +118,14 @@ impl LocalFrame {
         }
         let mut offset = [0.0; 3];
         for (j, o) in offset.iter_mut().enumerate() {
+            let c = centre[j];
+            // Only the coordinates that are far out: moving the others (a height of 1.5 in
+            // UTM coordinates, say) would make their subtractions inexact for no gain.
+            if !(c.abs() > SHIFT_RATIO * extent) {
+                continue;
+            }
             // Clear the two lowest bits: `ref` is then a multiple of the ulp of every number
             // up to 4 |c_j|, so nodes that far out still move back exactly.
-            let c = centre[j];
             let g = ulp(c.abs()) * 4.0;
             *o = if g > 0.0 && g.is_finite() {
                 (c / g).round() * g
