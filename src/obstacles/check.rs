@@ -2,13 +2,15 @@
 //! ([`solve_in_scene`]): key validation ([`check_keys`]), the method (unconstrained, or the
 //! enclosing-ball method of [`super::ball`]), and the distance of the result to the
 //! obstacles at the output poses and at evenly spaced samples of the motion's interpolant
-//! between them ([`motion_clearance`]).
+//! between them ([`motion_clearance`]); far from the origin all of it in a local frame
+//! ([`super::frame`]).
 
 use std::time::Instant;
 
 use nalgebra::{Quaternion, UnitQuaternion};
 
 use super::certify::{Certificate, CertifyBudget, certify_motion};
+use super::frame::LocalFrame;
 use super::geom::V3;
 use super::scene::Scene;
 use crate::error::{Error, ErrorKind, Result};
@@ -38,12 +40,32 @@ pub(crate) fn check_clearance(clearance: f64) -> Result<()> {
 }
 
 /// Rejects key poses closer to an obstacle than `clearance` (or penetrating one) with
-/// [`ErrorKind::KeyCollision`], naming the key, the obstacle and the signed distance.
+/// [`ErrorKind::KeyCollision`], naming the key, the obstacle and the signed distance. A key
+/// at exactly the clearance (touching when it is 0) passes; [`solve_in_scene`] then refuses
+/// it with [`ErrorKind::Infeasible`] whatever the method, since no motion leaving it can be
+/// certified.
 pub fn check_keys(scene: &Scene, body: &Body, keys: &[Key], clearance: f64) -> Result<()> {
+    check_key_distances(scene, body, keys, clearance).map(|_| ())
+}
+
+/// [`check_keys`], also returning the first key at exactly the clearance (its index and
+/// distance), if any.
+fn check_key_distances(
+    scene: &Scene,
+    body: &Body,
+    keys: &[Key],
+    clearance: f64,
+) -> Result<Option<(usize, super::scene::BodyDistance)>> {
     check_clearance(clearance)?;
+    // Cut off just above the clearance, so that a key exactly at it is measured exactly.
+    let cutoff = f64::from_bits(clearance.to_bits() + 1);
+    let mut at = None;
     for (i, k) in keys.iter().enumerate() {
         let r = k.quaternion.to_rotation_matrix().into_inner();
-        let d = scene.body_distance(body, &r, &k.translation, clearance);
+        let d = scene.body_distance(body, &r, &k.translation, cutoff);
+        if d.exact && d.distance == clearance && at.is_none() {
+            at = Some((i, d));
+        }
         if d.distance < clearance {
             let id = d.obstacle.map_or(u32::MAX, |o| o);
             let message = if d.distance < 0.0 {
@@ -66,7 +88,35 @@ pub fn check_keys(scene: &Scene, body: &Body, keys: &[Key], clearance: f64) -> R
             return Err(Error::new(ErrorKind::KeyCollision, message));
         }
     }
-    Ok(())
+    Ok(at)
+}
+
+/// The answer of every method for key `i` at exactly the clearance from obstacle `id`
+/// (found by [`check_keys`]'s queries): the key is valid (only keys closer than the
+/// clearance are key collisions), but no motion leaving it can be shown to keep the
+/// clearance — the certificate needs the body strictly farther than the clearance on a
+/// neighbourhood of every time it advances from, the narrow-passage planner's edges
+/// likewise, the enclosing ball about such a key reaches into the obstacle, and the
+/// motion's own samples at the key's time round to either side of it (measured: a box
+/// resting on a table, sampled at its key's time, −1.3e-16: VMD "refuted", while the
+/// enclosing ball and the planner answered otherwise — three answers before).
+pub(crate) fn key_at_clearance(i: usize, id: Option<u32>, clearance: f64) -> Error {
+    let id = id.map_or(u32::MAX, |o| o);
+    let what = if clearance == 0.0 {
+        "touches".to_string()
+    } else {
+        format!("is exactly the clearance {clearance} from")
+    };
+    Error::new(
+        ErrorKind::Infeasible,
+        format!(
+            "key {i} {what} obstacle {id}: a valid key (only keys closer than the clearance \
+             are key collisions), but no motion leaving it can be certified to keep the \
+             clearance {clearance}, by any method (the certificate needs the body strictly \
+             farther than the clearance around every time); move the key off the obstacle by \
+             a small margin or lower the clearance"
+        ),
+    )
 }
 
 /// The smallest distance found along a motion.
@@ -223,9 +273,10 @@ fn in_parts<T: Sync, R: Send>(
 pub enum SceneMethod {
     /// The unconstrained motion (`SolveOptions::method`) when it keeps the clearance at the
     /// checked poses and is certified between them, else the enclosing-ball motion refined
-    /// by the full-shape method (the refinement kept when certified and lower in energy);
-    /// where the enclosing ball cannot pass, the full-shape method from the narrow-passage
-    /// planner.
+    /// by the full-shape method (the refinement kept when certified and lower in energy; the
+    /// certified enclosing-ball motion returned when the refinement fails for any reason but
+    /// a cancellation, the reason in [`SceneReport::refinement_error`]); where the enclosing
+    /// ball cannot pass, the full-shape method from the narrow-passage planner.
     #[default]
     Auto,
     /// The unconstrained motion (CMD or VMD, `SolveOptions::method`); a motion that comes
@@ -236,7 +287,9 @@ pub enum SceneMethod {
     /// VMDPO I ([`super::ball`]).
     EnclosingBall,
     /// VMDPO II ([`super::full_shape`]) started from VMDPO I; VMDPO I's motion is returned
-    /// when VMDPO II does not lower its energy.
+    /// when VMDPO II does not lower its energy or finds no certified motion
+    /// ([`ErrorKind::Infeasible`], in [`SceneReport::refinement_error`]); its other errors
+    /// are returned.
     FullShape,
 }
 
@@ -306,6 +359,12 @@ pub struct SceneReport {
     /// Seconds of distance work (key checks, clearance checks, the obstacle method's
     /// queries, grid and geodesics).
     pub distance_seconds: f64,
+    /// Why the full-shape refinement of the enclosing-ball motion failed when the
+    /// enclosing-ball motion was returned instead (auto: any error but a cancellation;
+    /// full shape: no certified motion).
+    pub refinement_error: Option<Error>,
+    /// The local frame the solve ran in, far from the origin ([`super::frame`]).
+    pub local_frame: Option<super::frame::LocalFrameReport>,
 }
 
 /// What the narrow-passage initialiser did (one planner run per key interval).
@@ -364,8 +423,15 @@ fn narrow_passage_motion(
         let a = (keys[i].quaternion, keys[i].translation);
         let b = (keys[(i + 1) % n].quaternion, keys[(i + 1) % n].translation);
         let p = super::sampling::connect_keys(scene, body, &a, &b, &sopts).map_err(|e| {
+            // The keys passed validation: a planner that cannot start from one (its distance
+            // bound not above the clearance) found no way, it did not find a key collision.
+            let kind = if e.kind == ErrorKind::KeyCollision {
+                ErrorKind::Infeasible
+            } else {
+                e.kind
+            };
             Error::new(
-                e.kind,
+                kind,
                 format!(
                     "{}; the narrow-passage planner found no way from key {i} to key {} \
                      either: {}",
@@ -444,6 +510,51 @@ fn record_full_shape(
     Ok(())
 }
 
+/// VMDPO II from VMDPO I's motion `m` (with VMDPO I's field): the certified full-shape motion
+/// recorded in `report` when it is not higher in energy, `None` (its report recorded) when
+/// it is.
+#[allow(clippy::too_many_arguments)]
+fn refine(
+    body: &Body,
+    scene: &Scene,
+    quaternions: &[[f64; 4]],
+    translations: &[[f64; 3]],
+    times: Option<&[f64]>,
+    vmd: &SolveOptions,
+    clearance: f64,
+    m: &Motion,
+    field: Option<&super::field::DistanceField>,
+    progress: &mut dyn FnMut(&IterationInfo) -> bool,
+    report: &mut SceneReport,
+    distance_seconds: &mut f64,
+) -> Result<Option<Motion>> {
+    #[cfg(feature = "panic-test-hook")]
+    if let Some(e) = crate::testing::refinement_failure() {
+        return Err(e);
+    }
+    let (fm, fr) = super::full_shape::full_shape_with_field(
+        body,
+        scene,
+        quaternions,
+        translations,
+        times,
+        vmd,
+        clearance,
+        super::full_shape::FullShapeStart::Motion(m),
+        field,
+        progress,
+    )?;
+    if fm.report().energy_final <= m.report().energy_final {
+        record_full_shape(scene, &fm, fr, clearance, report, distance_seconds)?;
+        Ok(Some(fm))
+    } else {
+        // Not better than the start: keep VMDPO I.
+        *distance_seconds += fr.stats.distance_seconds;
+        report.full_shape = Some(fr);
+        Ok(None)
+    }
+}
+
 /// The full-body certificate of VMDPO I's motion `m` in `report` (with `ball_distance`, the
 /// bound of the ball's own certificate, `−∞` when it failed); returns whether it certified.
 fn ball_full_body_certificate(
@@ -472,8 +583,152 @@ fn ball_full_body_certificate(
 /// keeps the clearance at every checked pose ([`motion_clearance`]) or an error says where it
 /// does not. The motion's reported seconds include the checks. `progress` is called once per
 /// optimiser iterate (with the blend radius for the obstacle methods); `false` cancels.
+///
+/// Far from the origin (the keys' centre farther than [`super::frame::SHIFT_RATIO`] times
+/// the problem's extent) the solve runs in a local frame about the keys and the motion is
+/// moved back, certified for its world coordinates ([`super::frame`]); nearer, in the
+/// caller's coordinates.
 #[allow(clippy::too_many_arguments)]
 pub fn solve_in_scene(
+    body: &Body,
+    scene: &Scene,
+    quaternions: &[[f64; 4]],
+    translations: &[[f64; 3]],
+    times: Option<&[f64]>,
+    opts: &SolveOptions,
+    scene_opts: &SceneOptions,
+    progress: &mut dyn FnMut(&IterationInfo) -> bool,
+) -> Result<(Motion, SceneReport)> {
+    let start = Instant::now();
+    check_clearance(scene_opts.clearance)?;
+    let frame = if scene.is_empty() {
+        None
+    } else {
+        let keys = validate_keys(body, quaternions, translations)?;
+        LocalFrame::choose(body, &keys).map(|f| (f, keys))
+    };
+    let Some((frame, world_keys)) = frame else {
+        return solve_in_frame(
+            body,
+            scene,
+            quaternions,
+            translations,
+            times,
+            opts,
+            scene_opts,
+            progress,
+        );
+    };
+    let t = Instant::now();
+    let (local_scene, vertex_error) = scene.translated(&V3::from(frame.offset))?;
+    let scene_seconds = t.elapsed().as_secs_f64();
+    let local_translations = frame.local_translations(translations);
+    let local_keys = validate_keys(body, quaternions, &local_translations)?;
+    let (local, mut report) = solve_in_frame(
+        body,
+        &local_scene,
+        quaternions,
+        &local_translations,
+        times,
+        opts,
+        scene_opts,
+        progress,
+    )?;
+    let (mut world, snapped) = frame.to_world(body, &local, &world_keys, &local_keys)?;
+    let slack = match &snapped {
+        Some(m) => frame.slack(body, m, vertex_error),
+        None => 0.0,
+    };
+    let clearance = scene_opts.clearance;
+    let (cert, seconds) = super::frame::certify_moved_back(
+        &local_scene,
+        scene,
+        snapped.as_ref(),
+        &world,
+        clearance,
+        slack,
+    )?;
+    report.distance_seconds += seconds;
+    let mut certified = cert.certified;
+    let mut bound = if cert.certified {
+        cert.min_distance_lower_bound
+    } else {
+        f64::NEG_INFINITY
+    };
+    if report.method == MethodRan::EnclosingBall {
+        // The ball's own certificate, moved back the same way.
+        let t = Instant::now();
+        let (m, s, sc) = match &snapped {
+            Some(m) => (m, slack, &local_scene),
+            None => (&world, 0.0, scene),
+        };
+        let radius = body.mass_properties().bounding_radius;
+        let mut bary = Vec::with_capacity(m.pose_count() * 3);
+        for p in m.principal_poses() {
+            bary.extend_from_slice(p.translation.as_slice());
+        }
+        let mut knots = m.times().to_vec();
+        if let Some(end) = m.period_end() {
+            knots.push(end);
+        }
+        let c = super::vcdpo::certify_point_path(
+            sc,
+            &bary,
+            &knots,
+            m.cyclic(),
+            radius + clearance + s,
+        )?;
+        report.distance_seconds += t.elapsed().as_secs_f64();
+        if c.certified {
+            certified = true;
+            bound = bound.max((c.lower_bound - radius - s).max(clearance));
+        }
+    }
+    let obstacle_method = matches!(
+        report.method,
+        MethodRan::EnclosingBall | MethodRan::FullShape
+    );
+    if obstacle_method && !certified {
+        return Err(Error::new(
+            ErrorKind::Infeasible,
+            format!(
+                "the {} motion, found in a local frame about {:?} (the scene is far from the \
+                 origin), keeps the clearance {clearance} there but could not be certified \
+                 after moving it back to world coordinates (rounding allowance {slack:e}; \
+                 certified bound {}); no motion is returned",
+                method_name(report.method),
+                frame.offset,
+                cert.min_distance_lower_bound
+            ),
+        ));
+    }
+    report.certified = certified;
+    report.certified_distance = bound;
+    report.certificate = Some(cert);
+    report.local_frame = Some(super::frame::LocalFrameReport {
+        offset: frame.offset,
+        slack,
+        vertex_error,
+        exact: snapped.is_some(),
+        scene_seconds,
+    });
+    world.set_seconds(start.elapsed().as_secs_f64());
+    Ok((world, report))
+}
+
+/// The method's name in messages.
+fn method_name(m: MethodRan) -> &'static str {
+    match m {
+        MethodRan::Cmd => "CMD",
+        MethodRan::Vmd => "VMD",
+        MethodRan::EnclosingBall => "enclosing-ball",
+        MethodRan::FullShape => "full-shape",
+    }
+}
+
+/// [`solve_in_scene`] in the coordinates given.
+#[allow(clippy::too_many_arguments)]
+fn solve_in_frame(
     body: &Body,
     scene: &Scene,
     quaternions: &[[f64; 4]],
@@ -490,8 +745,11 @@ pub fn solve_in_scene(
     if !scene.is_empty() {
         let t = Instant::now();
         let keys = validate_keys(body, quaternions, translations)?;
-        check_keys(scene, body, &keys, clearance)?;
+        let at = check_key_distances(scene, body, &keys, clearance)?;
         distance_seconds += t.elapsed().as_secs_f64();
+        if let Some((i, d)) = at {
+            return Err(key_at_clearance(i, d.obstacle, clearance));
+        }
     }
     let unconstrained_kind = if opts.method == crate::motion::Method::Cmd {
         MethodRan::Cmd
@@ -518,6 +776,8 @@ pub fn solve_in_scene(
         planner: None,
         certificate: None,
         distance_seconds: 0.0,
+        refinement_error: None,
+        local_frame: None,
     };
     let mut motion = None;
     let mut fallback = None;
@@ -730,7 +990,7 @@ pub fn solve_in_scene(
             // whole bounding ball off the obstacles and leaves energy on the table (the
             // pillars: E2 14.3 -> 11.6). Kept only when certified and not higher in energy.
             let full = if wants_full {
-                match super::full_shape::full_shape_with_field(
+                let refined = refine(
                     body,
                     scene,
                     quaternions,
@@ -738,31 +998,28 @@ pub fn solve_in_scene(
                     times,
                     &vmd,
                     clearance,
-                    super::full_shape::FullShapeStart::Motion(&m),
+                    &m,
                     field.as_ref(),
                     progress,
-                ) {
-                    Ok((fm, fr)) if fm.report().energy_final <= m.report().energy_final => {
-                        record_full_shape(
-                            scene,
-                            &fm,
-                            fr,
-                            clearance,
-                            &mut report,
-                            &mut distance_seconds,
-                        )?;
-                        Some(fm)
-                    }
-                    Ok((_, fr)) => {
-                        // Not better than the start: keep VMDPO I.
-                        distance_seconds += fr.stats.distance_seconds;
-                        report.full_shape = Some(fr);
-                        None
-                    }
+                    &mut report,
+                    &mut distance_seconds,
+                );
+                match refined {
+                    Ok(full) => full,
+                    // The refinement failed; VMDPO I's motion is certified (or certified
+                    // below) and returned instead: by auto whatever the reason but a
+                    // cancellation (a numerical failure of VMDPO II included), by the
+                    // full-shape method when VMDPO II found no certified motion (its
+                    // documented fallback).
                     Err(e)
-                        if e.kind == ErrorKind::Infeasible
-                            && scene_opts.method == SceneMethod::Auto =>
+                        if e.kind != ErrorKind::Cancelled
+                            && (scene_opts.method == SceneMethod::Auto
+                                || e.kind == ErrorKind::Infeasible) =>
                     {
+                        report.method = MethodRan::EnclosingBall;
+                        report.certified = true;
+                        report.certified_distance = ball_distance;
+                        report.refinement_error = Some(e);
                         None
                     }
                     Err(e) => return Err(e),
