@@ -536,3 +536,51 @@ fn motion_smoothing_of_long_free_chains() {
         .unwrap_or_else(|e| panic!("smoothing energy: {e}"));
     check_motion(&m, "smoothing energy");
 }
+
+/// Far from the origin (solved in a local frame and moved back) with more poses than the
+/// energy resolves (resampled from the optimised polygon): certified, the keys exact, the
+/// clearance kept under an independent check.
+#[test]
+fn far_from_the_origin_with_many_poses() {
+    let body = plank();
+    let off = 3.0e6;
+    let mut scene = Scene::new();
+    let (v, t) = box_mesh(0.15, 0.15, 1.0, [off, 0.0, 0.0]);
+    scene.add_obstacle(&v, &t).unwrap();
+    let (q, mut tr) = keys3();
+    for p in &mut tr {
+        p[0] += off;
+    }
+    let opts = SolveOptions {
+        sample_count: Some(20_001),
+        ..Default::default()
+    };
+    let so = SceneOptions {
+        clearance: 0.02,
+        ..Default::default()
+    };
+    let (m, r) = solve_in_scene(&body, &scene, &q, &tr, None, &opts, &so, &mut |_| true)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!(r.certified);
+    assert!(m.report().optimised_nodes < 20_001);
+    check_motion(&m, "far, many poses");
+    for (&k, t) in m.key_indices().iter().zip(&tr) {
+        assert_eq!(&m.translations()[k], t);
+    }
+    let ts = m.times();
+    let mut min = f64::INFINITY;
+    for i in (0..ts.len() - 1).step_by(10) {
+        for k in 0..8 {
+            let tt = ts[i] + (ts[i + 1] - ts[i]) * (k as f64 / 8.0);
+            let (qq, p) = m.sample(tt).unwrap();
+            let d = scene.body_distance(&body, &rot(&qq), &Vector3::from(p), f64::INFINITY);
+            min = min.min(d.distance);
+        }
+    }
+    assert!(
+        min >= r.certified_distance - 1e-9,
+        "{min} < {}",
+        r.certified_distance
+    );
+    assert!(min >= 0.02 - 1e-6, "{min}");
+}

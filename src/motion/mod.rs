@@ -151,6 +151,9 @@ pub struct Motion {
     span: f64,
     /// The interpolant's knots in local time (cyclic: with the period's end, 1).
     knots: Vec<f64>,
+    /// The output poses' local times when they are samples of the interpolant rather than
+    /// its knots (cyclic: with the period's end).
+    resampled: Option<Vec<f64>>,
     spline: CubicSpline,
     report: SolveReport,
 }
@@ -787,6 +790,7 @@ impl Motion {
             t0: frame.0,
             span: frame.1,
             knots,
+            resampled: resample.map(|r| r.to_vec()),
             spline: interp,
             report,
         })
@@ -903,6 +907,23 @@ impl Motion {
             )));
         }
         Ok((q, tr))
+    }
+
+    /// `(t0, span)`: the caller's time is `t0 + span·u` at local time `u`.
+    pub(crate) fn time_frame(&self) -> (f64, f64) {
+        (self.t0, self.span)
+    }
+
+    /// The output times in the caller's unit, cyclic motions with the period's end.
+    pub(crate) fn output_times_with_end(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// The output poses' local times when they are samples of the interpolant between its
+    /// knots (`SolveReport::optimised_nodes` below the pose count); `None` when they are the
+    /// knots.
+    pub(crate) fn resampled_times(&self) -> Option<&[f64]> {
+        self.resampled.as_deref()
     }
 
     /// The caller's time of local time `u`: `t0 + span·u`, within the motion's time range.

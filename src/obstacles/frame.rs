@@ -173,15 +173,41 @@ impl LocalFrame {
             }
         }
         let offset = self.v();
-        let mut world_x = Vec::with_capacity(12 * n);
-        let mut local_x = Vec::with_capacity(12 * n);
+        let cyclic = local.cyclic();
+        let knots = local.node_times().to_vec();
+        let nk = knots.len() - usize::from(cyclic);
+        let resample = local.resampled_times();
+        let spline = local.spline();
+        // The knot of every output key pose held as given (the world key replaces it there).
+        let mut knot_key = vec![None; nk];
+        for (i, e) in exact.iter().enumerate() {
+            if let Some(k) = *e {
+                let at = match resample {
+                    None => Some(i),
+                    Some(r) => knots.iter().position(|&u| u == r[i]),
+                };
+                if let Some(j) = at.filter(|&j| j < nk) {
+                    knot_key[j] = Some(k);
+                }
+            }
+        }
+        let mut world_x = Vec::with_capacity(12 * nk);
+        let mut local_x = Vec::with_capacity(12 * nk);
         let mut all_exact = true;
-        for (i, p) in local.principal_poses().iter().enumerate() {
-            let mut w = match exact[i] {
-                Some(k) => world_keys[k].pose.to_vec12(),
-                None => p.to_vec12(),
+        for i in 0..nk {
+            let node = match resample {
+                None => local.principal_poses()[i].to_vec12(),
+                Some(_) => {
+                    let mut v = [0.0; 12];
+                    v.copy_from_slice(spline.knot_value(i));
+                    v
+                }
             };
-            if exact[i].is_none() {
+            let mut w = match knot_key[i] {
+                Some(k) => world_keys[k].pose.to_vec12(),
+                None => node,
+            };
+            if knot_key[i].is_none() {
                 for j in 0..3 {
                     w[j] += offset[j];
                 }
@@ -195,7 +221,8 @@ impl LocalFrame {
             world_x.extend_from_slice(&w);
             local_x.extend_from_slice(&l);
         }
-        let times = local.node_times().to_vec();
+        let frame = local.time_frame();
+        let times = local.output_times_with_end().to_vec();
         let user = |keys: &[Key]| -> Vec<([f64; 4], [f64; 3])> {
             keys.iter()
                 .map(|k| {
@@ -209,9 +236,12 @@ impl LocalFrame {
         let report = local.report().clone();
         let world = Motion::from_nodes(
             body,
-            local.cyclic(),
-            times.clone(),
+            cyclic,
+            frame,
+            knots.clone(),
             &world_x,
+            resample,
+            times.clone(),
             key_nodes.clone(),
             &exact,
             &user(world_keys),
@@ -220,9 +250,12 @@ impl LocalFrame {
         let snapped = if all_exact {
             Some(Motion::from_nodes(
                 body,
-                local.cyclic(),
-                times,
+                cyclic,
+                frame,
+                knots,
                 &local_x,
+                resample,
+                times,
                 key_nodes,
                 &exact,
                 &user(local_keys),
