@@ -73,12 +73,13 @@ fn check_motion(m: &Motion, what: &str) {
     }
 }
 
-/// The smallest signed distance of the body along `m` at `sub` sub-steps per output interval,
-/// measured independently of the certificate (exact distance queries at sampled poses).
-fn sampled_min_distance(scene: &Scene, body: &Body, m: &Motion, sub: usize) -> f64 {
+/// The smallest signed distance of the body along `m` at `sub` sub-steps in every
+/// `stride`-th output interval, measured independently of the certificate (exact distance
+/// queries at sampled poses).
+fn sampled_min_distance(scene: &Scene, body: &Body, m: &Motion, sub: usize, stride: usize) -> f64 {
     let ts = m.times();
     let mut min = f64::INFINITY;
-    for w in ts.windows(2) {
+    for w in ts.windows(2).step_by(stride) {
         for k in 0..sub {
             let t = w[0] + (w[1] - w[0]) * (k as f64 / sub as f64);
             let (q, tr) = m.sample(t).unwrap();
@@ -138,7 +139,7 @@ fn key_times_of_any_magnitude_and_spacing() {
                             if !sc.is_empty() {
                                 assert!(report.certified, "{what}: not certified");
                                 assert!(report.certified_distance.is_finite(), "{what}");
-                                let d = sampled_min_distance(sc, &body, &m, 8);
+                                let d = sampled_min_distance(sc, &body, &m, 8, 1);
                                 assert!(
                                     d >= report.certified_distance - 1e-9,
                                     "{what}: sampled distance {d} below the certified {}",
@@ -408,16 +409,7 @@ fn obstacle_methods_at_large_sample_counts() {
         assert!(r.certified, "{method:?}");
         check_motion(&m, &format!("{method:?}"));
         // Every 20th output interval at 10 sub-steps.
-        let ts = m.times();
-        let mut min = f64::INFINITY;
-        for i in (0..ts.len() - 1).step_by(20) {
-            for k in 0..10 {
-                let tt = ts[i] + (ts[i + 1] - ts[i]) * (k as f64 / 10.0);
-                let (qq, tr) = m.sample(tt).unwrap();
-                let d = scene.body_distance(&body, &rot(&qq), &Vector3::from(tr), f64::INFINITY);
-                min = min.min(d.distance);
-            }
-        }
+        let min = sampled_min_distance(&scene, &body, &m, 10, 20);
         assert!(min >= r.certified_distance - 1e-9, "{method:?}: {min}");
         assert!(min >= 0.02 - 1e-9, "{method:?}: {min}");
     }
@@ -567,16 +559,7 @@ fn far_from_the_origin_with_many_poses() {
     for (&k, t) in m.key_indices().iter().zip(&tr) {
         assert_eq!(&m.translations()[k], t);
     }
-    let ts = m.times();
-    let mut min = f64::INFINITY;
-    for i in (0..ts.len() - 1).step_by(10) {
-        for k in 0..8 {
-            let tt = ts[i] + (ts[i + 1] - ts[i]) * (k as f64 / 8.0);
-            let (qq, p) = m.sample(tt).unwrap();
-            let d = scene.body_distance(&body, &rot(&qq), &Vector3::from(p), f64::INFINITY);
-            min = min.min(d.distance);
-        }
-    }
+    let min = sampled_min_distance(&scene, &body, &m, 8, 10);
     assert!(
         min >= r.certified_distance - 1e-9,
         "{min} < {}",
