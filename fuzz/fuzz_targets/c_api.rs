@@ -336,7 +336,9 @@ fn solve_case(data: &[u8]) {
         for k in &mut keys {
             k.translation[0] += off;
         }
-        let (v, t) = cube(off + 0.5 * b.f64().clamp(-4.0, 4.0), 0.3);
+        let shift = b.f64();
+        let shift = if shift.is_finite() { shift.clamp(-4.0, 4.0) } else { 0.0 };
+        let (v, t) = cube(off + 0.5 * shift, 0.3);
         // SAFETY: a fresh scene; arrays of 8 vertices and 12 triangles.
         unsafe {
             vm_scene_free(scene);
