@@ -1022,7 +1022,8 @@ const char *vm_version(void);
 
 /**
  * A human-readable message for the last failed call on the calling thread, or "" when the
- * last call succeeded. Never NULL. The string is owned by the library and stays valid until
+ * last call succeeded (also when a callback that ran during it, such as a progress callback,
+ * made library calls that failed). Never NULL. The string is owned by the library and stays valid until
  * the next `vm_` call on the same thread.
  */
 const char *vm_last_error_message(void);

@@ -995,3 +995,104 @@ fn time_units_do_not_change_the_motion() {
         }
     }
 }
+
+/// What a progress callback saw: how often it ran and whether the message of its own failing
+/// call was set while it ran.
+#[derive(Default)]
+struct CallbackLog {
+    calls: u32,
+    saw_its_error: bool,
+}
+
+/// A progress callback that makes a failing library call (a NULL config) on every iterate.
+unsafe extern "C" fn failing_call_in_callback(
+    user_data: *mut std::ffi::c_void,
+    _: *const vm_progress,
+) -> i32 {
+    // SAFETY: user_data is the test's CallbackLog, alive for the solve.
+    let log = unsafe { &mut *(user_data as *mut CallbackLog) };
+    log.calls += 1;
+    // SAFETY: NULL config on purpose (VM_ERR_NULL, nothing dereferenced).
+    let s = unsafe { vm_config_set_method(ptr::null_mut(), VM_METHOD_VMD) };
+    log.saw_its_error |= s == VM_ERR_NULL && message().contains("config");
+    0
+}
+
+#[test]
+fn a_success_clears_the_messages_of_failing_calls_made_by_its_callback() {
+    // The header: vm_last_error_message() is "" after a successful call. A progress callback
+    // that called a failing vm_ function left that call's message behind vm_solve's VM_OK.
+    let fx = Fixture::new();
+    let mut log = CallbackLog::default();
+    // SAFETY: live handles; the log outlives every solve below; handles freed here.
+    unsafe {
+        let mut cfg = ptr::null_mut();
+        assert_eq!(vm_config_new(&mut cfg), VM_OK);
+        assert_eq!(vm_config_set_method(cfg, VM_METHOD_VMD), VM_OK);
+        assert_eq!(
+            vm_config_set_progress(
+                cfg,
+                Some(failing_call_in_callback),
+                &mut log as *mut CallbackLog as *mut std::ffi::c_void
+            ),
+            VM_OK
+        );
+        let mut m = ptr::null_mut();
+        let s = vm_solve(
+            fx.body,
+            ptr::null(),
+            fx.keys.as_ptr(),
+            ptr::null(),
+            fx.keys.len(),
+            cfg,
+            &mut m,
+        );
+        assert_eq!(s, VM_OK, "{}", message());
+        assert!(
+            log.calls > 0 && log.saw_its_error,
+            "the callback did not run"
+        );
+        assert_eq!(message(), "", "vm_solve succeeded but left a message");
+        vm_motion_free(m);
+        vm_config_free(cfg);
+
+        // The same through a scene file solve, whose config carries the callback.
+        let doc = c"{\"body\": {\"box\": {\"size\": [1, 0.5, 0.25]}}, \"method\": \"vmd\",
+                    \"keys\": [{}, {\"translation\": [2, 0, 0]}, {\"translation\": [3, 1, 0]}]}";
+        let mut file = ptr::null_mut();
+        assert_eq!(
+            vm_scene_file_parse(doc.as_ptr(), ptr::null(), &mut file),
+            VM_OK
+        );
+        let mut cfg = ptr::null_mut();
+        assert_eq!(vm_scene_file_config(file, &mut cfg), VM_OK);
+        log = CallbackLog::default();
+        assert_eq!(
+            vm_config_set_progress(
+                cfg,
+                Some(failing_call_in_callback),
+                &mut log as *mut CallbackLog as *mut std::ffi::c_void
+            ),
+            VM_OK
+        );
+        let mut m = ptr::null_mut();
+        assert_eq!(
+            vm_scene_file_solve(file, cfg, &mut m),
+            VM_OK,
+            "{}",
+            message()
+        );
+        assert!(
+            log.calls > 0 && log.saw_its_error,
+            "the callback did not run"
+        );
+        assert_eq!(
+            message(),
+            "",
+            "vm_scene_file_solve succeeded but left a message"
+        );
+        vm_motion_free(m);
+        vm_config_free(cfg);
+        vm_scene_file_free(file);
+    }
+}

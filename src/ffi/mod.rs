@@ -121,16 +121,25 @@ fn status_of(kind: ErrorKind) -> vm_status {
     }
 }
 
+fn clear_last_error() {
+    LAST_ERROR.with(|e| *e.borrow_mut() = CString::default());
+}
+
 /// Runs the body of an exported function: clears the last error, catches panics, records
-/// the message of a failure and returns its status.
+/// the message of a failure and returns its status. A success clears the message again when
+/// it returns: library calls made from inside it (a progress or surface callback calling
+/// `vm_` functions that fail) must not leave their messages behind a `VM_OK`.
 pub(crate) fn guard<F: FnOnce() -> Result<(), Error>>(f: F) -> vm_status {
     install_panic_hook();
-    LAST_ERROR.with(|e| *e.borrow_mut() = CString::default());
+    clear_last_error();
     IN_GUARD.with(|g| g.set(g.get() + 1));
     let result = catch_unwind(AssertUnwindSafe(f));
     IN_GUARD.with(|g| g.set(g.get() - 1));
     match result {
-        Ok(Ok(())) => VM_OK,
+        Ok(Ok(())) => {
+            clear_last_error();
+            VM_OK
+        }
         Ok(Err(e)) => {
             set_last_error(&e.message);
             status_of(e.kind)
@@ -389,7 +398,8 @@ pub extern "C" fn vm_version() -> *const c_char {
 }
 
 /// A human-readable message for the last failed call on the calling thread, or "" when the
-/// last call succeeded. Never NULL. The string is owned by the library and stays valid until
+/// last call succeeded (also when a callback that ran during it, such as a progress callback,
+/// made library calls that failed). Never NULL. The string is owned by the library and stays valid until
 /// the next `vm_` call on the same thread.
 #[unsafe(no_mangle)]
 pub extern "C" fn vm_last_error_message() -> *const c_char {

@@ -356,6 +356,17 @@ static int32_t cancel_at_third(void *user_data, const vm_progress *p) {
   return ++*(int *)user_data >= 3 ? -1 : 0;
 }
 
+/* A callback that makes a failing library call (NULL config) on every iterate and counts
+ * the iterates whose call set its message. */
+static int32_t failing_call_in_callback(void *user_data, const vm_progress *p) {
+  (void)p;
+  if (vm_config_set_method(NULL, VM_METHOD_VMD) == VM_ERR_NULL &&
+      strstr(vm_last_error_message(), "config") != NULL) {
+    ++*(int *)user_data;
+  }
+  return 0;
+}
+
 static void test_solve(const vm_body *body, vm_config *cfg) {
   vm_pose k[VM_TEST_KEYS];
   double t[VM_TEST_KEYS + 1];
@@ -574,6 +585,20 @@ static void test_solve(const vm_body *body, vm_config *cfg) {
   }
   EXPECT(VM_OK, NULL, vm_config_set_progress(cfg, NULL, NULL));
   EXPECT(VM_OK, NULL, vm_config_set_iterations(cfg, 200, 1e-9));
+
+  /* A successful solve leaves the message empty even when its callback's calls failed
+   * (EXPECT checks that a VM_OK comes with ""). */
+  calls = 0;
+  EXPECT(VM_OK, NULL, vm_config_set_progress(cfg, failing_call_in_callback, &calls));
+  EXPECT(VM_OK, NULL, vm_solve(body, NULL, keys, times, 5, cfg, &m));
+  ++cases;
+  if (calls == 0) {
+    ++failed_cases;
+    printf("FAIL the callback's failing call did not run or set no message\n");
+  }
+  vm_motion_free(m);
+  m = NULL;
+  EXPECT(VM_OK, NULL, vm_config_set_progress(cfg, NULL, NULL));
 
   /* A failed setter leaves the previous value: the method stays CMD. */
   EXPECT(VM_OK, NULL, vm_config_set_method(cfg, VM_METHOD_CMD));
