@@ -554,3 +554,44 @@ fn shared_real_meshes_load_or_are_rejected_as_open() {
     }
     assert!(closed >= 1 && open >= 1, "closed {closed}, open {open}");
 }
+
+/// The tetrahedron (0,0,0), (1,0,0), (0,1,0), (0,0,1) as OBJ text, outward oriented, with
+/// `extra` lines after its four faces.
+fn tetra_obj(extra: &str) -> String {
+    format!("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n{extra}")
+}
+
+#[test]
+fn obj_faces_with_fewer_than_three_corners_are_rejected_naming_the_line() {
+    // tobj reads an `f` line of one or two corners as a point or a line, which were dropped
+    // without a word (PLY rejects such faces; the header says VM_ERR_INVALID_MESH).
+    let dir = temp_dir("short-faces");
+    for (extra, line, corners) in [
+        ("f 1 2\n", 9, 2),
+        ("# x\nf 3\n", 10, 1),
+        ("f\t2/1  4/1\r\n", 9, 2),
+    ] {
+        let p = dir.join("short.obj");
+        std::fs::write(&p, tetra_obj(extra)).unwrap();
+        let e = err_of(Body::from_file(&p));
+        assert_eq!(e.kind, ErrorKind::InvalidMesh, "{}", e.message);
+        assert!(
+            e.message.contains("short.obj")
+                && e.message.contains(&format!("line {line}"))
+                && e.message.contains(&format!("{corners} corner")),
+            "{extra:?}: {}",
+            e.message
+        );
+        let e = err_of(read_mesh(&p));
+        assert_eq!(e.kind, ErrorKind::InvalidMesh, "{}", e.message);
+    }
+    // Points and polylines stay ignored, also a polyline of three or more vertices (which
+    // tobj would otherwise read as a triangle), and the tetrahedron keeps its volume 1/6.
+    let p = dir.join("ok.obj");
+    std::fs::write(&p, tetra_obj("p 1\nl 1 2\nl 1 2 3\nl 4 3 2 1\n")).unwrap();
+    let m = read_mesh(&p).unwrap();
+    assert_eq!(m.triangles.len(), 4, "{:?}", m.triangles);
+    let b = Body::from_file(&p).unwrap();
+    assert!((b.mass_properties().mass - 1.0 / 6.0).abs() < 1e-15);
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -197,7 +197,75 @@ impl LineCounter<'_> {
     }
 }
 
+/// What [`obj_scan`] found before the OBJ text goes to tobj.
+struct ObjScan {
+    /// 1-based line and corner count of the first `f` line with fewer than 3 corners.
+    short_face: Option<(usize, usize)>,
+    /// Whether some line is an `l` (polyline) element.
+    has_lines: bool,
+}
+
+/// The first token of an OBJ line and the number of tokens after it (`\r` counts as white
+/// space, as for tobj, which splits the line on Unicode white space).
+fn obj_statement(line: &[u8]) -> (&[u8], usize) {
+    let mut tokens = line
+        .split(|b| b.is_ascii_whitespace())
+        .filter(|t| !t.is_empty());
+    let first = tokens.next().unwrap_or(b"");
+    (first, tokens.count())
+}
+
+/// Scans OBJ text for what tobj would accept silently: faces of one or two corners (it reads
+/// them as points and lines, which are then dropped) and polylines (it reads an `l` line of
+/// three or more vertices as a polygon face).
+fn obj_scan(bytes: &[u8]) -> ObjScan {
+    let mut scan = ObjScan {
+        short_face: None,
+        has_lines: false,
+    };
+    for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        match obj_statement(line) {
+            (b"f", n) if n < 3 => {
+                scan.short_face = Some((i + 1, n));
+                return scan;
+            }
+            (b"l", _) => scan.has_lines = true,
+            _ => {}
+        }
+    }
+    scan
+}
+
+/// The OBJ text with every `l` line turned into a comment (same line numbers).
+fn obj_without_lines(bytes: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(bytes.len() + 1024);
+    for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        if i > 0 {
+            out.push(b'\n');
+        }
+        if obj_statement(line).0 == b"l" {
+            out.extend_from_slice(b"# ");
+        }
+        out.extend_from_slice(line);
+    }
+    out
+}
+
 fn read_obj(bytes: &[u8], name: &str) -> Result<MeshData> {
+    let scan = obj_scan(bytes);
+    if let Some((line, corners)) = scan.short_face {
+        return Err(Error::mesh(format!(
+            "{name}: line {line}: OBJ face with {corners} corner{}; a face needs at least 3",
+            if corners == 1 { "" } else { "s" }
+        )));
+    }
+    let filtered;
+    let bytes = if scan.has_lines {
+        filtered = obj_without_lines(bytes);
+        &filtered[..]
+    } else {
+        bytes
+    };
     let options = tobj::LoadOptions {
         single_index: false,
         triangulate: true,
