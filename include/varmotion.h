@@ -1047,7 +1047,8 @@ const char *vm_status_name(vm_status status);
  * The arrays are read during the call only (not retained).
  * Returns `VM_OK`, `VM_ERR_NULL` (any pointer NULL), `VM_ERR_INVALID_MESH` (zero counts,
  * non-finite vertex, index out of range, repeated index in a triangle, open or inconsistently
- * oriented surface, zero volume), `VM_ERR_INVALID_ARGUMENT` (counts whose ×3 overflows),
+ * oriented surface, zero volume, a needle or flat sliver whose smallest second moment is
+ * below 1e-12 of the largest), `VM_ERR_INVALID_ARGUMENT` (counts whose ×3 overflows),
  * `VM_ERR_INTERNAL`.
  */
 vm_status vm_body_from_mesh(const double *vertices,

@@ -1096,3 +1096,49 @@ fn a_success_clears_the_messages_of_failing_calls_made_by_its_callback() {
         vm_scene_file_free(file);
     }
 }
+
+#[test]
+fn needle_and_sliver_meshes_are_invalid_meshes_and_flat_point_sets_invalid_arguments() {
+    // A mesh that encloses a volume (above the zero-volume test) but is so thin that its
+    // smallest second moment vanishes to rounding: it was VM_ERR_INVALID_ARGUMENT with the
+    // point-set message; a mesh content problem is VM_ERR_INVALID_MESH.
+    let body_of = |a: f64, b: f64, c: f64| {
+        let (v, f) = box_mesh(a, b, c, [0.3, -0.2, 0.1]);
+        let v: Vec<f64> = v.iter().flatten().copied().collect();
+        let f: Vec<u32> = f.iter().flatten().copied().collect();
+        let mut body = std::ptr::dangling_mut::<vm_body>();
+        // SAFETY: local arrays of 8 vertices and 12 triangles; the body is freed here.
+        let s = unsafe { vm_body_from_mesh(v.as_ptr(), 8, f.as_ptr(), 12, &mut body) };
+        let msg = message();
+        // SAFETY: NULL or a live handle created above.
+        unsafe { vm_body_free(body) };
+        (s, body.is_null(), msg)
+    };
+    for (what, a, b, c) in [
+        ("flat sliver", 0.5, 0.5, 5e-9),
+        ("needle", 0.5, 2.5e-7, 2.5e-7),
+    ] {
+        let (s, null, msg) = body_of(a, b, c);
+        assert_eq!(s, VM_ERR_INVALID_MESH, "{what}: {msg}");
+        assert!(null, "{what}: out-handle not NULL");
+        assert!(
+            msg.contains("body mesh") && msg.contains("needle or a flat sliver"),
+            "{what}: {msg}"
+        );
+    }
+    // Thin but resolvable (smallest moment 1e-10 of the largest): a body.
+    let (s, _, msg) = body_of(0.5, 0.5, 5e-6);
+    assert_eq!(s, VM_OK, "{msg}");
+    // The corners of the sliver as weighted points: still VM_ERR_INVALID_ARGUMENT.
+    let (v, _) = box_mesh(0.5, 0.5, 5e-9, [0.3, -0.2, 0.1]);
+    let p: Vec<f64> = v.iter().flatten().copied().collect();
+    let mut body = std::ptr::dangling_mut::<vm_body>();
+    // SAFETY: 8 local points; nothing is created on failure.
+    let s = unsafe { vm_body_from_points(p.as_ptr(), 8, ptr::null(), &mut body) };
+    assert_eq!(s, VM_ERR_INVALID_ARGUMENT, "{}", message());
+    assert!(
+        body.is_null() && message().contains("coplanar"),
+        "{}",
+        message()
+    );
+}

@@ -112,7 +112,8 @@ pub(crate) unsafe fn mesh_args<'a>(
 /// The arrays are read during the call only (not retained).
 /// Returns `VM_OK`, `VM_ERR_NULL` (any pointer NULL), `VM_ERR_INVALID_MESH` (zero counts,
 /// non-finite vertex, index out of range, repeated index in a triangle, open or inconsistently
-/// oriented surface, zero volume), `VM_ERR_INVALID_ARGUMENT` (counts whose ×3 overflows),
+/// oriented surface, zero volume, a needle or flat sliver whose smallest second moment is
+/// below 1e-12 of the largest), `VM_ERR_INVALID_ARGUMENT` (counts whose ×3 overflows),
 /// `VM_ERR_INTERNAL`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_body_from_mesh(

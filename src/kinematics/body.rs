@@ -18,6 +18,11 @@ use crate::obstacles::{BodyShape, MeshShape, PointShape};
 /// direction of rotation is invisible to the metric (thin rods, flat plates).
 pub const DEGENERATE_MOMENT_FLOOR: f64 = 1e-4;
 
+/// Bodies whose smallest second moment is at most this fraction of the largest are refused
+/// as degenerate: collinear or coplanar points (`InvalidArgument`), a needle or a flat sliver
+/// of a mesh (`InvalidMesh`).
+const DEGENERATE_MOMENT_RATIO: f64 = 1e-12;
+
 /// Mass properties of a body, as reported through `vm_body_mass_properties`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MassProperties {
@@ -227,17 +232,37 @@ impl Body {
             eig.eigenvalues[order[2]].max(0.0),
         ];
         let lmax = lam[2];
+        // A mesh that gets here encloses a volume, but one so thin (a needle, a flat sliver)
+        // that its mass is collinear or coplanar to rounding: a mesh content problem
+        // (VM_ERR_INVALID_MESH), as zero volume is; for points it is a bad argument.
+        let is_mesh = matches!(shape, BodyShape::Mesh(_));
+        let degenerate = |message: String| {
+            if is_mesh {
+                Error::mesh(message)
+            } else {
+                Error::invalid(message)
+            }
+        };
         if !(lmax > 0.0) || !lmax.is_finite() {
-            return Err(Error::invalid(format!(
+            return Err(degenerate(format!(
                 "{what}: all points coincide (second moments are zero)"
             )));
         }
-        if lam[0] <= 1e-12 * lmax {
-            return Err(Error::invalid(format!(
-                "{what}: the mass is coplanar or collinear (second moments {:e}, {:e}, {:e}); \
-                 at least 4 non-coplanar points are needed",
-                lam[0], lam[1], lam[2]
-            )));
+        if lam[0] <= DEGENERATE_MOMENT_RATIO * lmax {
+            return Err(degenerate(if is_mesh {
+                format!(
+                    "{what}: the solid is a needle or a flat sliver (second moments {:e}, {:e}, \
+                     {:e}: the smallest is below {DEGENERATE_MOMENT_RATIO:e} of the largest); a \
+                     body needs extent in all three directions",
+                    lam[0], lam[1], lam[2]
+                )
+            } else {
+                format!(
+                    "{what}: the mass is coplanar or collinear (second moments {:e}, {:e}, {:e}); \
+                     at least 4 non-coplanar points are needed",
+                    lam[0], lam[1], lam[2]
+                )
+            }));
         }
         let mut e = Matrix3::from_columns(&[
             eig.eigenvectors.column(order[0]).into_owned(),

@@ -174,6 +174,18 @@ static void test_body_from_mesh(void) {
     EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, NULL, body, vm_body_from_mesh(box_v, 4, flat, 4, &body));
   }
 
+  /* Closed, of positive volume, but a flat sliver (1 x 1 x 1e-8) or a needle
+   * (1 x 5e-7 x 5e-7): its mass is coplanar or collinear to rounding, a mesh problem. */
+  {
+    static const double origin[3] = {0.0, 0.0, 0.0};
+    vm_test_box(0.5, 0.5, 5e-9, origin, v, t);
+    EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, "sliver", body,
+                    vm_body_from_mesh(v, VM_BOX_VERTICES, t, VM_BOX_TRIANGLES, &body));
+    vm_test_box(0.5, 2.5e-7, 2.5e-7, origin, v, t);
+    EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, "needle", body,
+                    vm_body_from_mesh(v, VM_BOX_VERTICES, t, VM_BOX_TRIANGLES, &body));
+  }
+
   /* Zero counts are mesh problems. */
   EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, NULL, body,
                   vm_body_from_mesh(box_v, 0, box_t, VM_BOX_TRIANGLES, &body));
