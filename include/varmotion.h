@@ -960,7 +960,7 @@ typedef struct vm_surface_report {
 
 /**
  * Mesh content problem: non-finite vertex, index out of range, open or inconsistently
- * oriented surface, zero volume.
+ * oriented surface, components nested with the same orientation, zero volume.
  */
 #define VM_ERR_INVALID_MESH 3
 
@@ -1040,15 +1040,18 @@ const char *vm_status_name(vm_status status);
  * - `vertices`: `3 * vertex_count` doubles (x, y, z per vertex) in body coordinates.
  * - `triangles`: `3 * triangle_count` zero-based vertex indices. The mesh must be closed and
  *   consistently oriented (every edge shared by exactly two triangles, used in opposite
- *   directions); outward or inward orientation are both accepted.
+ *   directions); outward or inward orientation are both accepted. Several connected
+ *   components may form one solid: separate pieces, or a hollow solid whose inner shell
+ *   faces the other way; components nested (or overlapping) with the same orientation are
+ *   refused (they would count the volume between them twice).
  * - `out_body`: receives a new handle owned by the caller (release with `vm_body_free`);
  *   set to NULL on failure.
  *
  * The arrays are read during the call only (not retained).
  * Returns `VM_OK`, `VM_ERR_NULL` (any pointer NULL), `VM_ERR_INVALID_MESH` (zero counts,
  * non-finite vertex, index out of range, repeated index in a triangle, open or inconsistently
- * oriented surface, zero volume, a needle or flat sliver whose smallest second moment is
- * below 1e-12 of the largest), `VM_ERR_INVALID_ARGUMENT` (counts whose ×3 overflows),
+ * oriented surface, components nested with the same orientation, zero volume, a needle or
+ * flat sliver whose smallest second moment is below 1e-12 of the largest), `VM_ERR_INVALID_ARGUMENT` (counts whose ×3 overflows),
  * `VM_ERR_INTERNAL`.
  */
 vm_status vm_body_from_mesh(const double *vertices,
@@ -1668,7 +1671,7 @@ vm_status vm_scene_new(struct vm_scene **out_scene);
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_MESH` (message names the obstacle id:
  * zero counts, non-finite vertex, index out of range, repeated index, open or inconsistently
- * oriented surface, zero volume), `VM_ERR_INVALID_ARGUMENT` (count overflow),
+ * oriented surface, components nested with the same orientation, zero volume), `VM_ERR_INVALID_ARGUMENT` (count overflow),
  * `VM_ERR_LIMIT`.
  */
 vm_status vm_scene_add_obstacle(struct vm_scene *scene,

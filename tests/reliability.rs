@@ -1142,3 +1142,124 @@ fn needle_and_sliver_meshes_are_invalid_meshes_and_flat_point_sets_invalid_argum
         message()
     );
 }
+
+#[test]
+fn nested_shells_of_one_orientation_are_invalid_meshes_and_hollow_solids_are_accepted() {
+    // Two nested shells facing the same way were accepted with the volume between them
+    // counted twice; a hollow solid (inner shell inward) must stay accepted.
+    use varmotion::kinematics::Body;
+    use varmotion::obstacles::Scene;
+    use varmotion::shapes::{Mesh, box_mesh, icosphere, merge};
+    let flip = |m: &Mesh| -> Mesh {
+        (
+            m.0.clone(),
+            m.1.iter().map(|t| [t[0], t[2], t[1]]).collect(),
+        )
+    };
+    let mass = |m: &Mesh| Body::from_mesh(&m.0, &m.1).unwrap().mass_properties().mass;
+    for offset in [[0.0; 3], [3e6, -1e6, 2e6]] {
+        let at = |c: [f64; 3]| [c[0] + offset[0], c[1] + offset[1], c[2] + offset[2]];
+        let outer = icosphere([2.0; 3], at([0.0; 3]), 2, |_| 1.0);
+        let inner = box_mesh([0.6, 0.5, 0.4], at([0.3, -0.2, 0.1]), 2);
+        let island = icosphere([0.2; 3], at([0.3, -0.2, 0.1]), 1, |_| 1.0);
+        let apart = box_mesh([0.5; 3], at([5.0, 0.0, 0.0]), 1);
+        let overlapping = box_mesh([0.5; 3], at([2.2, 0.0, 0.0]), 1);
+        let rejected: [(&str, Mesh, &str); 5] = [
+            (
+                "nested, both outward",
+                merge(&[outer.clone(), inner.clone()]),
+                "nested with the same orientation",
+            ),
+            (
+                "nested, both inward",
+                flip(&merge(&[outer.clone(), inner.clone()])),
+                "nested with the same orientation",
+            ),
+            (
+                "the inner shell first",
+                merge(&[inner.clone(), outer.clone()]),
+                "nested with the same orientation",
+            ),
+            (
+                "overlapping",
+                merge(&[outer.clone(), overlapping.clone()]),
+                "overlap",
+            ),
+            (
+                "an inverted shell beside the solid",
+                merge(&[outer.clone(), flip(&apart)]),
+                "inverted shell",
+            ),
+        ];
+        for (what, m, needle) in &rejected {
+            let e = Body::from_mesh(&m.0, &m.1).unwrap_err();
+            assert_eq!(
+                e.kind,
+                varmotion::ErrorKind::InvalidMesh,
+                "{what}: {}",
+                e.message
+            );
+            assert!(e.message.contains(needle), "{what}: {}", e.message);
+            let e = Scene::new().add_obstacle(&m.0, &m.1).unwrap_err();
+            assert_eq!(
+                e.kind,
+                varmotion::ErrorKind::InvalidMesh,
+                "{what}: {}",
+                e.message
+            );
+            assert!(e.message.contains("obstacle 0"), "{what}: {}", e.message);
+        }
+        // Solids of several shells: the volume is what each shell adds or takes away.
+        let (vo, vi, vs, va) = (mass(&outer), mass(&inner), mass(&island), mass(&apart));
+        let accepted: [(&str, Mesh, f64); 5] = [
+            ("hollow", merge(&[outer.clone(), flip(&inner)]), vo - vi),
+            (
+                "hollow, inner shell first",
+                merge(&[flip(&inner), outer.clone()]),
+                vo - vi,
+            ),
+            (
+                "hollow, all inward",
+                merge(&[flip(&outer), inner.clone()]),
+                vo - vi,
+            ),
+            (
+                "an island in the cavity",
+                merge(&[outer.clone(), flip(&inner), island.clone()]),
+                vo - vi + vs,
+            ),
+            (
+                "two solids apart",
+                merge(&[outer.clone(), apart.clone()]),
+                vo + va,
+            ),
+        ];
+        for (what, m, volume) in &accepted {
+            let b = Body::from_mesh(&m.0, &m.1).unwrap_or_else(|e| panic!("{what}: {}", e.message));
+            let got = b.mass_properties().mass;
+            assert!(
+                (got - volume).abs() <= 1e-9 * volume,
+                "{what}: volume {got}, expected {volume}"
+            );
+            Scene::new()
+                .add_obstacle(&m.0, &m.1)
+                .unwrap_or_else(|e| panic!("{what}: {}", e.message));
+        }
+    }
+    // Through the C ABI: the nested pair is VM_ERR_INVALID_MESH, out-handle NULL.
+    let m = merge(&[
+        icosphere([2.0; 3], [0.0; 3], 1, |_| 1.0),
+        box_mesh([0.5; 3], [0.0; 3], 1),
+    ]);
+    let v: Vec<f64> = m.0.iter().flatten().copied().collect();
+    let f: Vec<u32> = m.1.iter().flatten().copied().collect();
+    let mut body = std::ptr::dangling_mut::<vm_body>();
+    // SAFETY: local arrays of the counts passed; nothing is created on failure.
+    let s = unsafe { vm_body_from_mesh(v.as_ptr(), m.0.len(), f.as_ptr(), m.1.len(), &mut body) };
+    assert_eq!(s, VM_ERR_INVALID_MESH, "{}", message());
+    assert!(
+        body.is_null() && message().contains("nested"),
+        "{}",
+        message()
+    );
+}

@@ -105,15 +105,18 @@ pub(crate) unsafe fn mesh_args<'a>(
 /// - `vertices`: `3 * vertex_count` doubles (x, y, z per vertex) in body coordinates.
 /// - `triangles`: `3 * triangle_count` zero-based vertex indices. The mesh must be closed and
 ///   consistently oriented (every edge shared by exactly two triangles, used in opposite
-///   directions); outward or inward orientation are both accepted.
+///   directions); outward or inward orientation are both accepted. Several connected
+///   components may form one solid: separate pieces, or a hollow solid whose inner shell
+///   faces the other way; components nested (or overlapping) with the same orientation are
+///   refused (they would count the volume between them twice).
 /// - `out_body`: receives a new handle owned by the caller (release with `vm_body_free`);
 ///   set to NULL on failure.
 ///
 /// The arrays are read during the call only (not retained).
 /// Returns `VM_OK`, `VM_ERR_NULL` (any pointer NULL), `VM_ERR_INVALID_MESH` (zero counts,
 /// non-finite vertex, index out of range, repeated index in a triangle, open or inconsistently
-/// oriented surface, zero volume, a needle or flat sliver whose smallest second moment is
-/// below 1e-12 of the largest), `VM_ERR_INVALID_ARGUMENT` (counts whose ×3 overflows),
+/// oriented surface, components nested with the same orientation, zero volume, a needle or
+/// flat sliver whose smallest second moment is below 1e-12 of the largest), `VM_ERR_INVALID_ARGUMENT` (counts whose ×3 overflows),
 /// `VM_ERR_INTERNAL`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_body_from_mesh(

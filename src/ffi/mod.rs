@@ -48,7 +48,7 @@ pub const VM_ERR_NULL: vm_status = 1;
 /// An argument value is outside its domain (NaN, negative, non-increasing times, bad enum...).
 pub const VM_ERR_INVALID_ARGUMENT: vm_status = 2;
 /// Mesh content problem: non-finite vertex, index out of range, open or inconsistently
-/// oriented surface, zero volume.
+/// oriented surface, components nested with the same orientation, zero volume.
 pub const VM_ERR_INVALID_MESH: vm_status = 3;
 /// A key pose penetrates an obstacle or violates the clearance margin.
 pub const VM_ERR_KEY_COLLISION: vm_status = 4;

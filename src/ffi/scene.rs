@@ -119,7 +119,7 @@ pub unsafe extern "C" fn vm_scene_new(out_scene: *mut *mut vm_scene) -> vm_statu
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_MESH` (message names the obstacle id:
 /// zero counts, non-finite vertex, index out of range, repeated index, open or inconsistently
-/// oriented surface, zero volume), `VM_ERR_INVALID_ARGUMENT` (count overflow),
+/// oriented surface, components nested with the same orientation, zero volume), `VM_ERR_INVALID_ARGUMENT` (count overflow),
 /// `VM_ERR_LIMIT`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_scene_add_obstacle(

@@ -31,7 +31,7 @@ use parry3d_f64::shape::TriMesh;
 
 use super::{Surface, SurfaceFailure, V3, add, cross, dist, dot, norm, scale, sub};
 use crate::error::{Error, Result};
-use crate::kinematics::mesh::validate_closed_mesh;
+use crate::kinematics::mesh::validate_closed_surface;
 
 /// A closed, consistently oriented triangle mesh.
 pub struct MeshSurface {
@@ -56,10 +56,10 @@ impl std::fmt::Debug for MeshSurface {
 impl MeshSurface {
     /// Validates and indexes a closed mesh: finite vertices, indices in range, no repeated
     /// index, every edge shared by two triangles in opposite directions
-    /// ([`validate_closed_mesh`]), and no triangle of (nearly) zero area (below `1e-12` of the
+    /// ([`validate_closed_surface`]), and no triangle of (nearly) zero area (below `1e-12` of the
     /// bounding-box diagonal squared), whose normal would be undefined.
     pub fn new(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<MeshSurface> {
-        validate_closed_mesh(vertices, triangles, "surface mesh")?;
+        validate_closed_surface(vertices, triangles, "surface mesh")?;
         let mut lo = vertices[0];
         let mut hi = vertices[0];
         for v in vertices {

@@ -186,6 +186,35 @@ static void test_body_from_mesh(void) {
                     vm_body_from_mesh(v, VM_BOX_VERTICES, t, VM_BOX_TRIANGLES, &body));
   }
 
+  /* Two nested boxes facing the same way: VM_ERR_INVALID_MESH; with the inner one
+   * reversed (a hollow box) a body of the volume between them. */
+  {
+    static const double origin[3] = {0.0, 0.0, 0.0};
+    double nv[6 * VM_BOX_VERTICES];
+    uint32_t nt[6 * VM_BOX_TRIANGLES];
+    vm_mass_properties mp;
+    int k;
+    vm_test_box(1.0, 1.0, 1.0, origin, nv, nt);
+    vm_test_box(0.5, 0.5, 0.5, origin, nv + 3 * VM_BOX_VERTICES, nt + 3 * VM_BOX_TRIANGLES);
+    for (k = 3 * VM_BOX_TRIANGLES; k < 6 * VM_BOX_TRIANGLES; ++k) {
+      nt[k] += VM_BOX_VERTICES;
+    }
+    EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, "nested with the same orientation", body,
+                    vm_body_from_mesh(nv, 2 * VM_BOX_VERTICES, nt, 2 * VM_BOX_TRIANGLES, &body));
+    for (k = 3 * VM_BOX_TRIANGLES; k < 6 * VM_BOX_TRIANGLES; k += 3) {
+      uint32_t tmp = nt[k + 1];
+      nt[k + 1] = nt[k + 2];
+      nt[k + 2] = tmp;
+    }
+    EXPECT(VM_OK, NULL,
+           vm_body_from_mesh(nv, 2 * VM_BOX_VERTICES, nt, 2 * VM_BOX_TRIANGLES, &body));
+    mp.struct_size = sizeof mp;
+    EXPECT(VM_OK, NULL, vm_body_mass_properties(body, &mp));
+    CHECK_NEAR_CASE(mp.mass, 8.0 - 1.0, 1e-12);
+    vm_body_free(body);
+    body = NULL;
+  }
+
   /* Zero counts are mesh problems. */
   EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, NULL, body,
                   vm_body_from_mesh(box_v, 0, box_t, VM_BOX_TRIANGLES, &body));
