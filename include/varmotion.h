@@ -268,6 +268,20 @@
 #define VM_GLTF_GHOST_KEYS 1
 
 /**
+ * Largest mesh file (OBJ, STL, PLY) the library reads, in bytes (1 GiB):
+ * `vm_body_from_file`, `vm_scene_add_obstacle_file` and the mesh files of scene files refuse
+ * larger ones with `VM_ERR_LIMIT`. Files without a size (devices, pipes; e.g. a link to
+ * /dev/zero) are read up to this many bytes and one more, then refused.
+ */
+#define VM_MAX_MESH_FILE_BYTES 1073741824
+
+/**
+ * Largest JSON scene file `vm_scene_file_load` reads, in bytes (64 MiB; larger files and
+ * endless ones are `VM_ERR_LIMIT`, as for `VM_MAX_MESH_FILE_BYTES`).
+ */
+#define VM_MAX_SCENE_FILE_BYTES 67108864
+
+/**
  * `vm_report.start`: the optimisation started from the curve scheme's motion (CMD).
  */
 #define VM_START_SCHEME 0
@@ -1297,7 +1311,8 @@ vm_status vm_config_set_progress(struct vm_config *config,
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (path not UTF-8, unknown
  * extension, file missing or unreadable), `VM_ERR_INVALID_MESH` (malformed file, face with
  * fewer than 3 corners, index out of range, open or inconsistently oriented surface, zero
- * volume), `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+ * volume), `VM_ERR_LIMIT` (a file over `VM_MAX_MESH_FILE_BYTES`, naming the path and the
+ * limit), `VM_ERR_INTERNAL`.
  */
 vm_status vm_body_from_file(const char *path,
                             struct vm_body **out_body);
@@ -1309,8 +1324,8 @@ vm_status vm_body_from_file(const char *path,
  *
  * Returns `VM_OK`, `VM_ERR_NULL` (`scene` or `path`), `VM_ERR_INVALID_ARGUMENT` (path not
  * UTF-8, unknown extension, file missing or unreadable), `VM_ERR_INVALID_MESH` (message
- * names the file and the obstacle id), `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`. On failure the
- * scene is unchanged.
+ * names the file and the obstacle id), `VM_ERR_LIMIT` (a file over
+ * `VM_MAX_MESH_FILE_BYTES`), `VM_ERR_INTERNAL`. On failure the scene is unchanged.
  */
 vm_status vm_scene_add_obstacle_file(struct vm_scene *scene,
                                      const char *path,
@@ -1773,6 +1788,7 @@ void vm_scene_free(struct vm_scene *scene);
  * `VM_ERR_INVALID_ARGUMENT` (path not UTF-8; file missing or unreadable: "cannot read the
  * file"; invalid JSON, naming the line and column; an unknown key, a missing value, a value of
  * the wrong type or out of range, naming its JSON path such as `keys[1].rotation`),
+ * `VM_ERR_LIMIT` (a file over `VM_MAX_SCENE_FILE_BYTES`, naming the path and the limit),
  * `VM_ERR_INTERNAL`.
  */
 vm_status vm_scene_file_load(const char *path,
@@ -1862,7 +1878,8 @@ vm_status vm_scene_file_key_times(const struct vm_scene_file *file,
  *
  * Error messages start with the scene file's path and `body:`. Returns `VM_OK`,
  * `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (mesh file missing or unreadable, unknown
- * extension), `VM_ERR_INVALID_MESH`, `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+ * extension), `VM_ERR_INVALID_MESH`, `VM_ERR_LIMIT` (e.g. a mesh file over
+ * `VM_MAX_MESH_FILE_BYTES`), `VM_ERR_INTERNAL`.
  */
 vm_status vm_scene_file_body(const struct vm_scene_file *file,
                              struct vm_body **out_body);
@@ -1878,7 +1895,8 @@ vm_status vm_scene_file_body(const struct vm_scene_file *file,
  *
  * Error messages start with the scene file's path and `obstacles[i]:`. Returns `VM_OK`,
  * `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (mesh file missing or unreadable, unknown
- * extension), `VM_ERR_INVALID_MESH`, `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+ * extension), `VM_ERR_INVALID_MESH`, `VM_ERR_LIMIT` (e.g. a mesh file over
+ * `VM_MAX_MESH_FILE_BYTES`), `VM_ERR_INTERNAL`.
  */
 vm_status vm_scene_file_scene(const struct vm_scene_file *file,
                               struct vm_scene **out_scene);

@@ -78,6 +78,14 @@ fn header_constants_match_the_core() {
 }
 
 #[test]
+fn file_size_limits_match_the_core() {
+    use varmotion::ffi::*;
+    assert_eq!(VM_MAX_MESH_FILE_BYTES, varmotion::io::MAX_MESH_FILE_BYTES);
+    assert_eq!(VM_MAX_SCENE_FILE_BYTES, varmotion::io::MAX_SCENE_FILE_BYTES);
+    assert_eq!(VM_MAX_MESH_FILE_BYTES, 1 << 30);
+}
+
+#[test]
 fn medial_axis_margin_matches_the_core() {
     assert_eq!(
         varmotion::ffi::VM_MEDIAL_AXIS_MARGIN,

@@ -595,3 +595,83 @@ fn obj_faces_with_fewer_than_three_corners_are_rejected_naming_the_line() {
     assert!((b.mass_properties().mass - 1.0 / 6.0).abs() < 1e-15);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn endless_and_oversized_mesh_and_scene_files_are_limit_errors_naming_the_path_and_the_cap() {
+    // A mesh path linked to /dev/zero was read until 4 GB were allocated. Files are read up
+    // to a documented cap (+1 byte, so an endless file stops there): VM_ERR_LIMIT.
+    use varmotion::io::scene_file::SceneFile;
+    use varmotion::io::{MAX_MESH_FILE_BYTES, MAX_SCENE_FILE_BYTES};
+    let dir = temp_dir("limits");
+    let check = |e: varmotion::Error, path: &Path, cap: u64| {
+        assert_eq!(e.kind, ErrorKind::Limit, "{}", e.message);
+        assert!(
+            e.message.contains(&path.display().to_string()) && e.message.contains(&cap.to_string()),
+            "{}",
+            e.message
+        );
+    };
+    // Regular files over the cap (sparse: nothing is written or read).
+    let big_mesh = dir.join("big.stl");
+    std::fs::File::create(&big_mesh)
+        .unwrap()
+        .set_len(MAX_MESH_FILE_BYTES + 1)
+        .unwrap();
+    check(err_of(read_mesh(&big_mesh)), &big_mesh, MAX_MESH_FILE_BYTES);
+    check(
+        err_of(Body::from_file(&big_mesh)),
+        &big_mesh,
+        MAX_MESH_FILE_BYTES,
+    );
+    let big_scene = dir.join("big.json");
+    std::fs::File::create(&big_scene)
+        .unwrap()
+        .set_len(MAX_SCENE_FILE_BYTES + 1)
+        .unwrap();
+    check(
+        err_of(SceneFile::load(&big_scene)),
+        &big_scene,
+        MAX_SCENE_FILE_BYTES,
+    );
+    // Endless files: links to /dev/zero (skipped where there is none).
+    if Path::new("/dev/zero").exists() {
+        let zero_scene = dir.join("zero.json");
+        std::os::unix::fs::symlink("/dev/zero", &zero_scene).unwrap();
+        check(
+            err_of(SceneFile::load(&zero_scene)),
+            &zero_scene,
+            MAX_SCENE_FILE_BYTES,
+        );
+        let zero_mesh = dir.join("zero.obj");
+        std::os::unix::fs::symlink("/dev/zero", &zero_mesh).unwrap();
+        let mut scene = Scene::new();
+        check(
+            err_of(scene.add_obstacle_file(&zero_mesh)),
+            &zero_mesh,
+            MAX_MESH_FILE_BYTES,
+        );
+        assert!(scene.is_empty());
+        // Named by a scene file: the scene file and `body` prefix the same error.
+        let doc = dir.join("scene.json");
+        std::fs::write(
+            &doc,
+            r#"{"body": {"mesh": "zero.obj"}, "keys": [{}, {"translation": [1, 0, 0]}]}"#,
+        )
+        .unwrap();
+        let e = err_of(SceneFile::load(&doc).unwrap().build_body());
+        check(e.clone(), &zero_mesh, MAX_MESH_FILE_BYTES);
+        assert!(
+            e.message.starts_with(&format!("{}: body: ", doc.display())),
+            "{}",
+            e.message
+        );
+    } else {
+        println!("/dev/zero is absent: the endless-file cases are skipped");
+    }
+    // A small file still loads: the known mesh as OBJ.
+    let (v, t) = known_mesh();
+    let ok = dir.join("ok.obj");
+    write_obj(&ok, &v, &t);
+    assert!(Body::from_file(&ok).is_ok());
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -13,6 +13,16 @@ use crate::kinematics::Body;
 /// pose.
 pub const VM_GLTF_GHOST_KEYS: u32 = 1;
 
+/// Largest mesh file (OBJ, STL, PLY) the library reads, in bytes (1 GiB):
+/// `vm_body_from_file`, `vm_scene_add_obstacle_file` and the mesh files of scene files refuse
+/// larger ones with `VM_ERR_LIMIT`. Files without a size (devices, pipes; e.g. a link to
+/// /dev/zero) are read up to this many bytes and one more, then refused.
+pub const VM_MAX_MESH_FILE_BYTES: u64 = 1073741824;
+
+/// Largest JSON scene file `vm_scene_file_load` reads, in bytes (64 MiB; larger files and
+/// endless ones are `VM_ERR_LIMIT`, as for `VM_MAX_MESH_FILE_BYTES`).
+pub const VM_MAX_SCENE_FILE_BYTES: u64 = 67108864;
+
 /// Reads a NUL-terminated UTF-8 path argument.
 ///
 /// # Safety
@@ -51,7 +61,8 @@ pub(crate) unsafe fn path_arg<'a>(path: *const c_char, name: &str) -> Result<&'a
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (path not UTF-8, unknown
 /// extension, file missing or unreadable), `VM_ERR_INVALID_MESH` (malformed file, face with
 /// fewer than 3 corners, index out of range, open or inconsistently oriented surface, zero
-/// volume), `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+/// volume), `VM_ERR_LIMIT` (a file over `VM_MAX_MESH_FILE_BYTES`, naming the path and the
+/// limit), `VM_ERR_INTERNAL`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_body_from_file(
     path: *const c_char,
@@ -73,8 +84,8 @@ pub unsafe extern "C" fn vm_body_from_file(
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL` (`scene` or `path`), `VM_ERR_INVALID_ARGUMENT` (path not
 /// UTF-8, unknown extension, file missing or unreadable), `VM_ERR_INVALID_MESH` (message
-/// names the file and the obstacle id), `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`. On failure the
-/// scene is unchanged.
+/// names the file and the obstacle id), `VM_ERR_LIMIT` (a file over
+/// `VM_MAX_MESH_FILE_BYTES`), `VM_ERR_INTERNAL`. On failure the scene is unchanged.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_scene_add_obstacle_file(
     scene: *mut vm_scene,

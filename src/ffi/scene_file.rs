@@ -106,6 +106,7 @@ fn file_config(f: &SceneFile) -> vm_config {
 /// `VM_ERR_INVALID_ARGUMENT` (path not UTF-8; file missing or unreadable: "cannot read the
 /// file"; invalid JSON, naming the line and column; an unknown key, a missing value, a value of
 /// the wrong type or out of range, naming its JSON path such as `keys[1].rotation`),
+/// `VM_ERR_LIMIT` (a file over `VM_MAX_SCENE_FILE_BYTES`, naming the path and the limit),
 /// `VM_ERR_INTERNAL`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_scene_file_load(
@@ -290,7 +291,8 @@ pub unsafe extern "C" fn vm_scene_file_key_times(
 ///
 /// Error messages start with the scene file's path and `body:`. Returns `VM_OK`,
 /// `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (mesh file missing or unreadable, unknown
-/// extension), `VM_ERR_INVALID_MESH`, `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+/// extension), `VM_ERR_INVALID_MESH`, `VM_ERR_LIMIT` (e.g. a mesh file over
+/// `VM_MAX_MESH_FILE_BYTES`), `VM_ERR_INTERNAL`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_scene_file_body(
     file: *const vm_scene_file,
@@ -316,7 +318,8 @@ pub unsafe extern "C" fn vm_scene_file_body(
 ///
 /// Error messages start with the scene file's path and `obstacles[i]:`. Returns `VM_OK`,
 /// `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (mesh file missing or unreadable, unknown
-/// extension), `VM_ERR_INVALID_MESH`, `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+/// extension), `VM_ERR_INVALID_MESH`, `VM_ERR_LIMIT` (e.g. a mesh file over
+/// `VM_MAX_MESH_FILE_BYTES`), `VM_ERR_INTERNAL`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn vm_scene_file_scene(
     file: *const vm_scene_file,

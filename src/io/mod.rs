@@ -20,6 +20,9 @@
 //! - The result is validated like any mesh handed to [`Body::from_mesh`] or
 //!   [`Scene::add_obstacle`]: open or inconsistently oriented surfaces are rejected with the
 //!   validator's message, prefixed with the file name.
+//! - **Size.** Files over [`MAX_MESH_FILE_BYTES`] (1 GiB) are [`ErrorKind::Limit`]; files
+//!   without a size (devices, pipes) are read up to that many bytes and one more, so an
+//!   endless one (a link to `/dev/zero`) stops there.
 
 pub mod scene_file;
 
@@ -72,13 +75,66 @@ pub struct MeshData {
     pub triangles: Vec<[u32; 3]>,
 }
 
+/// Largest mesh file the readers take (1 GiB; `VM_MAX_MESH_FILE_BYTES` in the C header):
+/// larger files, and endless ones such as a link to `/dev/zero`, are [`ErrorKind::Limit`].
+pub const MAX_MESH_FILE_BYTES: u64 = 1 << 30;
+
+/// Largest JSON scene file [`scene_file::SceneFile::load`] takes (64 MiB;
+/// `VM_MAX_SCENE_FILE_BYTES`).
+pub const MAX_SCENE_FILE_BYTES: u64 = 64 << 20;
+
+/// Reads a whole file of at most `cap` bytes: a larger one is [`ErrorKind::Limit`] naming the
+/// path and the cap (`cap_name` is its constant in the C header), found from the file's size
+/// when it has one, and otherwise (devices, pipes, files that grow) after reading `cap + 1`
+/// bytes, so an endless file stops there. A missing or unreadable file is
+/// [`ErrorKind::InvalidArgument`] naming the path.
+pub(crate) fn read_capped(path: &Path, cap: u64, cap_name: &str) -> Result<Vec<u8>> {
+    let unreadable = |e: std::io::Error| {
+        Error::invalid(format!("{}: cannot read the file: {e}", path.display()))
+    };
+    let too_large = || {
+        Error::new(
+            ErrorKind::Limit,
+            format!(
+                "{}: the file is larger than the limit of {cap} bytes ({cap_name})",
+                path.display()
+            ),
+        )
+    };
+    let file = std::fs::File::open(path).map_err(unreadable)?;
+    let size = file
+        .metadata()
+        .ok()
+        .filter(|m| m.is_file())
+        .map(|m| m.len());
+    if size.is_some_and(|n| n > cap) {
+        return Err(too_large());
+    }
+    let mut bytes = Vec::new();
+    if let Some(n) = size {
+        // A regular file: one allocation of its size (it may still grow while being read).
+        bytes.try_reserve_exact(n as usize + 1).map_err(|_| {
+            Error::new(
+                ErrorKind::Limit,
+                format!("{}: cannot allocate {n} bytes", path.display()),
+            )
+        })?;
+    }
+    file.take(cap + 1)
+        .read_to_end(&mut bytes)
+        .map_err(unreadable)?;
+    if bytes.len() as u64 > cap {
+        return Err(too_large());
+    }
+    Ok(bytes)
+}
+
 /// Reads a mesh file (format by extension). A missing or unreadable file is
-/// [`ErrorKind::InvalidArgument`]; malformed content is [`ErrorKind::InvalidMesh`]; both
-/// messages name the file.
+/// [`ErrorKind::InvalidArgument`]; malformed content is [`ErrorKind::InvalidMesh`]; a file
+/// over [`MAX_MESH_FILE_BYTES`] is [`ErrorKind::Limit`]; every message names the file.
 pub fn read_mesh(path: &Path) -> Result<MeshData> {
     let format = MeshFormat::from_path(path)?;
-    let bytes = std::fs::read(path)
-        .map_err(|e| Error::invalid(format!("{}: cannot read the file: {e}", path.display())))?;
+    let bytes = read_capped(path, MAX_MESH_FILE_BYTES, "VM_MAX_MESH_FILE_BYTES")?;
     read_mesh_bytes(&bytes, format, &path.display().to_string())
 }
 

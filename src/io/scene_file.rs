@@ -31,7 +31,7 @@ use crate::motion::{Method, Motion, SolveOptions};
 use crate::obstacles::{SceneMethod, SceneOptions, SceneReport, solve_in_scene};
 use crate::optimize::{EnergyKind, IterationInfo};
 
-use super::read_mesh;
+use super::{MAX_SCENE_FILE_BYTES, read_capped, read_mesh};
 
 /// The scene format version this library reads (`"version": 1`).
 const SCENE_FORMAT_VERSION: u64 = 1;
@@ -353,11 +353,19 @@ fn parse_energy(ctx: &Ctx, name: &str, weight: Option<f64>) -> Result<EnergyKind
 
 impl SceneFile {
     /// Reads and checks a scene file (not the meshes it names: [`SceneFile::solve`] reads
-    /// them). Errors are [`ErrorKind::InvalidArgument`](crate::ErrorKind::InvalidArgument) naming the file and the JSON path.
+    /// them). Errors are [`ErrorKind::InvalidArgument`](crate::ErrorKind::InvalidArgument)
+    /// naming the file and the JSON path; a file over
+    /// [`MAX_SCENE_FILE_BYTES`](super::MAX_SCENE_FILE_BYTES) is
+    /// [`ErrorKind::Limit`](crate::ErrorKind::Limit).
     pub fn load(path: impl AsRef<Path>) -> Result<SceneFile> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            Error::invalid(format!("{}: cannot read the file: {e}", path.display()))
+        let bytes = read_capped(path, MAX_SCENE_FILE_BYTES, "VM_MAX_SCENE_FILE_BYTES")?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            Error::invalid(format!(
+                "{}: cannot read the file: it is not valid UTF-8 ({})",
+                path.display(),
+                e.utf8_error()
+            ))
         })?;
         Self::parse(&text, path)
     }

@@ -392,6 +392,23 @@ static void test_errors(void) {
     CHECK(m == NULL && message_has("missing_rod.stl"));
     vm_scene_file_free(f);
   }
+
+  /* An endless scene file (a link to /dev/zero) is read up to VM_MAX_SCENE_FILE_BYTES + 1
+   * bytes and refused with VM_ERR_LIMIT naming the path and the limit. */
+  if (access("/dev/zero", R_OK) == 0) {
+    char limit[32];
+    temp_path(bad, sizeof bad, "zero.json");
+    remove(bad);
+    CHECK(symlink("/dev/zero", bad) == 0);
+    f = (vm_scene_file *)&n;
+    CHECK(vm_scene_file_load(bad, &f) == VM_ERR_LIMIT);
+    CHECK(f == NULL);
+    snprintf(limit, sizeof limit, "%llu", (unsigned long long)VM_MAX_SCENE_FILE_BYTES);
+    CHECK(message_has(bad) && message_has(limit));
+    remove(bad);
+  } else {
+    printf("SKIP endless scene file: no /dev/zero\n");
+  }
 }
 
 int main(int argc, char **argv) {

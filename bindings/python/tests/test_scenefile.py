@@ -438,3 +438,33 @@ def test_parse_scene_from_a_string() -> None:
     assert (s.energy, s.method, s.clearance, s.cyclic) == ("e2", "auto", 0.0, False)
     with pytest.raises(vm.InvalidArgumentError, match=r"inline.json: keys\[1\]: "):
         vm.parse_scene(json.dumps(bad(keys=[{}, {"pose": 1}])), "inline.json")
+
+
+def test_endless_and_oversized_scene_files_raise_limit_errors(tmp_path: Path) -> None:
+    """A scene file linked to /dev/zero was read without end; files over the 64 MiB of
+    VM_MAX_SCENE_FILE_BYTES are refused, with the Rust reader's message."""
+    from varmotion._scenefile import MAX_SCENE_FILE_BYTES
+
+    assert MAX_SCENE_FILE_BYTES == 64 << 20
+    big = tmp_path / "big.json"
+    with open(big, "wb") as f:
+        f.truncate(MAX_SCENE_FILE_BYTES + 1)  # sparse: nothing is written or read
+    paths = [big]
+    if os.path.exists("/dev/zero"):
+        (tmp_path / "zero.json").symlink_to("/dev/zero")
+        paths.append(tmp_path / "zero.json")
+    for path in paths:
+        with pytest.raises(vm.LimitError) as raised:
+            vm.load_scene(path)
+        assert raised.value.message == (
+            f"{path}: the file is larger than the limit of {MAX_SCENE_FILE_BYTES} bytes "
+            "(VM_MAX_SCENE_FILE_BYTES)"
+        )
+    # A mesh file the scene names is read by the library, with its own limit (1 GiB).
+    if os.path.exists("/dev/zero"):
+        (tmp_path / "zero.obj").symlink_to("/dev/zero")
+        doc = {"body": {"mesh": "zero.obj"}, "keys": TWO_KEYS}
+        with pytest.raises(vm.LimitError) as raised:
+            vm.load_scene(write(tmp_path / "scene.json", doc))
+        assert raised.value.message.startswith(f"{tmp_path / 'scene.json'}: body: ")
+        assert "1073741824" in raised.value.message

@@ -23,13 +23,14 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
 from dataclasses import dataclass
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Type, Union, cast
 
 import numpy as np
 
 from ._body import Body
-from ._errors import VM_ERR_INVALID_ARGUMENT, VarmotionError
+from ._errors import VM_ERR_INVALID_ARGUMENT, VM_ERR_LIMIT, VarmotionError
 from ._lib import make_error
 from ._motion import Motion
 from ._paths import PathLike
@@ -39,6 +40,11 @@ __all__ = ["BoxShape", "MeshShape", "SceneFile", "load_scene", "parse_scene"]
 
 #: The scene format version this reader understands (``"version": 1``).
 SCENE_FORMAT_VERSION = 1
+
+#: Largest scene file :func:`load_scene` reads, in bytes (64 MiB, the C header's
+#: ``VM_MAX_SCENE_FILE_BYTES``): larger ones, and endless ones such as a link to
+#: ``/dev/zero``, raise :class:`~varmotion.LimitError`.
+MAX_SCENE_FILE_BYTES = 64 << 20
 
 _TOP_KEYS = (
     "version",
@@ -566,13 +572,39 @@ def load_scene(path: PathLike) -> SceneFile:
             zero``); a mesh file that cannot be read.
         InvalidMeshError: an invalid body or obstacle mesh (the message names the file and
             ``body`` or ``obstacles[i]``).
+        LimitError: a scene file over :data:`MAX_SCENE_FILE_BYTES` or a mesh file over the
+            library's ``VM_MAX_MESH_FILE_BYTES`` (1 GiB), also endless ones (a link to
+            ``/dev/zero``).
     """
     file = os.fspath(path)
+    return parse_scene(_read_scene_text(file), file)
+
+
+def _read_scene_text(file: str) -> str:
+    """The UTF-8 text of a scene file of at most :data:`MAX_SCENE_FILE_BYTES` bytes (read
+    up to one byte more when the file has no size, so an endless one stops), with the Rust
+    reader's messages."""
+    too_large = make_error(
+        VM_ERR_LIMIT,
+        f"{file}: the file is larger than the limit of {MAX_SCENE_FILE_BYTES} bytes "
+        "(VM_MAX_SCENE_FILE_BYTES)",
+    )
     try:
-        with open(file, encoding="utf-8") as handle:
-            text = handle.read()
-    except (OSError, UnicodeDecodeError) as exc:
+        with open(file, "rb") as handle:
+            info = os.fstat(handle.fileno())
+            if stat.S_ISREG(info.st_mode) and info.st_size > MAX_SCENE_FILE_BYTES:
+                raise too_large
+            data = handle.read(MAX_SCENE_FILE_BYTES + 1)
+    except OSError as exc:
         raise make_error(
             VM_ERR_INVALID_ARGUMENT, f"{file}: cannot read the file: {exc}"
         ) from None
-    return parse_scene(text, file)
+    if len(data) > MAX_SCENE_FILE_BYTES:
+        raise too_large
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise make_error(
+            VM_ERR_INVALID_ARGUMENT,
+            f"{file}: cannot read the file: it is not valid UTF-8 ({exc})",
+        ) from None
