@@ -528,3 +528,66 @@ fn tension_and_smoothing_weights_of_long_time_spans_do_not_overflow() {
         vm_scene_file_free(f);
     }
 }
+
+#[test]
+fn scene_file_keys_given_twice_in_an_object_are_refused_naming_the_key_and_its_path() {
+    // serde_json keeps the last of repeated keys: {"energy": "e3", "energy": "e2"} was read
+    // as e2 without a word (the fuzz target's duplicated fields). The first repeat in
+    // document order is named by its JSON path.
+    let body = r#""body": {"box": {"size": [1, 0.5, 0.25]}}"#;
+    let keys = r#""keys": [{}, {"translation": [1, 0, 0]}]"#;
+    for (doc, at, key) in [
+        (
+            format!(r#"{{{body}, {keys}, "energy": "e3", "energy": "e2"}}"#),
+            "energy",
+            "energy",
+        ),
+        (
+            format!(r#"{{{body}, "keys": [{{}}, {{"time": 1, "time": 2}}]}}"#),
+            "keys[1].time",
+            "time",
+        ),
+        (
+            format!(r#"{{"body": {{"box": {{"size": [1, 1, 1], "size": [2, 2, 2]}}}}, {keys}}}"#),
+            "body.box.size",
+            "size",
+        ),
+        // Escapes are the same key; unknown keys are repeats too (found before "unknown").
+        (
+            format!(r#"{{{body}, {keys}, "cyclic": false, "cycl\u0069c": true}}"#),
+            "cyclic",
+            "cyclic",
+        ),
+        (format!(r#"{{{body}, {keys}, "x": 1, "x": 2}}"#), "x", "x"),
+        // The first in document order: inside obstacles[0] before the top-level repeat.
+        (
+            format!(
+                r#"{{{body}, "obstacles": [{{"box": {{"size": [1, 1, 1], "center": [3, 0, 0],
+                   "center": [4, 0, 0]}}}}], {keys}, "samples": 9, "samples": 11}}"#
+            ),
+            "obstacles[0].box.center",
+            "center",
+        ),
+    ] {
+        let (s, f, msg) = parse(doc.as_bytes(), Some("d.json"));
+        assert_eq!(s, VM_ERR_INVALID_ARGUMENT, "{doc} parsed");
+        assert!(f.is_null());
+        assert_eq!(
+            msg,
+            format!(
+                "d.json: {at}: duplicate key \"{key}\": a key may appear only once in an object"
+            )
+        );
+    }
+    // The same key in different objects is fine; invalid JSON is still reported as such.
+    let doc = format!(
+        r#"{{{body}, "keys": [{{"translation": [0, 0, 0]}}, {{"translation": [1, 0, 0]}}]}}"#
+    );
+    let (s, f, msg) = parse(doc.as_bytes(), None);
+    assert_eq!(s, VM_OK, "{msg}");
+    // SAFETY: live handle.
+    unsafe { vm_scene_file_free(f) };
+    let (s, _, msg) = parse(br#"{"energy": "e2", "energy": "e3",}"#, None);
+    assert_eq!(s, VM_ERR_INVALID_ARGUMENT);
+    assert!(msg.contains("invalid JSON"), "{msg}");
+}

@@ -15,10 +15,13 @@
 //! }
 //! ```
 //!
-//! Unknown keys are errors (a misspelt option must not be silently ignored). Mesh paths are
+//! Unknown keys are errors (a misspelt option must not be silently ignored), and so are keys
+//! repeated within an object (JSON readers differ on which one counts). Mesh paths are
 //! relative to the scene file's directory. Every error names the file and the JSON path of
 //! the offending value (`keys[2].rotation`).
 
+use std::cell::RefCell;
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Unit, UnitQuaternion, Vector3};
@@ -330,6 +333,101 @@ impl Ctx<'_> {
     }
 }
 
+/// A walk over a JSON document that stops at the first key repeated within one object (in
+/// document order: at the repeated key's second occurrence), recording its JSON path and the
+/// key. `serde_json::Value` keeps the last of repeated keys without a word.
+struct DuplicateKeys<'a> {
+    /// The JSON path of the value being read (`""` for the document).
+    path: String,
+    /// The first duplicate found: the key's JSON path and the key.
+    found: &'a RefCell<Option<(String, String)>>,
+}
+
+impl<'de> serde::de::DeserializeSeed<'de> for DuplicateKeys<'_> {
+    type Value = ();
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> std::result::Result<(), D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for DuplicateKeys<'_> {
+    type Value = ();
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a JSON value")
+    }
+    fn visit_bool<E>(self, _: bool) -> std::result::Result<(), E> {
+        Ok(())
+    }
+    fn visit_i64<E>(self, _: i64) -> std::result::Result<(), E> {
+        Ok(())
+    }
+    fn visit_u64<E>(self, _: u64) -> std::result::Result<(), E> {
+        Ok(())
+    }
+    fn visit_f64<E>(self, _: f64) -> std::result::Result<(), E> {
+        Ok(())
+    }
+    fn visit_str<E>(self, _: &str) -> std::result::Result<(), E> {
+        Ok(())
+    }
+    fn visit_unit<E>(self) -> std::result::Result<(), E> {
+        Ok(())
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(
+        self,
+        mut seq: A,
+    ) -> std::result::Result<(), A::Error> {
+        let mut i = 0usize;
+        while seq
+            .next_element_seed(DuplicateKeys {
+                path: format!("{}[{i}]", self.path),
+                found: self.found,
+            })?
+            .is_some()
+        {
+            i += 1;
+        }
+        Ok(())
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(
+        self,
+        mut map: A,
+    ) -> std::result::Result<(), A::Error> {
+        let mut seen = HashSet::new();
+        while let Some(key) = map.next_key::<String>()? {
+            let path = if self.path.is_empty() {
+                key.clone()
+            } else {
+                format!("{}.{key}", self.path)
+            };
+            if seen.contains(&key) {
+                *self.found.borrow_mut() = Some((path, key));
+                return Err(serde::de::Error::custom("duplicate key"));
+            }
+            map.next_value_seed(DuplicateKeys {
+                path,
+                found: self.found,
+            })?;
+            seen.insert(key);
+        }
+        Ok(())
+    }
+}
+
+/// The JSON path and the key of the first key repeated within an object of `text` (valid
+/// JSON), or `None`.
+fn first_duplicate_key(text: &str) -> Option<(String, String)> {
+    use serde::de::DeserializeSeed;
+    let found = RefCell::new(None);
+    let mut de = serde_json::Deserializer::from_str(text);
+    let _ = DuplicateKeys {
+        path: String::new(),
+        found: &found,
+    }
+    .deserialize(&mut de);
+    found.into_inner()
+}
+
 fn parse_energy(ctx: &Ctx, name: &str, weight: Option<f64>) -> Result<EnergyKind> {
     let e = match name.to_ascii_lowercase().as_str() {
         "e1" => EnergyKind::E1,
@@ -382,6 +480,12 @@ impl SceneFile {
                 e.column()
             ))
         })?;
+        if let Some((at, key)) = first_duplicate_key(text) {
+            return Err(ctx.err(
+                &at,
+                format!("duplicate key \"{key}\": a key may appear only once in an object"),
+            ));
+        }
         let top = ctx.object(
             &doc,
             "(top level)",

@@ -374,6 +374,12 @@ ERRORS: List[Tuple[str, Any, str]] = [
     ("samples", bad(samples=1), "samples: expected an integer ≥ 2, got 1"),
     ("samples float", bad(samples=50.0), "samples: expected an integer ≥ 2, got 50.0"),
     ("samples negative", bad(samples=-3), "samples: expected an integer ≥ 2, got -3"),
+    # Keys repeated within an object (serde_json and json.loads keep the last one): the first
+    # repeat in document order, by its JSON path.
+    ("duplicate top key", '{"body": {"box": {"size": [1, 1, 1]}}, "keys": [{}, {"translation": [1, 0, 0]}], "energy": "e3", "energy": "e2"}', 'energy: duplicate key "energy": a key may appear only once in an object'),
+    ("duplicate key time", '{"body": {"box": {"size": [1, 1, 1]}}, "keys": [{}, {"time": 1, "time": 2}]}', 'keys[1].time: duplicate key "time": a key may appear only once in an object'),
+    ("duplicate escaped", '{"body": {"box": {"size": [1, 1, 1], "s\\u0069ze": [2, 2, 2]}}, "keys": []}', 'body.box.size: duplicate key "size": a key may appear only once in an object'),
+    ("duplicate first in order", '{"body": {"box": {"size": [1, 1, 1]}}, "obstacles": [{"box": {"size": [1, 1, 1], "center": [3, 0, 0], "center": [4, 0, 0]}}], "samples": 9, "samples": 11}', 'obstacles[0].box.center: duplicate key "center": a key may appear only once in an object'),
 ]
 
 

@@ -374,12 +374,35 @@ def _integer(text: str) -> Union[int, float]:
     return n if -(2**63) <= n < 2**64 else _finite_float(text)
 
 
+class _Pairs(list):  # type: ignore[type-arg]
+    """A JSON object as its (key, value) pairs in document order, repeated keys kept."""
+
+
+def _objects(value: Any, path: str, ctx: "_Context") -> Any:
+    """The decoded document with its objects as dicts, refusing the first key repeated
+    within an object in document order (as the Rust reader finds it) with its JSON path."""
+    if isinstance(value, _Pairs):
+        out: Dict[str, Any] = {}
+        for key, item in value:
+            at = f"{path}.{key}" if path else key
+            if key in out:
+                raise ctx.err(
+                    at, f'duplicate key "{key}": a key may appear only once in an object'
+                )
+            out[key] = _objects(item, at, ctx)
+        return out
+    if isinstance(value, list):
+        return [_objects(item, f"{path}[{i}]", ctx) for i, item in enumerate(value)]
+    return value
+
+
 def _decode(text: str, file: str) -> Any:
-    """Strict JSON: no ``NaN``/``Infinity`` and no number that overflows a double (the Rust
-    reader rejects both)."""
+    """Strict JSON: no ``NaN``/``Infinity``, no number that overflows a double and no key
+    repeated within an object (the Rust reader rejects all three)."""
     try:
-        return json.loads(
+        pairs = json.loads(
             text,
+            object_pairs_hook=_Pairs,
             parse_constant=_reject_constant,
             parse_float=_finite_float,
             parse_int=_integer,
@@ -391,6 +414,7 @@ def _decode(text: str, file: str) -> Any:
         ) from None
     except ValueError as exc:
         raise make_error(VM_ERR_INVALID_ARGUMENT, f"{file}: invalid JSON: {exc}") from None
+    return _objects(pairs, "", _Context(file))
 
 
 def _parse(text: str, path: PathLike) -> Dict[str, Any]:
