@@ -1931,11 +1931,16 @@ vm_status vm_scene_file_config(const struct vm_scene_file *file,
  *   NULL on failure. Draw it with `vm_motion_write_gltf` and the scene of
  *   `vm_scene_file_scene`.
  *
+ * Every error message starts with the scene file's path; those of the solve (`vm_solve`'s)
+ * add the JSON path they concern where they name a key, the key times, the sample count or
+ * an obstacle, e.g. `pillars.json: keys[2]: key 2 penetrates obstacle 1: ...` or
+ * `s.json: keys[3].time: key_times must increase strictly: ...`.
+ *
  * Returns `VM_OK`, `VM_ERR_NULL` (`file` or `out_motion`), the errors of
- * `vm_scene_file_body` and `vm_scene_file_scene` (messages naming the scene file),
- * `VM_ERR_INVALID_ARGUMENT` (a config whose cyclic flag differs from the file's, and the
- * errors of `vm_solve`), `VM_ERR_KEY_COLLISION`, `VM_ERR_INFEASIBLE`, `VM_ERR_CANCELLED`,
- * `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+ * `vm_scene_file_body` and `vm_scene_file_scene` (messages naming the scene file and `body`
+ * or `obstacles[i]`), `VM_ERR_INVALID_ARGUMENT` (a config whose cyclic flag differs from the
+ * file's, and the errors of `vm_solve`), `VM_ERR_KEY_COLLISION`, `VM_ERR_INFEASIBLE`,
+ * `VM_ERR_CANCELLED`, `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
  */
 vm_status vm_scene_file_solve(const struct vm_scene_file *file,
                               const struct vm_config *config,

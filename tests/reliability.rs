@@ -1263,3 +1263,134 @@ fn nested_shells_of_one_orientation_are_invalid_meshes_and_hollow_solids_are_acc
         message()
     );
 }
+
+/// Scene documents whose solve fails, with the status and the start of the message
+/// (after the file's name) that `vm_scene_file_solve` and `SceneFile::solve` must give.
+fn failing_scene_solves() -> Vec<(&'static str, String, vm_status, &'static str)> {
+    let body = r#""body": {"box": {"size": [1, 0.5, 0.25]}}"#;
+    let line = |k: f64| format!(r#"{{"translation": [{k}, 0, 0]}}"#);
+    vec![
+        (
+            "a key inside an obstacle",
+            format!(
+                r#"{{{body}, "obstacles": [{{"box": {{"size": [1, 1, 1], "center": [5, 0, 0]}}}},
+                   {{"box": {{"size": [1, 1, 1]}}}}], "keys": [{}, {{}}, {}]}}"#,
+                line(-3.0),
+                line(3.0)
+            ),
+            VM_ERR_KEY_COLLISION,
+            "keys[1]: key 1 penetrates obstacle 1",
+        ),
+        (
+            "times not increasing",
+            format!(
+                r#"{{{body}, "keys": [{{"time": 0}}, {{"translation": [1, 0, 0], "time": 1}},
+                   {{"translation": [2, 0, 0], "time": 1}}]}}"#
+            ),
+            VM_ERR_INVALID_ARGUMENT,
+            "keys[2].time: key_times must increase strictly",
+        ),
+        (
+            "a period ending too early",
+            format!(
+                r#"{{{body}, "cyclic": true, "period_end": 1, "keys": [{{"time": 0}},
+                   {{"translation": [1, 0, 0], "time": 1}}, {{"translation": [2, 0, 0], "time": 2}}]}}"#
+            ),
+            VM_ERR_INVALID_ARGUMENT,
+            "period_end: key_times must increase strictly",
+        ),
+        (
+            "a key interval too short",
+            format!(
+                r#"{{{body}, "keys": [{{"time": 0}}, {{"translation": [1, 0, 0], "time": 1e-14}},
+                   {{"translation": [2, 0, 0], "time": 1}}]}}"#
+            ),
+            VM_ERR_INVALID_ARGUMENT,
+            "keys[1].time: key interval 0 lasts",
+        ),
+        (
+            "the same pose twice without times",
+            format!(
+                r#"{{{body}, "keys": [{{}}, {}, {}]}}"#,
+                line(1.0),
+                line(1.0)
+            ),
+            VM_ERR_INVALID_ARGUMENT,
+            "keys[2]: keys 1 and 2 are the same pose",
+        ),
+        (
+            "too few samples",
+            format!(
+                r#"{{{body}, "samples": 3, "keys": [{{}}, {}, {}, {}]}}"#,
+                line(1.0),
+                line(2.0),
+                line(3.0)
+            ),
+            VM_ERR_INVALID_ARGUMENT,
+            "samples: sample_count = 3 is too small",
+        ),
+        (
+            "CMD through a wall",
+            format!(
+                r#"{{{body}, "method": "cmd", "obstacles": [{{"box": {{"size": [0.5, 3, 3]}}}}],
+                   "keys": [{}, {}]}}"#,
+                line(-3.0),
+                line(3.0)
+            ),
+            VM_ERR_INFEASIBLE,
+            "obstacles[0]: the unconstrained CMD motion comes to signed distance",
+        ),
+        (
+            "E3 with two keys (no JSON path: the file's name only)",
+            format!(
+                r#"{{{body}, "energy": "e3", "keys": [{{}}, {}]}}"#,
+                line(1.0)
+            ),
+            VM_ERR_INVALID_ARGUMENT,
+            "2 keys are too few for this energy",
+        ),
+    ]
+}
+
+#[test]
+fn scene_file_solve_errors_name_the_file_and_the_json_path() {
+    // The solve stage's errors (vm_solve's messages) did not name the scene file, nor the
+    // key or obstacle of the file they concern.
+    use varmotion::io::scene_file::SceneFile;
+    let dir = std::env::temp_dir().join(format!("varmotion-solve-errors-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (i, (what, doc, status, expected)) in failing_scene_solves().into_iter().enumerate() {
+        let path = dir.join(format!("s{i}.json"));
+        std::fs::write(&path, &doc).unwrap();
+        let want = format!("{}: {expected}", path.display());
+        // Rust (the solve example's path).
+        let e = SceneFile::load(&path)
+            .unwrap()
+            .solve(&mut |_| true)
+            .expect_err(what);
+        assert!(e.message.starts_with(&want), "{what}: {}", e.message);
+        // C.
+        let c_path = std::ffi::CString::new(path.display().to_string()).unwrap();
+        let mut file = ptr::null_mut();
+        let mut m = std::ptr::dangling_mut::<vm_motion>();
+        // SAFETY: NUL-terminated path, writable out-pointers; the file handle is freed here.
+        unsafe {
+            assert_eq!(
+                vm_scene_file_load(c_path.as_ptr(), &mut file),
+                VM_OK,
+                "{what}"
+            );
+            assert_eq!(
+                vm_scene_file_solve(file, ptr::null(), &mut m),
+                status,
+                "{what}"
+            );
+            assert!(m.is_null());
+            vm_scene_file_free(file);
+        }
+        assert!(message().starts_with(&want), "{what}: {}", message());
+        // The solver's own message follows unchanged: no prefix twice.
+        assert_eq!(message().matches(&path.display().to_string()).count(), 1);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

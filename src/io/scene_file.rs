@@ -428,6 +428,37 @@ fn first_duplicate_key(text: &str) -> Option<(String, String)> {
     found.into_inner()
 }
 
+/// The text after the first occurrence of `word` in `message` that starts a word (at the
+/// start or after a character that is not alphanumeric).
+fn word_at<'m>(message: &'m str, word: &str) -> Option<&'m str> {
+    let mut from = 0;
+    while let Some(k) = message[from..].find(word) {
+        let at = from + k;
+        let starts_word = message[..at]
+            .chars()
+            .next_back()
+            .is_none_or(|c| !c.is_alphanumeric() && c != '_');
+        if starts_word {
+            return Some(&message[at + word.len()..]);
+        }
+        from = at + word.len();
+    }
+    None
+}
+
+/// The decimal index at the start of `text`.
+fn leading_index(text: &str) -> Option<usize> {
+    let end = text
+        .find(|c: char| !c.is_ascii_digit())
+        .unwrap_or(text.len());
+    text[..end].parse().ok()
+}
+
+/// The index written right after the first word `word` of `message` (`key 2 ...`).
+fn index_after(message: &str, word: &str) -> Option<usize> {
+    word_at(message, word).and_then(leading_index)
+}
+
 fn parse_energy(ctx: &Ctx, name: &str, weight: Option<f64>) -> Result<EnergyKind> {
     let e = match name.to_ascii_lowercase().as_str() {
         "e1" => EnergyKind::E1,
@@ -689,9 +720,59 @@ impl SceneFile {
         Ok(scene)
     }
 
+    /// The JSON path an error of the solve stage concerns, found from the solver's message:
+    /// `keys[i]` for a key (`key 2 penetrates obstacle 1 ...`, `keys 1 and 2 are the same
+    /// pose`: the second), `keys[i].time` or `period_end` for key times (`... but
+    /// key_times[i] = ...`, `key interval i lasts ...`: its end), `samples` for the sample
+    /// count, `obstacles[i]` for an obstacle when no key is named; `None` otherwise.
+    pub fn solve_error_path(&self, message: &str) -> Option<String> {
+        let nk = self.quaternions.len();
+        let time_of = |i: usize| match &self.times {
+            Some(_) if i == nk && self.options.cyclic => Some("period_end".to_string()),
+            Some(_) if i < nk => Some(format!("keys[{i}].time")),
+            None if i < nk => Some(format!("keys[{i}]")),
+            _ => None,
+        };
+        if message.starts_with("sample_count") {
+            return Some("samples".into());
+        }
+        if let Some(i) = index_after(message, "but key_times[") {
+            return time_of(i);
+        }
+        if let Some(rest) = word_at(message, "keys ")
+            && let Some(after) = rest.split_once(" and ")
+            && let Some(j) = leading_index(after.1)
+        {
+            return (j < nk).then(|| format!("keys[{j}]"));
+        }
+        if let Some(i) = index_after(message, "key interval ") {
+            return time_of(i + 1);
+        }
+        if let Some(i) = index_after(message, "key ") {
+            return (i < nk).then(|| format!("keys[{i}]"));
+        }
+        if let Some(i) = index_after(message, "obstacle ") {
+            return (i < self.obstacles.len()).then(|| format!("obstacles[{i}]"));
+        }
+        None
+    }
+
+    /// An error of the solve stage with the scene file's name and, where it concerns a key,
+    /// the key times, the sample count or an obstacle, its JSON path in front
+    /// ([`SceneFile::solve_error_path`]): `pillars.json: keys[2]: key 2 penetrates ...`.
+    pub fn solve_error(&self, e: Error) -> Error {
+        let file = self.path.display();
+        let message = match self.solve_error_path(&e.message) {
+            Some(at) => format!("{file}: {at}: {}", e.message),
+            None => format!("{file}: {}", e.message),
+        };
+        Error::new(e.kind, message)
+    }
+
     /// Builds the body and the obstacles ([`SceneFile::build_body`],
     /// [`SceneFile::build_scene`]) and solves with [`solve_in_scene`]. `progress` is the
-    /// optimiser's callback (`false` cancels).
+    /// optimiser's callback (`false` cancels). Errors name the scene file and, from the
+    /// solve, the JSON path they concern ([`SceneFile::solve_error`]).
     pub fn solve(&self, progress: &mut dyn FnMut(&IterationInfo) -> bool) -> Result<SolvedScene> {
         let body = self.build_body()?;
         let scene = self.build_scene()?;
@@ -712,7 +793,8 @@ impl SceneFile {
             &options,
             &scene_opts,
             progress,
-        )?;
+        )
+        .map_err(|e| self.solve_error(e))?;
         Ok(SolvedScene {
             body,
             scene,

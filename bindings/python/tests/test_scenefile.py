@@ -474,3 +474,72 @@ def test_endless_and_oversized_scene_files_raise_limit_errors(tmp_path: Path) ->
             vm.load_scene(write(tmp_path / "scene.json", doc))
         assert raised.value.message.startswith(f"{tmp_path / 'scene.json'}: body: ")
         assert "1073741824" in raised.value.message
+
+
+SOLVE_BODY = {"box": {"size": [1, 0.5, 0.25]}}
+# (name, document, error class, expected message after "FILE: "): solve-stage errors name the
+# scene file and the JSON path they concern, as the Rust reader (the CLI) does.
+SOLVE_ERRORS: List[Tuple[str, Dict[str, Any], Any, str]] = [
+    (
+        "key collision",
+        {
+            "body": SOLVE_BODY,
+            "obstacles": [{"box": {"size": [1, 1, 1], "center": [5, 0, 0]}}, {"box": {"size": [1, 1, 1]}}],
+            "keys": [{"translation": [-3, 0, 0]}, {}, {"translation": [3, 0, 0]}],
+        },
+        vm.KeyCollisionError,
+        "keys[1]: key 1 penetrates obstacle 1",
+    ),
+    (
+        "times",
+        {"body": SOLVE_BODY, "keys": [{"time": 0}, {"translation": [1, 0, 0], "time": 1}, {"translation": [2, 0, 0], "time": 1}]},
+        vm.InvalidArgumentError,
+        "keys[2].time: key_times must increase strictly",
+    ),
+    (
+        "period end",
+        {"body": SOLVE_BODY, "cyclic": True, "period_end": 1, "keys": [{"time": 0}, {"translation": [1, 0, 0], "time": 1}, {"translation": [2, 0, 0], "time": 2}]},
+        vm.InvalidArgumentError,
+        "period_end: key_times must increase strictly",
+    ),
+    (
+        "same pose",
+        {"body": SOLVE_BODY, "keys": [{}, {"translation": [1, 0, 0]}, {"translation": [1, 0, 0]}]},
+        vm.InvalidArgumentError,
+        "keys[2]: keys 1 and 2 are the same pose",
+    ),
+    (
+        "samples",
+        {"body": SOLVE_BODY, "samples": 3, "keys": [{}, {"translation": [1, 0, 0]}, {"translation": [2, 0, 0]}, {"translation": [3, 0, 0]}]},
+        vm.InvalidArgumentError,
+        "samples: sample_count = 3 is too small",
+    ),
+    (
+        "cmd through a wall",
+        {"body": SOLVE_BODY, "method": "cmd", "obstacles": [{"box": {"size": [0.5, 3, 3]}}], "keys": [{"translation": [-3, 0, 0]}, {"translation": [3, 0, 0]}]},
+        vm.InfeasibleError,
+        "obstacles[0]: the unconstrained CMD motion comes to signed distance",
+    ),
+    (
+        "e3 with two keys",
+        {"body": SOLVE_BODY, "energy": "e3", "keys": [{}, {"translation": [1, 0, 0]}]},
+        vm.InvalidArgumentError,
+        "2 keys are too few for this energy",
+    ),
+]
+
+
+@pytest.mark.parametrize("name, doc, error, expected", SOLVE_ERRORS, ids=[e[0] for e in SOLVE_ERRORS])
+def test_solve_errors_name_the_scene_and_the_json_path(
+    name: str, doc: Dict[str, Any], error: Any, expected: str, cli: Path, tmp_path: Path
+) -> None:
+    path = write(tmp_path / "fails.json", doc)
+    with pytest.raises(error) as raised:
+        vm.load_scene(path).solve()
+    message = raised.value.message
+    assert message.startswith(f"{path}: {expected}"), message
+    # Word for word the CLI's (the Rust reader's) message.
+    code, stderr = run_cli(cli, path, tmp_path / "fails.out.json")
+    assert code == 1, stderr
+    line = stderr.strip().splitlines()[-1]
+    assert line.split("): ", 1)[1] == message

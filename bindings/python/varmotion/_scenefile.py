@@ -219,12 +219,82 @@ class SceneFile:
     def solve(self, **overrides: Any) -> Motion:
         """Solves the scene as the command line does: :func:`varmotion.solve` with
         :meth:`solve_arguments`, updated by ``overrides`` (e.g. ``method="vmd"``,
-        ``progress=callback``). Raises what :func:`varmotion.solve` raises."""
+        ``progress=callback``). Raises what :func:`varmotion.solve` raises, with the scene
+        file's path and, where the error concerns a key, the key times, the sample count or
+        an obstacle, its JSON path in front (as the Rust reader):
+        ``pillars.json: keys[2]: key 2 penetrates obstacle 1: ...``."""
         from ._solve import solve
 
         arguments = self.solve_arguments()
         arguments.update(overrides)
-        return solve(**arguments)
+        try:
+            return solve(**arguments)
+        except VarmotionError as exc:
+            at = self.solve_error_path(exc.message)
+            prefix = self.path if at is None else f"{self.path}: {at}"
+            raise _prefixed(exc, prefix) from None
+
+    def solve_error_path(self, message: str) -> Optional[str]:
+        """The JSON path an error message of the solve concerns (the Rust reader's
+        ``SceneFile::solve_error_path``): ``keys[i]`` for a key (``keys i and j`` name the
+        second), ``keys[i].time`` or ``period_end`` for key times, ``samples`` for the sample
+        count, ``obstacles[i]`` for an obstacle when no key is named; ``None`` otherwise."""
+        nk = len(self.quaternions)
+
+        def time_of(i: int) -> Optional[str]:
+            if self.times is None:
+                return f"keys[{i}]" if i < nk else None
+            if i == nk and self.cyclic:
+                return "period_end"
+            return f"keys[{i}].time" if i < nk else None
+
+        if message.startswith("sample_count"):
+            return "samples"
+        i = _index_after(message, "but key_times[")
+        if i is not None:
+            return time_of(i)
+        rest = _word_at(message, "keys ")
+        if rest is not None:
+            _, found, after = rest.partition(" and ")
+            j = _leading_index(after) if found else None
+            if j is not None:
+                return f"keys[{j}]" if j < nk else None
+        i = _index_after(message, "key interval ")
+        if i is not None:
+            return time_of(i + 1)
+        i = _index_after(message, "key ")
+        if i is not None:
+            return f"keys[{i}]" if i < nk else None
+        i = _index_after(message, "obstacle ")
+        if i is not None:
+            return f"obstacles[{i}]" if i < len(self.obstacle_shapes) else None
+        return None
+
+
+def _word_at(message: str, word: str) -> Optional[str]:
+    """The text after the first occurrence of ``word`` that starts a word."""
+    start = 0
+    while True:
+        at = message.find(word, start)
+        if at < 0:
+            return None
+        if at == 0 or not (message[at - 1].isalnum() or message[at - 1] == "_"):
+            return message[at + len(word) :]
+        start = at + len(word)
+
+
+def _leading_index(text: str) -> Optional[int]:
+    digits = ""
+    for c in text:
+        if not "0" <= c <= "9":
+            break
+        digits += c
+    return int(digits) if digits else None
+
+
+def _index_after(message: str, word: str) -> Optional[int]:
+    rest = _word_at(message, word)
+    return None if rest is None else _leading_index(rest)
 
 
 class _Context:
