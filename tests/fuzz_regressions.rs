@@ -591,3 +591,113 @@ fn scene_file_keys_given_twice_in_an_object_are_refused_naming_the_key_and_its_p
     assert_eq!(s, VM_ERR_INVALID_ARGUMENT);
     assert!(msg.contains("invalid JSON"), "{msg}");
 }
+
+#[test]
+fn spline_tension_and_nu_of_any_finite_size_give_the_key_polygon_not_internal_errors() {
+    // σ or ν of 1e308 was accepted and, multiplied by the key-time span in unit time,
+    // overflowed: CMD returned VM_ERR_INTERNAL ("non-finite pose", "ν-spline: ... a negative
+    // one"). Beyond 1e100 in unit time the curve is the key polygon to rounding.
+    let (q, t) = five_keys();
+    let keys: Vec<vm_pose> = q
+        .iter()
+        .zip(&t)
+        .map(|(q, t)| vm_pose {
+            rotation: *q,
+            translation: *t,
+        })
+        .collect();
+    let (v, f) = common::box_mesh(1.0, 0.5, 0.25, [0.2, 0.1, -0.3]);
+    let v: Vec<f64> = v.iter().flatten().copied().collect();
+    let f: Vec<u32> = f.iter().flatten().copied().collect();
+    let long = [0.0, 1e10, 2e10, 3.5e10, 4e10];
+    let unit = [0.0, 1.0, 2.0, 3.5, 4.0];
+    // SAFETY: local arrays of the counts passed; every handle is freed here.
+    unsafe {
+        let mut body = ptr::null_mut();
+        assert_eq!(
+            vm_body_from_mesh(v.as_ptr(), 8, f.as_ptr(), 12, &mut body),
+            VM_OK
+        );
+        let mut props = vm_mass_properties {
+            struct_size: std::mem::size_of::<vm_mass_properties>() as u32,
+            ..Default::default()
+        };
+        assert_eq!(vm_body_mass_properties(body, &mut props), VM_OK);
+        let s = props.barycenter;
+        let barycenter = |p: &vm_pose| {
+            let r = common::rot(&p.rotation);
+            let c = r * nalgebra::Vector3::from(s) + nalgebra::Vector3::from(p.translation);
+            [c.x, c.y, c.z]
+        };
+        let key_centres: Vec<[f64; 3]> = keys.iter().map(barycenter).collect();
+        for scheme in [VM_SCHEME_TENSION, VM_SCHEME_NU_SPLINE] {
+            for value in [1e308, f64::MAX, 1e200] {
+                for times in [None, Some(&unit[..]), Some(&long[..])] {
+                    for method in [VM_METHOD_CMD, VM_METHOD_VMD] {
+                        let what =
+                            format!("scheme {scheme}, {value:e}, {times:?}, method {method}");
+                        let mut cfg = ptr::null_mut();
+                        assert_eq!(vm_config_new(&mut cfg), VM_OK);
+                        assert_eq!(vm_config_set_method(cfg, method), VM_OK);
+                        assert_eq!(vm_config_set_curve_scheme(cfg, scheme), VM_OK);
+                        if scheme == VM_SCHEME_TENSION {
+                            assert_eq!(vm_config_set_spline_tension(cfg, value), VM_OK);
+                        } else {
+                            assert_eq!(vm_config_set_nu(cfg, &value, 1), VM_OK);
+                        }
+                        let mut m = ptr::null_mut();
+                        let st = vm_solve(
+                            body,
+                            ptr::null(),
+                            keys.as_ptr(),
+                            times.map_or(ptr::null(), |t| t.as_ptr()),
+                            keys.len(),
+                            cfg,
+                            &mut m,
+                        );
+                        assert_eq!(st, VM_OK, "{what}: {}", message());
+                        let mut n = 0;
+                        assert_eq!(vm_motion_pose_count(m, &mut n), VM_OK);
+                        let mut poses = vec![vm_pose::default(); n];
+                        assert_eq!(vm_motion_poses(m, poses.as_mut_ptr(), n), VM_OK);
+                        for p in &poses {
+                            assert!(
+                                p.rotation
+                                    .iter()
+                                    .chain(&p.translation)
+                                    .all(|x| x.is_finite()),
+                                "{what}: {p:?}"
+                            );
+                        }
+                        if method == VM_METHOD_CMD {
+                            // The affine maps run along the key polygon, so the barycenters
+                            // do (the projection keeps A·s + a).
+                            for p in &poses {
+                                let c = barycenter(p);
+                                let d = key_centres
+                                    .windows(2)
+                                    .map(|w| segment_distance(&c, &w[0], &w[1]))
+                                    .fold(f64::INFINITY, f64::min);
+                                assert!(d < 1e-9, "{what}: barycenter {d:e} off the polygon");
+                            }
+                        }
+                        vm_motion_free(m);
+                        vm_config_free(cfg);
+                    }
+                }
+            }
+        }
+        vm_body_free(body);
+    }
+}
+
+fn segment_distance(p: &[f64; 3], a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    let ab: Vec<f64> = (0..3).map(|k| b[k] - a[k]).collect();
+    let ap: Vec<f64> = (0..3).map(|k| p[k] - a[k]).collect();
+    let l2: f64 = ab.iter().map(|x| x * x).sum();
+    let u = (ap.iter().zip(&ab).map(|(x, y)| x * y).sum::<f64>() / l2).clamp(0.0, 1.0);
+    (0..3)
+        .map(|k| (ap[k] - u * ab[k]).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}

@@ -59,6 +59,13 @@ pub const MAX_SUBDIVISION_ROUNDS: u32 = 20;
 /// Default number of variational subdivision rounds (the thesis' Remark 4.8 uses 5).
 pub const DEFAULT_SUBDIVISION_ROUNDS: u32 = 5;
 
+/// Spline tension σ and ν (in 1/parameter unit) beyond which the curve is the polygon of its
+/// control values to rounding (its distance from the polygon is of order 1/σ relative): larger
+/// values, including the +∞ that σ or ν times a long key-time span overflows to, are taken as
+/// this one. (At σ ≈ 1e308 the spline's second derivatives overflowed and CMD's poses became
+/// NaN; ν = +∞ was refused as an internal error.)
+pub const SATURATED_TENSION: f64 = 1e100;
+
 /// A linear curve scheme for CMD.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub enum Scheme {

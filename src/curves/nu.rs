@@ -28,7 +28,9 @@ pub struct NuSpline {
 
 impl NuSpline {
     /// The ν-spline with `nu[i] ≥ 0` at knot `i` (one per value) through `values` (`dim` per
-    /// knot) at `knots` (periodic: one more knot, the end of the period).
+    /// knot) at `knots` (periodic: one more knot, the end of the period). A ν above
+    /// [`SATURATED_TENSION`](super::SATURATED_TENSION) (also +∞) is taken as that value: a zero
+    /// tangent at the knot to rounding.
     pub fn new(
         nu: &[f64],
         knots: &[f64],
@@ -37,12 +39,16 @@ impl NuSpline {
         periodic: bool,
     ) -> Result<NuSpline> {
         let m = check_input("ν-spline", knots, values, dim, periodic)?;
-        if nu.len() != m || !nu.iter().all(|&v| v >= 0.0 && v.is_finite()) {
+        if nu.len() != m || !nu.iter().all(|&v| v >= 0.0) {
             return Err(Error::internal(format!(
-                "ν-spline: {} ν values for {m} knots, or a negative one",
+                "ν-spline: {} ν values for {m} knots, or a negative or NaN one",
                 nu.len()
             )));
         }
+        let nu: Vec<f64> = nu
+            .iter()
+            .map(|&v| v.min(super::SATURATED_TENSION))
+            .collect();
         let n = knots.len();
         let mut vals = try_vec(n * dim, 0.0, "spline values")?;
         vals[..m * dim].copy_from_slice(values);

@@ -99,6 +99,8 @@ pub struct TensionSpline {
 impl TensionSpline {
     /// The spline with tension `sigma` ≥ 0 (1/parameter units) through `values` (`dim` per
     /// knot) at `knots` (periodic: one more knot, where the curve is back at the first value).
+    /// A `sigma` above [`SATURATED_TENSION`](super::SATURATED_TENSION) (also +∞) is taken as
+    /// that value: the polygon of the values to rounding.
     pub fn new(
         sigma: f64,
         knots: &[f64],
@@ -107,6 +109,11 @@ impl TensionSpline {
         periodic: bool,
     ) -> Result<TensionSpline> {
         let m = check_input("spline in tension", knots, values, dim, periodic)?;
+        let sigma = if sigma > super::SATURATED_TENSION {
+            super::SATURATED_TENSION
+        } else {
+            sigma
+        };
         let n = knots.len();
         let mut vals = try_vec(n * dim, 0.0, "spline values")?;
         vals[..m * dim].copy_from_slice(values);

@@ -373,7 +373,9 @@ pub unsafe extern "C" fn vm_config_set_bspline(
 
 /// Sets the tension σ ≥ 0 (in 1/time) of `VM_SCHEME_TENSION`: on every key interval the
 /// curve solves `x⁽⁴⁾ = σ² ẍ`; σ = 0 is the cubic spline, large σ approaches the key polygon.
-/// With σ² = w it is the Euclidean counterpart of `VM_ENERGY_TENSION` with weight w.
+/// With σ² = w it is the Euclidean counterpart of `VM_ENERGY_TENSION` with weight w. Any
+/// finite σ is accepted: where σ times the key-time span exceeds 1e100 the curve is the key
+/// polygon to rounding, and such values are taken as 1e100 (so no size overflows).
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (negative or non-finite).
 #[unsafe(no_mangle)]
@@ -397,7 +399,8 @@ pub unsafe extern "C" fn vm_config_set_spline_tension(
 /// resets every key's ν to 0 (the cubic spline); `count = 1` gives all keys `nu[0]`;
 /// otherwise `nu` holds one value per key and `vm_solve` requires `count = key_count`. The
 /// second derivative jumps by `ν_i` times the velocity at key i; large ν approaches the key
-/// polygon. The values are copied.
+/// polygon (any finite ν is accepted: where ν times the key-time span exceeds 1e100 it is
+/// taken as 1e100, a zero velocity at the key to rounding). The values are copied.
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL` (`nu` NULL with `count > 0`), `VM_ERR_INVALID_ARGUMENT`
 /// (a negative or non-finite value, named by index; the configuration is then unchanged),
