@@ -4,13 +4,16 @@
 //! ```text
 //! cargo run --release --example solve -- examples/scenes/free_keys.json \
 //!     [--out motion.json] [--out motion.csv] [--gltf motion.glb] [--no-ghosts] \
-//!     [--method auto|cmd|vmd|enclosing-ball|full-shape] [--samples N] [--progress|--quiet]
+//!     [--method auto|cmd|vmd|enclosing-ball|full-shape] [--samples N] [--progress|--quiet] \
+//!     [--confine-meshes]
 //! ```
 //!
 //! `--out` (repeatable) writes the output poses as JSON (`.json`) or CSV (`.csv`); `--gltf`
 //! writes a glTF 2.0 animation with the obstacles and the key poses as ghosts (`--no-ghosts`
 //! leaves them out). A progress bar is drawn on stderr when stderr is a terminal (or with
-//! `--progress`). Exit status: 0 solved and written, 1 the library refused or failed (its
+//! `--progress`). `--confine-meshes` refuses mesh paths that are absolute, have a `..`
+//! component or resolve outside the scene file's directory (for scene files from elsewhere;
+//! `VM_SCENE_FILE_CONFINE_MESHES` in C). Exit status: 0 solved and written, 1 the library refused or failed (its
 //! status and message on stderr), 2 bad command line.
 
 use std::io::{IsTerminal, Write};
@@ -18,7 +21,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use varmotion::export::{GltfOptions, write_glb};
-use varmotion::io::scene_file::{SceneFile, SolvedScene, parse_method};
+use varmotion::io::scene_file::{SceneFile, SceneFileOptions, SolvedScene, parse_method};
 use varmotion::obstacles::MethodRan;
 
 struct Args {
@@ -29,10 +32,12 @@ struct Args {
     method: Option<String>,
     samples: Option<usize>,
     progress: Option<bool>,
+    confine_meshes: bool,
 }
 
 const USAGE: &str = "usage: solve SCENE.json [--out FILE.json|FILE.csv]... [--gltf FILE.glb] \
-                     [--no-ghosts] [--method NAME] [--samples N] [--progress|--quiet]";
+                     [--no-ghosts] [--method NAME] [--samples N] [--progress|--quiet] \
+                     [--confine-meshes]";
 
 fn parse_args() -> Result<Args, String> {
     let mut it = std::env::args().skip(1);
@@ -45,6 +50,7 @@ fn parse_args() -> Result<Args, String> {
         method: None,
         samples: None,
         progress: None,
+        confine_meshes: false,
     };
     while let Some(arg) = it.next() {
         let mut value = |name: &str| it.next().ok_or(format!("{name} needs a value"));
@@ -62,6 +68,7 @@ fn parse_args() -> Result<Args, String> {
             }
             "--progress" => a.progress = Some(true),
             "--quiet" | "-q" => a.progress = Some(false),
+            "--confine-meshes" => a.confine_meshes = true,
             "--help" | "-h" => return Err(String::new()),
             s if s.starts_with('-') => return Err(format!("unknown option {s}")),
             s => {
@@ -209,7 +216,10 @@ fn main() {
         eprintln!("error ({}): {}", kind_name(e.kind), e.message);
         std::process::exit(1);
     };
-    let mut scene = SceneFile::load(&args.scene).unwrap_or_else(|e| fail(e));
+    let options = SceneFileOptions {
+        confine_meshes: args.confine_meshes,
+    };
+    let mut scene = SceneFile::load_with(&args.scene, &options).unwrap_or_else(|e| fail(e));
     if let Some(m) = &args.method {
         scene.method = parse_method(m).unwrap_or_else(|e| fail(e));
     }

@@ -311,6 +311,18 @@
 #define VM_NO_OBSTACLE UINT32_MAX
 
 /**
+ * `vm_scene_file_load_ex` / `vm_scene_file_parse_ex` flag: confine the mesh paths of the
+ * scene file to its directory, for services that solve scene files they did not write. A
+ * mesh path that is absolute, has a `..` component, or resolves (following symbolic links)
+ * to a file outside the scene file's directory is `VM_ERR_INVALID_ARGUMENT`, the message
+ * naming its JSON path (`obstacles[1].mesh`) and the mesh path. The path's form is checked
+ * when the scene file is read; where it leads is checked then (when the file exists) and
+ * again whenever the mesh is read (`vm_scene_file_body`, `_scene`, `_solve`), which then read
+ * the resolved file. Without this flag a scene file may name any file the process can read.
+ */
+#define VM_SCENE_FILE_CONFINE_MESHES 1
+
+/**
  * Start polygon of `vm_surface_curve`: the projected Euclidean spline unless it leaves the
  * surface far (a node farther from the surface than a quarter of its point interval's chord,
  * a node that cannot be projected, or a projected step longer than 4 times the Euclidean
@@ -1781,7 +1793,9 @@ void vm_scene_free(struct vm_scene *scene);
  * Reads and checks a JSON scene file (format: docs/scene-format.md; the same reader as the
  * Rust `varmotion::io::scene_file::SceneFile::load` and the `solve` example). Mesh files the
  * scene names are not read here but by `vm_scene_file_body`, `vm_scene_file_scene` and
- * `vm_scene_file_solve`, relative to the scene file's directory.
+ * `vm_scene_file_solve`, relative to the scene file's directory. A scene file may name any
+ * mesh file (absolute paths, `..`, links): `vm_scene_file_load_ex` with
+ * `VM_SCENE_FILE_CONFINE_MESHES` confines them to its directory.
  *
  * - `path`: NUL-terminated UTF-8 file path.
  * - `out_file`: receives a new handle owned by the caller (release with
@@ -1798,6 +1812,18 @@ vm_status vm_scene_file_load(const char *path,
                              struct vm_scene_file **out_file);
 
 /**
+ * `vm_scene_file_load` with `flags`: 0 (the same as `vm_scene_file_load`) or
+ * `VM_SCENE_FILE_CONFINE_MESHES`.
+ *
+ * Returns the statuses of `vm_scene_file_load`; `VM_ERR_INVALID_ARGUMENT` also for an unknown
+ * flag bit and, with `VM_SCENE_FILE_CONFINE_MESHES`, for a mesh path that is absolute, has a
+ * `..` component or resolves outside the scene file's directory.
+ */
+vm_status vm_scene_file_load_ex(const char *path,
+                                uint32_t flags,
+                                struct vm_scene_file **out_file);
+
+/**
  * `vm_scene_file_load` for a scene document held in memory.
  *
  * - `json`: the NUL-terminated UTF-8 JSON text (read during the call only).
@@ -1812,6 +1838,19 @@ vm_status vm_scene_file_load(const char *path,
 vm_status vm_scene_file_parse(const char *json,
                               const char *path,
                               struct vm_scene_file **out_file);
+
+/**
+ * `vm_scene_file_parse` with `flags`: 0 (the same as `vm_scene_file_parse`) or
+ * `VM_SCENE_FILE_CONFINE_MESHES`, which confines mesh paths to the directory of `path` (the
+ * current directory when `path` is NULL or has no directory part).
+ *
+ * Returns the statuses of `vm_scene_file_parse`; `VM_ERR_INVALID_ARGUMENT` also for an
+ * unknown flag bit and for mesh paths the flag refuses (see `VM_SCENE_FILE_CONFINE_MESHES`).
+ */
+vm_status vm_scene_file_parse_ex(const char *json,
+                                 const char *path,
+                                 uint32_t flags,
+                                 struct vm_scene_file **out_file);
 
 /**
  * Releases a scene file. NULL is a no-op. Handles built from it (body, scene, config,

@@ -1394,3 +1394,160 @@ fn scene_file_solve_errors_name_the_file_and_the_json_path() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A closed box as OBJ text (half-extents 0.5, 0.3, 0.2 about the origin).
+fn box_obj() -> String {
+    let (v, f) = box_mesh(0.5, 0.3, 0.2, [0.0; 3]);
+    let mut s = String::new();
+    for p in &v {
+        s += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+    }
+    for t in &f {
+        s += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    s
+}
+
+#[test]
+fn confined_scene_files_refuse_mesh_paths_leaving_their_directory() {
+    // Scene files may name any mesh file (absolute paths, `..`, links); a service solving
+    // uploaded scene files confines them to the scene's directory.
+    use std::ffi::CString;
+    use varmotion::io::scene_file::{SceneFile, SceneFileOptions};
+    let tmp = std::env::temp_dir().join(format!("varmotion-confine-{}", std::process::id()));
+    let root = tmp.join("upload");
+    std::fs::create_dir_all(root.join("sub")).unwrap();
+    std::fs::write(root.join("sub/part.obj"), box_obj()).unwrap();
+    std::fs::write(tmp.join("outside.obj"), box_obj()).unwrap();
+    std::os::unix::fs::symlink("../outside.obj", root.join("escape.obj")).unwrap();
+    std::os::unix::fs::symlink("sub/part.obj", root.join("inside.obj")).unwrap();
+    let confined = SceneFileOptions {
+        confine_meshes: true,
+    };
+    let inside_abs = std::fs::canonicalize(root.join("sub/part.obj")).unwrap();
+    let doc = |body: &str, obstacle: &str| {
+        format!(
+            r#"{{"body": {{"mesh": "{body}"}}, "obstacles": [{{"box": {{"size": [1, 1, 1],
+               "center": [0, 5, 0]}}}}, {{"mesh": "{obstacle}"}}],
+               "keys": [{{"translation": [0, -5, 0]}}, {{"translation": [2, -5, 0]}}]}}"#
+        )
+    };
+    let scene = root.join("scene.json");
+    let far = "sub/part.obj"; // an allowed path for the other shape
+    let refused = [
+        (inside_abs.display().to_string(), "is absolute"),
+        ("../outside.obj".to_string(), "has a \"..\" component"),
+        ("sub/../sub/part.obj".to_string(), "has a \"..\" component"),
+        (
+            "escape.obj".to_string(),
+            "outside the scene file's directory",
+        ),
+    ];
+    for (path, why) in &refused {
+        for (at, text) in [
+            ("body.mesh", doc(path, far)),
+            ("obstacles[1].mesh", doc(far, path)),
+        ] {
+            std::fs::write(&scene, &text).unwrap();
+            let e = SceneFile::load_with(&scene, &confined).unwrap_err();
+            assert_eq!(
+                e.kind,
+                varmotion::ErrorKind::InvalidArgument,
+                "{}",
+                e.message
+            );
+            let want = format!("{}: {at}: ", scene.display());
+            assert!(
+                e.message.starts_with(&want) && e.message.contains(why),
+                "{path}: {}",
+                e.message
+            );
+            assert!(
+                e.message.contains(path.trim_start_matches("../")),
+                "{}",
+                e.message
+            );
+            // Not confined: the same file loads and its meshes are read.
+            let f = SceneFile::load(&scene).unwrap();
+            f.build_body().unwrap();
+            assert_eq!(f.build_scene().unwrap().len(), 2);
+        }
+    }
+    // The escaping link names where it leads.
+    std::fs::write(&scene, doc("escape.obj", far)).unwrap();
+    let e = SceneFile::load_with(&scene, &confined).unwrap_err();
+    let outside = std::fs::canonicalize(tmp.join("outside.obj")).unwrap();
+    assert!(
+        e.message.contains(&outside.display().to_string()),
+        "{}",
+        e.message
+    );
+    // Allowed: a relative path into a subdirectory, a link that stays inside.
+    for body in ["sub/part.obj", "./sub/part.obj", "inside.obj"] {
+        std::fs::write(&scene, doc(body, "inside.obj")).unwrap();
+        let f = SceneFile::load_with(&scene, &confined).unwrap();
+        let solved = f.solve(&mut |_| true).unwrap();
+        assert!((solved.body.mass_properties().mass - 0.24).abs() < 1e-12);
+        assert_eq!(solved.scene.len(), 2);
+    }
+    // Checked again when the mesh is read: a link re-pointed after loading is refused.
+    std::os::unix::fs::symlink("sub/part.obj", root.join("moving.obj")).unwrap();
+    std::fs::write(&scene, doc("moving.obj", far)).unwrap();
+    let f = SceneFile::load_with(&scene, &confined).unwrap();
+    std::fs::remove_file(root.join("moving.obj")).unwrap();
+    std::os::unix::fs::symlink("../outside.obj", root.join("moving.obj")).unwrap();
+    let e = f.build_body().unwrap_err();
+    assert!(
+        e.message
+            .starts_with(&format!("{}: body: the mesh path", scene.display()))
+            && e.message.contains("outside the scene file's directory"),
+        "{}",
+        e.message
+    );
+    // A missing file is the reader's usual error, confined or not.
+    std::fs::write(&scene, doc("sub/none.obj", far)).unwrap();
+    let e = SceneFile::load_with(&scene, &confined)
+        .unwrap()
+        .build_body()
+        .unwrap_err();
+    assert!(e.message.contains("cannot read the file"), "{}", e.message);
+
+    // C: vm_scene_file_load_ex / _parse_ex with VM_SCENE_FILE_CONFINE_MESHES.
+    std::fs::write(&scene, doc("escape.obj", far)).unwrap();
+    let c_scene = CString::new(scene.display().to_string()).unwrap();
+    // SAFETY: NUL-terminated strings, writable out-pointers; handles freed here.
+    unsafe {
+        let mut f = std::ptr::dangling_mut::<vm_scene_file>();
+        let s = vm_scene_file_load_ex(c_scene.as_ptr(), VM_SCENE_FILE_CONFINE_MESHES, &mut f);
+        assert_eq!(s, VM_ERR_INVALID_ARGUMENT, "{}", message());
+        assert!(
+            f.is_null() && message().contains("body.mesh: the mesh path"),
+            "{}",
+            message()
+        );
+        let s = vm_scene_file_load_ex(c_scene.as_ptr(), 2, &mut f);
+        assert_eq!(s, VM_ERR_INVALID_ARGUMENT);
+        assert!(
+            f.is_null() && message().contains("flags = 0x2"),
+            "{}",
+            message()
+        );
+        assert_eq!(vm_scene_file_load_ex(c_scene.as_ptr(), 0, &mut f), VM_OK);
+        vm_scene_file_free(f);
+        let text = CString::new(doc("/etc/hosts.obj", far)).unwrap();
+        let s = vm_scene_file_parse_ex(
+            text.as_ptr(),
+            ptr::null(),
+            VM_SCENE_FILE_CONFINE_MESHES,
+            &mut f,
+        );
+        assert_eq!(s, VM_ERR_INVALID_ARGUMENT);
+        assert!(
+            message()
+                .starts_with("(scene): body.mesh: the mesh path \"/etc/hosts.obj\" is absolute"),
+            "{}",
+            message()
+        );
+    }
+    std::fs::remove_dir_all(&tmp).ok();
+}

@@ -17,7 +17,7 @@ use super::{
     vm_pose, vm_status, write_out, write_sized,
 };
 use crate::error::Error;
-use crate::io::scene_file::{MethodName, SceneFile, method_options};
+use crate::io::scene_file::{MethodName, SceneFile, SceneFileOptions, method_options};
 use crate::optimize::EnergyKind;
 
 /// A parsed JSON scene file: body and obstacle geometry (inline boxes, or mesh file paths
@@ -93,10 +93,33 @@ fn file_config(f: &SceneFile) -> vm_config {
     c
 }
 
+/// `vm_scene_file_load_ex` / `vm_scene_file_parse_ex` flag: confine the mesh paths of the
+/// scene file to its directory, for services that solve scene files they did not write. A
+/// mesh path that is absolute, has a `..` component, or resolves (following symbolic links)
+/// to a file outside the scene file's directory is `VM_ERR_INVALID_ARGUMENT`, the message
+/// naming its JSON path (`obstacles[1].mesh`) and the mesh path. The path's form is checked
+/// when the scene file is read; where it leads is checked then (when the file exists) and
+/// again whenever the mesh is read (`vm_scene_file_body`, `_scene`, `_solve`), which then read
+/// the resolved file. Without this flag a scene file may name any file the process can read.
+pub const VM_SCENE_FILE_CONFINE_MESHES: u32 = 1;
+
+fn scene_file_options(flags: u32) -> Result<SceneFileOptions, Error> {
+    if flags & !VM_SCENE_FILE_CONFINE_MESHES != 0 {
+        return Err(Error::invalid(format!(
+            "flags = {flags:#x} has bits other than VM_SCENE_FILE_CONFINE_MESHES"
+        )));
+    }
+    Ok(SceneFileOptions {
+        confine_meshes: flags & VM_SCENE_FILE_CONFINE_MESHES != 0,
+    })
+}
+
 /// Reads and checks a JSON scene file (format: docs/scene-format.md; the same reader as the
 /// Rust `varmotion::io::scene_file::SceneFile::load` and the `solve` example). Mesh files the
 /// scene names are not read here but by `vm_scene_file_body`, `vm_scene_file_scene` and
-/// `vm_scene_file_solve`, relative to the scene file's directory.
+/// `vm_scene_file_solve`, relative to the scene file's directory. A scene file may name any
+/// mesh file (absolute paths, `..`, links): `vm_scene_file_load_ex` with
+/// `VM_SCENE_FILE_CONFINE_MESHES` confines them to its directory.
 ///
 /// - `path`: NUL-terminated UTF-8 file path.
 /// - `out_file`: receives a new handle owned by the caller (release with
@@ -113,10 +136,27 @@ pub unsafe extern "C" fn vm_scene_file_load(
     path: *const c_char,
     out_file: *mut *mut vm_scene_file,
 ) -> vm_status {
+    // SAFETY: forwarded contract.
+    unsafe { vm_scene_file_load_ex(path, 0, out_file) }
+}
+
+/// `vm_scene_file_load` with `flags`: 0 (the same as `vm_scene_file_load`) or
+/// `VM_SCENE_FILE_CONFINE_MESHES`.
+///
+/// Returns the statuses of `vm_scene_file_load`; `VM_ERR_INVALID_ARGUMENT` also for an unknown
+/// flag bit and, with `VM_SCENE_FILE_CONFINE_MESHES`, for a mesh path that is absolute, has a
+/// `..` component or resolves outside the scene file's directory.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vm_scene_file_load_ex(
+    path: *const c_char,
+    flags: u32,
+    out_file: *mut *mut vm_scene_file,
+) -> vm_status {
     let build = || {
         // SAFETY: NULL or a NUL-terminated string (contract).
         let p = unsafe { path_arg(path, "path")? };
-        let f = SceneFile::load(p)?;
+        let options = scene_file_options(flags)?;
+        let f = SceneFile::load_with(p, &options)?;
         Ok(vm_scene_file { inner: f })
     };
     // SAFETY: `out_file` is NULL or writable (header contract).
@@ -139,10 +179,28 @@ pub unsafe extern "C" fn vm_scene_file_parse(
     path: *const c_char,
     out_file: *mut *mut vm_scene_file,
 ) -> vm_status {
+    // SAFETY: forwarded contract.
+    unsafe { vm_scene_file_parse_ex(json, path, 0, out_file) }
+}
+
+/// `vm_scene_file_parse` with `flags`: 0 (the same as `vm_scene_file_parse`) or
+/// `VM_SCENE_FILE_CONFINE_MESHES`, which confines mesh paths to the directory of `path` (the
+/// current directory when `path` is NULL or has no directory part).
+///
+/// Returns the statuses of `vm_scene_file_parse`; `VM_ERR_INVALID_ARGUMENT` also for an
+/// unknown flag bit and for mesh paths the flag refuses (see `VM_SCENE_FILE_CONFINE_MESHES`).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vm_scene_file_parse_ex(
+    json: *const c_char,
+    path: *const c_char,
+    flags: u32,
+    out_file: *mut *mut vm_scene_file,
+) -> vm_status {
     let build = || {
         if json.is_null() {
             return Err(null_error("json"));
         }
+        let options = scene_file_options(flags)?;
         let name = if path.is_null() {
             "(scene)"
         } else {
@@ -153,7 +211,7 @@ pub unsafe extern "C" fn vm_scene_file_parse(
         let text = unsafe { CStr::from_ptr(json) }.to_str().map_err(|e| {
             Error::invalid(format!("{name}: the JSON text is not valid UTF-8: {e}"))
         })?;
-        let f = SceneFile::parse(text, Path::new(name))?;
+        let f = SceneFile::parse_with(text, Path::new(name), &options)?;
         Ok(vm_scene_file { inner: f })
     };
     // SAFETY: `out_file` is NULL or writable (header contract).

@@ -89,6 +89,11 @@ pub const MAX_SCENE_FILE_BYTES: u64 = 64 << 20;
 /// bytes, so an endless file stops there. A missing or unreadable file is
 /// [`ErrorKind::InvalidArgument`] naming the path.
 pub(crate) fn read_capped(path: &Path, cap: u64, cap_name: &str) -> Result<Vec<u8>> {
+    read_capped_at(path, path, cap, cap_name)
+}
+
+/// [`read_capped`] of the file at `open`, named `path` in messages.
+fn read_capped_at(path: &Path, open: &Path, cap: u64, cap_name: &str) -> Result<Vec<u8>> {
     let unreadable = |e: std::io::Error| {
         Error::invalid(format!("{}: cannot read the file: {e}", path.display()))
     };
@@ -101,7 +106,7 @@ pub(crate) fn read_capped(path: &Path, cap: u64, cap_name: &str) -> Result<Vec<u
             ),
         )
     };
-    let file = std::fs::File::open(path).map_err(unreadable)?;
+    let file = std::fs::File::open(open).map_err(unreadable)?;
     let size = file
         .metadata()
         .ok()
@@ -133,8 +138,14 @@ pub(crate) fn read_capped(path: &Path, cap: u64, cap_name: &str) -> Result<Vec<u
 /// [`ErrorKind::InvalidArgument`]; malformed content is [`ErrorKind::InvalidMesh`]; a file
 /// over [`MAX_MESH_FILE_BYTES`] is [`ErrorKind::Limit`]; every message names the file.
 pub fn read_mesh(path: &Path) -> Result<MeshData> {
+    read_mesh_at(path, path)
+}
+
+/// [`read_mesh`] of the file at `open` (e.g. where `path` resolves to), with the format and
+/// the messages of `path`.
+pub(crate) fn read_mesh_at(path: &Path, open: &Path) -> Result<MeshData> {
     let format = MeshFormat::from_path(path)?;
-    let bytes = read_capped(path, MAX_MESH_FILE_BYTES, "VM_MAX_MESH_FILE_BYTES")?;
+    let bytes = read_capped_at(path, open, MAX_MESH_FILE_BYTES, "VM_MAX_MESH_FILE_BYTES")?;
     read_mesh_bytes(&bytes, format, &path.display().to_string())
 }
 

@@ -22,7 +22,7 @@
 
 use std::cell::RefCell;
 use std::collections::HashSet;
-use std::path::{Path, PathBuf};
+use std::path::{Component, Path, PathBuf};
 
 use nalgebra::{Unit, UnitQuaternion, Vector3};
 use serde_json::{Map, Value};
@@ -34,7 +34,7 @@ use crate::motion::{Method, Motion, SolveOptions};
 use crate::obstacles::{SceneMethod, SceneOptions, SceneReport, solve_in_scene};
 use crate::optimize::{EnergyKind, IterationInfo};
 
-use super::{MAX_SCENE_FILE_BYTES, read_capped, read_mesh};
+use super::{MAX_SCENE_FILE_BYTES, read_capped, read_mesh, read_mesh_at};
 
 /// The scene format version this library reads (`"version": 1`).
 const SCENE_FORMAT_VERSION: u64 = 1;
@@ -149,14 +149,82 @@ pub enum ShapeSpec {
 }
 
 impl ShapeSpec {
-    fn mesh(&self) -> Result<MeshArrays> {
+    /// The shape's mesh; a mesh file of a confined scene file (`root`: the scene file's
+    /// directory) is read at the path it resolves to, after checking that it lies inside.
+    fn mesh(&self, root: Option<&Path>) -> Result<MeshArrays> {
         match self {
             ShapeSpec::Mesh(p) => {
-                let m = read_mesh(p)?;
+                let m = match root {
+                    None => read_mesh(p)?,
+                    Some(root) => match std::fs::canonicalize(p) {
+                        // Missing or unreadable: the reader says so, as without confinement.
+                        Err(_) => read_mesh(p)?,
+                        Ok(resolved) => {
+                            check_inside(root, p, &resolved).map_err(Error::invalid)?;
+                            read_mesh_at(p, &resolved)?
+                        }
+                    },
+                };
                 Ok((m.vertices, m.triangles))
             }
             ShapeSpec::Box(b) => Ok(b.mesh()),
         }
+    }
+}
+
+/// Options of [`SceneFile::load_with`] and [`SceneFile::parse_with`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SceneFileOptions {
+    /// Confine mesh paths to the scene file's directory (for services that solve uploaded
+    /// scene files; C: `VM_SCENE_FILE_CONFINE_MESHES`): a mesh path that is absolute, has a
+    /// `..` component, or resolves (following symbolic links) to a file outside the directory
+    /// is [`ErrorKind::InvalidArgument`](crate::ErrorKind::InvalidArgument) naming its JSON
+    /// path and the mesh path. The path's form is checked when the scene file is read; where
+    /// it leads is checked then (if the file exists) and again when the mesh is read, which
+    /// then reads the resolved path. Without it a scene file may name any file the process
+    /// can read (absolute paths, `..`, links).
+    pub confine_meshes: bool,
+}
+
+/// Why a mesh path written in a confined scene file is refused by its form alone, or `None`.
+fn confinement_lexical(raw: &str) -> Option<&'static str> {
+    let p = Path::new(raw);
+    if p.has_root() || p.is_absolute() || p.components().any(|c| matches!(c, Component::Prefix(_)))
+    {
+        return Some("is absolute");
+    }
+    if p.components().any(|c| matches!(c, Component::ParentDir)) {
+        return Some("has a \"..\" component");
+    }
+    None
+}
+
+/// Checks that `resolved` (the canonical form of the mesh path `path`) lies inside the
+/// directory `root`; the error text names both.
+fn check_inside(root: &Path, path: &Path, resolved: &Path) -> std::result::Result<(), String> {
+    // A scene named without a directory part anchors its meshes at the current directory.
+    let root = if root.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        root
+    };
+    let dir = std::fs::canonicalize(root).map_err(|e| {
+        format!(
+            "the scene file's directory {} cannot be resolved ({e}), so the mesh path cannot be \
+             confined to it",
+            root.display()
+        )
+    })?;
+    if resolved.starts_with(&dir) {
+        Ok(())
+    } else {
+        Err(format!(
+            "the mesh path {} resolves to {}, outside the scene file's directory {} (mesh paths \
+             are confined to it)",
+            path.display(),
+            resolved.display(),
+            dir.display()
+        ))
     }
 }
 
@@ -182,6 +250,9 @@ pub struct SceneFile {
     pub options: SolveOptions,
     /// Clearance margin against the obstacles.
     pub clearance: f64,
+    /// With [`SceneFileOptions::confine_meshes`]: the directory mesh files must lie in (the
+    /// scene file's), checked again when they are read; `None`: mesh paths are not confined.
+    pub mesh_root: Option<PathBuf>,
 }
 
 /// Everything [`SceneFile::solve`] built and computed.
@@ -199,6 +270,7 @@ pub struct SolvedScene {
 
 struct Ctx<'a> {
     file: &'a str,
+    confine_meshes: bool,
 }
 
 impl Ctx<'_> {
@@ -298,10 +370,26 @@ impl Ctx<'_> {
         let m = self.object(v, at, &["mesh", "box"])?;
         match (m.get("mesh"), m.get("box")) {
             (Some(p), None) => {
+                let at = format!("{at}.mesh");
                 let p = p
                     .as_str()
-                    .ok_or_else(|| self.err(&format!("{at}.mesh"), "expected a file path"))?;
-                Ok(ShapeSpec::Mesh(dir.join(p)))
+                    .ok_or_else(|| self.err(&at, "expected a file path"))?;
+                let joined = dir.join(p);
+                if self.confine_meshes {
+                    if let Some(why) = confinement_lexical(p) {
+                        return Err(self.err(
+                            &at,
+                            format!(
+                                "the mesh path \"{p}\" {why}; mesh paths are confined to the \
+                                 scene file's directory"
+                            ),
+                        ));
+                    }
+                    if let Ok(resolved) = std::fs::canonicalize(&joined) {
+                        check_inside(dir, &joined, &resolved).map_err(|m| self.err(&at, m))?;
+                    }
+                }
+                Ok(ShapeSpec::Mesh(joined))
             }
             (None, Some(b)) => {
                 let at = format!("{at}.box");
@@ -487,6 +575,11 @@ impl SceneFile {
     /// [`MAX_SCENE_FILE_BYTES`](super::MAX_SCENE_FILE_BYTES) is
     /// [`ErrorKind::Limit`](crate::ErrorKind::Limit).
     pub fn load(path: impl AsRef<Path>) -> Result<SceneFile> {
+        Self::load_with(path, &SceneFileOptions::default())
+    }
+
+    /// [`SceneFile::load`] with options (e.g. mesh paths confined to the file's directory).
+    pub fn load_with(path: impl AsRef<Path>, options: &SceneFileOptions) -> Result<SceneFile> {
         let path = path.as_ref();
         let bytes = read_capped(path, MAX_SCENE_FILE_BYTES, "VM_MAX_SCENE_FILE_BYTES")?;
         let text = String::from_utf8(bytes).map_err(|e| {
@@ -496,13 +589,22 @@ impl SceneFile {
                 e.utf8_error()
             ))
         })?;
-        Self::parse(&text, path)
+        Self::parse_with(&text, path, options)
     }
 
     /// Parses scene JSON; `path` names it in messages and anchors relative mesh paths.
     pub fn parse(text: &str, path: &Path) -> Result<SceneFile> {
+        Self::parse_with(text, path, &SceneFileOptions::default())
+    }
+
+    /// [`SceneFile::parse`] with options; with `confine_meshes` mesh paths are confined to
+    /// the directory of `path` (the current directory when it has none).
+    pub fn parse_with(text: &str, path: &Path, options: &SceneFileOptions) -> Result<SceneFile> {
         let file = path.display().to_string();
-        let ctx = Ctx { file: &file };
+        let ctx = Ctx {
+            file: &file,
+            confine_meshes: options.confine_meshes,
+        };
         let dir = path.parent().unwrap_or(Path::new("."));
         let doc: Value = serde_json::from_str(text).map_err(|e| {
             Error::invalid(format!(
@@ -678,6 +780,7 @@ impl SceneFile {
                     ctx.err("samples", format!("expected an integer ≥ 2, got {v}"))
                 })? as usize),
             };
+        let options_confine = options.confine_meshes;
         let options = SolveOptions {
             energy,
             cyclic,
@@ -694,6 +797,7 @@ impl SceneFile {
             method,
             options,
             clearance,
+            mesh_root: options_confine.then(|| dir.to_path_buf()),
         })
     }
 
@@ -702,7 +806,7 @@ impl SceneFile {
     pub fn build_body(&self) -> Result<Body> {
         let file = self.path.display().to_string();
         let prefix = |e: Error| Error::new(e.kind, format!("{file}: body: {}", e.message));
-        let (bv, bt) = self.body.mesh().map_err(prefix)?;
+        let (bv, bt) = self.body.mesh(self.mesh_root.as_deref()).map_err(prefix)?;
         Body::from_mesh(&bv, &bt).map_err(prefix)
     }
 
@@ -714,7 +818,7 @@ impl SceneFile {
         for (i, o) in self.obstacles.iter().enumerate() {
             let prefix =
                 |e: Error| Error::new(e.kind, format!("{file}: obstacles[{i}]: {}", e.message));
-            let (v, t) = o.mesh().map_err(prefix)?;
+            let (v, t) = o.mesh(self.mesh_root.as_deref()).map_err(prefix)?;
             scene.add_obstacle(&v, &t).map_err(prefix)?;
         }
         Ok(scene)

@@ -16,6 +16,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "vm_test.h"
@@ -411,6 +412,114 @@ static void test_errors(void) {
   }
 }
 
+/* Writes a closed box as an OBJ file. */
+static int write_box_obj(const char *path) {
+  static const double origin[3] = {0.0, 0.0, 0.0};
+  double v[3 * VM_BOX_VERTICES];
+  uint32_t t[3 * VM_BOX_TRIANGLES];
+  FILE *f = fopen(path, "w");
+  int i;
+  if (f == NULL) {
+    return 0;
+  }
+  vm_test_box(0.5, 0.3, 0.2, origin, v, t);
+  for (i = 0; i < VM_BOX_VERTICES; ++i) {
+    fprintf(f, "v %.17g %.17g %.17g\n", v[3 * i], v[3 * i + 1], v[3 * i + 2]);
+  }
+  for (i = 0; i < VM_BOX_TRIANGLES; ++i) {
+    fprintf(f, "f %u %u %u\n", (unsigned)t[3 * i] + 1, (unsigned)t[3 * i + 1] + 1,
+            (unsigned)t[3 * i + 2] + 1);
+  }
+  return fclose(f) == 0;
+}
+
+/* VM_SCENE_FILE_CONFINE_MESHES: absolute paths, `..` and a link leaving the scene's directory
+ * are refused naming the JSON path and the mesh path; a relative path into a subdirectory is
+ * read; without the flag every path is read. */
+static void test_confined_meshes(void) {
+  char root[1200], sub[1300], part[1400], outside[1300], link[1300], scene[1300], up[1400];
+  char text[2048];
+  const char *keys = "\"keys\": [{\"translation\": [0, -5, 0]}, {\"translation\": [2, -5, 0]}]";
+  struct {
+    const char *mesh;
+    const char *needle;
+  } refused[3];
+  vm_scene_file *f = NULL;
+  vm_body *body = NULL;
+  int i;
+
+  temp_path(root, sizeof root, "confine");
+  snprintf(sub, sizeof sub, "%s/sub", root);
+  snprintf(part, sizeof part, "%s/part.obj", sub);
+  snprintf(outside, sizeof outside, "%s_outside.obj", root);
+  snprintf(link, sizeof link, "%s/escape.obj", root);
+  snprintf(scene, sizeof scene, "%s/scene.json", root);
+  CHECK(mkdir(root, 0700) == 0 && mkdir(sub, 0700) == 0);
+  CHECK(write_box_obj(part) && write_box_obj(outside));
+  CHECK(symlink(outside, link) == 0);
+
+  refused[0].mesh = part; /* absolute, although inside */
+  refused[0].needle = "is absolute";
+  snprintf(up, sizeof up, "../%s", strrchr(outside, '/') + 1);
+  refused[1].mesh = up;
+  refused[1].needle = "has a \"..\" component";
+  refused[2].mesh = "escape.obj";
+  refused[2].needle = "outside the scene file's directory";
+  for (i = 0; i < 3; ++i) {
+    char name[1500];
+    snprintf(text, sizeof text, "{\"body\": {\"mesh\": \"%s\"}, %s}", refused[i].mesh, keys);
+    CHECK(write_text(scene, text));
+    f = (vm_scene_file *)&i;
+    CHECK(vm_scene_file_load_ex(scene, VM_SCENE_FILE_CONFINE_MESHES, &f) ==
+          VM_ERR_INVALID_ARGUMENT);
+    CHECK(f == NULL);
+    snprintf(name, sizeof name, "%s: body.mesh: ", scene);
+    CHECK(message_has(name) && message_has(refused[i].needle));
+    CHECK(message_has(refused[i].mesh));
+    /* From memory, named by the same path: the same rules. */
+    CHECK(vm_scene_file_parse_ex(text, scene, VM_SCENE_FILE_CONFINE_MESHES, &f) ==
+          VM_ERR_INVALID_ARGUMENT);
+    CHECK(f == NULL && message_has(refused[i].needle));
+    /* Without the flag the mesh is read. */
+    CHECK_OK(vm_scene_file_load_ex(scene, 0, &f));
+    CHECK_OK(vm_scene_file_body(f, &body));
+    vm_body_free(body);
+    body = NULL;
+    vm_scene_file_free(f);
+    f = NULL;
+  }
+  /* The escaping link's message names where it leads. */
+  CHECK(vm_scene_file_load_ex(scene, VM_SCENE_FILE_CONFINE_MESHES, &f) == VM_ERR_INVALID_ARGUMENT);
+  CHECK(message_has("confine_outside.obj"));
+  /* Allowed: a relative path into a subdirectory. */
+  snprintf(text, sizeof text, "{\"body\": {\"mesh\": \"sub/part.obj\"}, %s}", keys);
+  CHECK(write_text(scene, text));
+  CHECK_OK(vm_scene_file_load_ex(scene, VM_SCENE_FILE_CONFINE_MESHES, &f));
+  if (f != NULL) {
+    vm_motion *m = NULL;
+    vm_mass_properties props;
+    CHECK_OK(vm_scene_file_body(f, &body));
+    memset(&props, 0, sizeof props);
+    props.struct_size = sizeof props;
+    CHECK_OK(vm_body_mass_properties(body, &props));
+    CHECK_NEAR(props.mass, 0.24, 1e-12);
+    CHECK_OK(vm_scene_file_solve(f, NULL, &m));
+    vm_motion_free(m);
+    vm_body_free(body);
+    vm_scene_file_free(f);
+  }
+  /* An unknown flag bit. */
+  f = (vm_scene_file *)&i;
+  CHECK(vm_scene_file_load_ex(scene, 2, &f) == VM_ERR_INVALID_ARGUMENT);
+  CHECK(f == NULL && message_has("flags"));
+  remove(scene);
+  remove(link);
+  remove(part);
+  remove(outside);
+  rmdir(sub);
+  rmdir(root);
+}
+
 int main(int argc, char **argv) {
   if (argc != 3) {
     fprintf(stderr, "usage: scene_file <examples/scenes directory> <temporary directory>\n");
@@ -421,5 +530,6 @@ int main(int argc, char **argv) {
   test_pillars();
   test_cyclic();
   test_errors();
+  test_confined_meshes();
   return vm_test_finish("scene_file");
 }

@@ -543,3 +543,60 @@ def test_solve_errors_name_the_scene_and_the_json_path(
     assert code == 1, stderr
     line = stderr.strip().splitlines()[-1]
     assert line.split("): ", 1)[1] == message
+
+
+def test_confine_meshes_refuses_paths_leaving_the_scene_directory(cli: Path, tmp_path: Path) -> None:
+    """Scene files may name any mesh file; ``confine_meshes=True`` (the C library's
+    VM_SCENE_FILE_CONFINE_MESHES, the CLI's --confine-meshes) refuses absolute paths, ``..``
+    and links leading out of the scene's directory, with the Rust reader's messages."""
+    root = tmp_path / "upload"
+    (root / "sub").mkdir(parents=True)
+    write(root / "sub" / "part.obj", OBJ_BOX)
+    write(tmp_path / "outside.obj", OBJ_BOX)
+    (root / "escape.obj").symlink_to("../outside.obj")
+    (root / "inside.obj").symlink_to("sub/part.obj")
+    part = str((root / "sub" / "part.obj").resolve())
+    refused = [
+        (part, "is absolute"),
+        ("../outside.obj", 'has a ".." component'),
+        ("sub/../sub/part.obj", 'has a ".." component'),
+        ("escape.obj", "outside the scene file's directory"),
+    ]
+    for mesh, why in refused:
+        for at, doc in [
+            ("body.mesh", {"body": {"mesh": mesh}, "keys": TWO_KEYS}),
+            ("obstacles[0].mesh", {"body": {"box": {"size": [1, 1, 1]}}, "obstacles": [{"mesh": mesh}], "keys": [{"translation": [0, -9, 0]}, {"translation": [3, -9, 0]}]}),
+        ]:
+            path = write(root / "scene.json", doc)
+            with pytest.raises(vm.InvalidArgumentError) as raised:
+                vm.load_scene(path, confine_meshes=True)
+            message = raised.value.message
+            assert message.startswith(f"{path}: {at}: ") and why in message, message
+            assert mesh in message, message
+            # The Rust reader's message, word for word.
+            code, stderr = run_cli_with(cli, path, tmp_path / "out.json", "--confine-meshes")
+            assert code == 1 and stderr.strip().splitlines()[-1] == f"error (invalid argument): {message}"
+            with pytest.raises(vm.InvalidArgumentError):
+                vm.parse_scene(path.read_text(), path, confine_meshes=True)
+            # Not confined: read as before.
+            assert len(vm.load_scene(path).scene) == len(doc.get("obstacles", []))
+    escape = vm.MeshShape(str(root / "escape.obj"))
+    with pytest.raises(vm.InvalidArgumentError, match=str((tmp_path / "outside.obj").resolve())):
+        vm.load_scene(write(root / "scene.json", {"body": {"mesh": "escape.obj"}, "keys": TWO_KEYS}), confine_meshes=True)
+    assert vm.load_scene(root / "scene.json").body_shape == escape
+    # Allowed: relative paths into a subdirectory, a link that stays inside.
+    for mesh in ["sub/part.obj", "./sub/part.obj", "inside.obj"]:
+        path = write(root / "scene.json", {"body": {"mesh": mesh}, "keys": TWO_KEYS})
+        s = vm.load_scene(path, confine_meshes=True)
+        assert math.isclose(s.body.mass_properties().mass, 1 * 0.6 * 0.8, rel_tol=1e-12)
+        assert run_cli_with(cli, path, tmp_path / "out.json", "--confine-meshes")[0] == 0
+
+
+def run_cli_with(cli: Path, scene: Path, out: Path, *options: str) -> Tuple[int, str]:
+    result = subprocess.run(
+        [str(cli), str(scene), "--out", str(out), "--quiet", *options],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    return result.returncode, result.stderr

@@ -297,11 +297,37 @@ def _index_after(message: str, word: str) -> Optional[int]:
     return None if rest is None else _leading_index(rest)
 
 
+def _confinement_lexical(raw: str) -> Optional[str]:
+    """Why a mesh path of a confined scene file is refused by its form alone (the Rust
+    reader's rules), or ``None``."""
+    if os.path.isabs(raw):
+        return "is absolute"
+    if ".." in raw.split("/"):
+        return 'has a ".." component'
+    return None
+
+
+def _outside(directory: str, joined: str) -> Optional[str]:
+    """The message when the existing file ``joined`` resolves (following links) outside the
+    scene file's ``directory``; ``None`` when it lies inside or does not exist."""
+    if not os.path.exists(joined):
+        return None
+    root = os.path.realpath(directory or ".")
+    resolved = os.path.realpath(joined)
+    if resolved == root or resolved.startswith(root.rstrip("/") + "/"):
+        return None
+    return (
+        f"the mesh path {joined} resolves to {resolved}, outside the scene file's directory "
+        f"{root} (mesh paths are confined to it)"
+    )
+
+
 class _Context:
     """Error messages naming the file and the JSON path (``keys[2].rotation``)."""
 
-    def __init__(self, file: str) -> None:
+    def __init__(self, file: str, confine_meshes: bool = False) -> None:
         self.file = file
+        self.confine_meshes = confine_meshes
 
     def err(self, at: str, message: str) -> VarmotionError:
         return make_error(VM_ERR_INVALID_ARGUMENT, f"{self.file}: {at}: {message}")
@@ -371,7 +397,19 @@ class _Context:
             p = m["mesh"]
             if not isinstance(p, str):
                 raise self.err(f"{at}.mesh", "expected a file path")
-            return MeshShape(os.path.join(directory, p))
+            joined = os.path.join(directory, p)
+            if self.confine_meshes:
+                why = _confinement_lexical(p)
+                if why is not None:
+                    raise self.err(
+                        f"{at}.mesh",
+                        f'the mesh path "{p}" {why}; mesh paths are confined to the scene '
+                        "file's directory",
+                    )
+                outside = _outside(directory, joined)
+                if outside is not None:
+                    raise self.err(f"{at}.mesh", outside)
+            return MeshShape(joined)
         if "box" in m and "mesh" not in m:
             at = f"{at}.box"
             b = self.object(m["box"], at, ("size", "center", "rotation"))
@@ -487,11 +525,11 @@ def _decode(text: str, file: str) -> Any:
     return _objects(pairs, "", _Context(file))
 
 
-def _parse(text: str, path: PathLike) -> Dict[str, Any]:
+def _parse(text: str, path: PathLike, confine_meshes: bool = False) -> Dict[str, Any]:
     """Checks a scene document; returns the fields of a :class:`SceneFile` except the body
     and the scene (which need the meshes)."""
     file = os.fspath(path)
-    ctx = _Context(file)
+    ctx = _Context(file, confine_meshes)
     directory = os.path.dirname(file)
     top = ctx.object(_decode(text, file), "(top level)", _TOP_KEYS)
     if "version" in top:
@@ -604,6 +642,7 @@ def _parse(text: str, path: PathLike) -> Dict[str, Any]:
         samples = n
     return {
         "path": file,
+        "confine_meshes": confine_meshes,
         "description": description,
         "body_shape": body_shape,
         "obstacle_shapes": obstacle_shapes,
@@ -623,12 +662,23 @@ def _prefixed(exc: VarmotionError, prefix: str) -> VarmotionError:
     return make_error(exc.status, f"{prefix}: {exc.message}")
 
 
+def _mesh_file(shape: MeshShape, file: str, confine_meshes: bool) -> str:
+    """The mesh file of a shape, checked again just before it is read in a confined scene
+    file (the Rust reader checks where it leads then too)."""
+    if confine_meshes:
+        outside = _outside(os.path.dirname(file), shape.path)
+        if outside is not None:
+            raise make_error(VM_ERR_INVALID_ARGUMENT, outside)
+    return shape.path
+
+
 def _build(fields: Dict[str, Any]) -> SceneFile:
     file = fields["path"]
+    confine_meshes = fields.pop("confine_meshes")
     shape = fields["body_shape"]
     try:
         if isinstance(shape, MeshShape):
-            body = _BODY.from_file(shape.path)
+            body = _BODY.from_file(_mesh_file(shape, file, confine_meshes))
         else:
             body = _BODY.from_mesh(*shape.mesh())
     except VarmotionError as exc:
@@ -637,7 +687,7 @@ def _build(fields: Dict[str, Any]) -> SceneFile:
     for i, obstacle in enumerate(fields["obstacle_shapes"]):
         try:
             if isinstance(obstacle, MeshShape):
-                scene.add_obstacle_file(obstacle.path)
+                scene.add_obstacle_file(_mesh_file(obstacle, file, confine_meshes))
             else:
                 scene.add_obstacle(*obstacle.mesh())
         except VarmotionError as exc:
@@ -645,15 +695,25 @@ def _build(fields: Dict[str, Any]) -> SceneFile:
     return SceneFile(body=body, scene=scene, **fields)
 
 
-def parse_scene(text: str, path: PathLike = "(scene)") -> SceneFile:
+def parse_scene(
+    text: str, path: PathLike = "(scene)", *, confine_meshes: bool = False
+) -> SceneFile:
     """:func:`load_scene` for a document in a string; ``path`` names it in messages and
-    anchors relative mesh paths (its directory)."""
-    return _build(_parse(text, path))
+    anchors relative mesh paths (its directory; with ``confine_meshes`` they must stay in
+    it)."""
+    return _build(_parse(text, path, confine_meshes))
 
 
-def load_scene(path: PathLike) -> SceneFile:
+def load_scene(path: PathLike, *, confine_meshes: bool = False) -> SceneFile:
     """Reads a JSON scene file (format: ``docs/scene-format.md``) and builds its body and
     obstacles (reading the mesh files it names, relative to the scene file's directory).
+
+    A scene file may name any mesh file the process can read (absolute paths, ``..``,
+    links). ``confine_meshes=True`` (for scene files from elsewhere, e.g. uploaded to a
+    service) refuses a mesh path that is absolute, has a ``..`` component or resolves,
+    following symbolic links, to a file outside the scene file's directory
+    (:class:`~varmotion.InvalidArgumentError` naming its JSON path and the mesh path; the C
+    library's ``VM_SCENE_FILE_CONFINE_MESHES``).
 
     Returns:
         A :class:`SceneFile`; ``load_scene(path).solve()`` solves it like
@@ -671,7 +731,7 @@ def load_scene(path: PathLike) -> SceneFile:
             ``/dev/zero``).
     """
     file = os.fspath(path)
-    return parse_scene(_read_scene_text(file), file)
+    return parse_scene(_read_scene_text(file), file, confine_meshes=confine_meshes)
 
 
 def _read_scene_text(file: str) -> str:
