@@ -663,6 +663,20 @@ def _declare_all(lib: ctypes.CDLL) -> None:
     file_p = POINTER(vm_scene_file)
     _declare(lib, "vm_scene_file_load", vm_status, [c_char_p, POINTER(file_p)], errcheck=status)
     _declare(
+        lib,
+        "vm_scene_file_load_ex",
+        vm_status,
+        [c_char_p, c_uint32, POINTER(file_p)],
+        errcheck=status,
+    )
+    _declare(
+        lib,
+        "vm_scene_file_parse_ex",
+        vm_status,
+        [c_char_p, c_char_p, c_uint32, POINTER(file_p)],
+        errcheck=status,
+    )
+    _declare(
         lib, "vm_scene_file_parse", vm_status, [c_char_p, c_char_p, POINTER(file_p)],
         errcheck=status,
     )
