@@ -1551,3 +1551,127 @@ fn confined_scene_files_refuse_mesh_paths_leaving_their_directory() {
     }
     std::fs::remove_dir_all(&tmp).ok();
 }
+
+/// The longest run of digits in `s`.
+fn longest_digit_run(s: &str) -> usize {
+    s.split(|c: char| !c.is_ascii_digit())
+        .map(str::len)
+        .max()
+        .unwrap_or(0)
+}
+
+#[test]
+fn messages_print_huge_and_tiny_values_in_exponent_form() {
+    // Rust's `{}` of an f64 writes every digit: a tension weight of -1e300 was quoted as a
+    // 301-digit integer. Values a caller gives are printed through error::num.
+    let fx = Fixture::new();
+    let mut rows = Vec::new();
+    let huge = -1.5e300;
+    // SAFETY (whole block): live handles of the fixture, local arrays of the counts passed,
+    // out-pointers to locals; everything created is freed.
+    unsafe {
+        check(
+            &mut rows,
+            "tension weight",
+            vm_config_set_energy(fx.cfg, VM_ENERGY_TENSION, huge),
+            VM_ERR_INVALID_ARGUMENT,
+            "-1.5e300",
+        );
+        check(
+            &mut rows,
+            "smoothing weight",
+            vm_config_set_energy(fx.cfg, VM_ENERGY_SMOOTHING, huge),
+            VM_ERR_INVALID_ARGUMENT,
+            "-1.5e300",
+        );
+        check(
+            &mut rows,
+            "spline tension",
+            vm_config_set_spline_tension(fx.cfg, huge),
+            VM_ERR_INVALID_ARGUMENT,
+            "-1.5e300",
+        );
+        check(
+            &mut rows,
+            "nu",
+            vm_config_set_nu(fx.cfg, &huge, 1),
+            VM_ERR_INVALID_ARGUMENT,
+            "nu[0] = -1.5e300",
+        );
+        check(
+            &mut rows,
+            "clearance",
+            vm_config_set_clearance(fx.cfg, huge),
+            VM_ERR_INVALID_ARGUMENT,
+            "-1.5e300",
+        );
+        check(
+            &mut rows,
+            "tolerance",
+            vm_config_set_iterations(fx.cfg, 10, -2e-300),
+            VM_ERR_INVALID_ARGUMENT,
+            "-2e-300",
+        );
+        let mut body = ptr::null_mut();
+        let mut pts: Vec<f64> = fx.v.clone();
+        let w = [1.0, 1.0, -3e250, 1.0, 1.0, 1.0, 1.0, 1.0];
+        check(
+            &mut rows,
+            "points: weight",
+            vm_body_from_points(pts.as_ptr(), 8, w.as_ptr(), &mut body),
+            VM_ERR_INVALID_ARGUMENT,
+            "weights[2] = -3e250",
+        );
+        pts[3] = 1e300;
+        pts[4] = f64::NAN;
+        check(
+            &mut rows,
+            "points: non-finite",
+            vm_body_from_points(pts.as_ptr(), 8, ptr::null(), &mut body),
+            VM_ERR_INVALID_ARGUMENT,
+            "(1e300, NaN",
+        );
+        check(
+            &mut rows,
+            "mesh: non-finite",
+            vm_body_from_mesh(pts.as_ptr(), 8, fx.f.as_ptr(), 12, &mut body),
+            VM_ERR_INVALID_MESH,
+            "(1e300, NaN",
+        );
+        let mut scene = ptr::null_mut();
+        assert_eq!(vm_scene_new(&mut scene), VM_OK);
+        let pose = vm_pose {
+            rotation: [1e100, 0.0, 0.0, 0.0],
+            translation: [0.0; 3],
+        };
+        let mut d = 0.0;
+        check(
+            &mut rows,
+            "distance: quaternion norm",
+            vm_scene_distance(scene, fx.body, &pose, &mut d),
+            VM_ERR_INVALID_ARGUMENT,
+            "(1e100, 0, 0, 0) has norm 1e100",
+        );
+        vm_scene_free(scene);
+        let mut surface = ptr::null_mut();
+        check(
+            &mut rows,
+            "sphere radius",
+            vm_surface_new_sphere([0.0; 3].as_ptr(), 4e300, &mut surface),
+            VM_ERR_INVALID_ARGUMENT,
+            "4e300",
+        );
+        check(
+            &mut rows,
+            "sphere centre",
+            vm_surface_new_sphere([2e200, 0.0, 0.0].as_ptr(), 1.0, &mut surface),
+            VM_ERR_INVALID_ARGUMENT,
+            "(2e200, 0, 0)",
+        );
+    }
+    let failed: Vec<&String> = rows
+        .iter()
+        .filter(|r| r.starts_with("FAIL") || longest_digit_run(r) > 20)
+        .collect();
+    assert!(failed.is_empty(), "{}", rows.join("\n"));
+}

@@ -29,7 +29,7 @@ pub use nu::NuSpline;
 pub use subdivision::SubdivisionCurve;
 pub use tension::TensionSpline;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, num};
 
 /// A curve in `R^dim` produced by a linear scheme.
 pub trait Curve: std::fmt::Debug + Send + Sync {
@@ -149,7 +149,8 @@ impl Scheme {
             Scheme::Tension { tension } => {
                 if !(*tension >= 0.0) || !tension.is_finite() {
                     return Err(Error::invalid(format!(
-                        "spline tension = {tension} must be finite and non-negative"
+                        "spline tension = {} must be finite and non-negative",
+                        num(*tension)
                     )));
                 }
             }
@@ -164,7 +165,8 @@ impl Scheme {
                 for (i, &v) in nu.iter().enumerate() {
                     if !(v >= 0.0) || !v.is_finite() {
                         return Err(Error::invalid(format!(
-                            "nu[{i}] = {v} must be finite and non-negative"
+                            "nu[{i}] = {} must be finite and non-negative",
+                            num(v)
                         )));
                     }
                 }

@@ -26,7 +26,7 @@ use std::path::Path;
 
 use serde_json::{Value, json};
 
-use crate::error::{Error, ErrorKind, Result};
+use crate::error::{Error, ErrorKind, Result, num};
 use crate::motion::Motion;
 use crate::obstacles::{BodyShape, Scene};
 
@@ -147,7 +147,8 @@ fn body_mesh(motion: &Motion, opts: &GltfOptions) -> Result<Triangles> {
                 Some(r) if r > 0.0 && r.is_finite() => r,
                 Some(r) => {
                     return Err(Error::invalid(format!(
-                        "point_radius = {r} must be positive and finite"
+                        "point_radius = {} must be positive and finite",
+                        num(r)
                     )));
                 }
                 None => 0.02 * body.mass_properties().bounding_radius,
@@ -247,8 +248,8 @@ pub fn glb_bytes(motion: &Motion, scene: Option<&Scene>, opts: &GltfOptions) -> 
         return Err(Error::invalid(format!(
             "output times {} and {} coincide in float32: glTF keyframe times must be strictly \
              increasing (use fewer samples or rescale the key times)",
-            times[i],
-            times[i + 1]
+            num(times[i]),
+            num(times[i + 1])
         )));
     }
     let rot = gltf_rotations(&quats);

@@ -4,7 +4,7 @@ use std::ffi::c_void;
 
 use super::{guard, guard_void, handle_mut, new_handle, vm_status};
 use crate::curves::{DEFAULT_SUBDIVISION_ROUNDS, KnotKind, MAX_SUBDIVISION_ROUNDS, Scheme};
-use crate::error::{Error, ErrorKind};
+use crate::error::{Error, ErrorKind, num};
 use crate::motion::{Method, SolveOptions};
 use crate::optimize::{EnergyKind, StepRule};
 
@@ -239,7 +239,8 @@ pub unsafe extern "C" fn vm_config_set_energy(
             VM_ENERGY_TENSION => {
                 if !(weight >= 0.0) || !weight.is_finite() {
                     return Err(Error::invalid(format!(
-                        "tension weight = {weight} must be finite and non-negative"
+                        "tension weight = {} must be finite and non-negative",
+                        num(weight)
                     )));
                 }
                 EnergyKind::Tension(weight)
@@ -247,7 +248,8 @@ pub unsafe extern "C" fn vm_config_set_energy(
             VM_ENERGY_SMOOTHING => {
                 if !(weight > 0.0) || !weight.is_finite() {
                     return Err(Error::invalid(format!(
-                        "smoothing weight = {weight} must be finite and positive"
+                        "smoothing weight = {} must be finite and positive",
+                        num(weight)
                     )));
                 }
                 EnergyKind::Smoothing(weight)
@@ -386,7 +388,8 @@ pub unsafe extern "C" fn vm_config_set_spline_tension(
     with_config(config, |c| {
         if !(tension >= 0.0) || !tension.is_finite() {
             return Err(Error::invalid(format!(
-                "spline tension = {tension} must be finite and non-negative"
+                "spline tension = {} must be finite and non-negative",
+                num(tension)
             )));
         }
         c.spline_tension = tension;
@@ -431,7 +434,8 @@ pub unsafe extern "C" fn vm_config_set_nu(
         for (i, &v) in values.iter().enumerate() {
             if !(v >= 0.0) || !v.is_finite() {
                 return Err(Error::invalid(format!(
-                    "nu[{i}] = {v} must be finite and non-negative"
+                    "nu[{i}] = {} must be finite and non-negative",
+                    num(v)
                 )));
             }
         }
@@ -508,7 +512,8 @@ pub unsafe extern "C" fn vm_config_set_clearance(
     with_config(config, |c| {
         if !(clearance >= 0.0) || !clearance.is_finite() {
             return Err(Error::invalid(format!(
-                "clearance = {clearance} must be finite and non-negative"
+                "clearance = {} must be finite and non-negative",
+                num(clearance)
             )));
         }
         c.clearance = clearance;
@@ -532,7 +537,8 @@ pub unsafe extern "C" fn vm_config_set_iterations(
     with_config(config, |c| {
         if !(tolerance >= 0.0) || !tolerance.is_finite() {
             return Err(Error::invalid(format!(
-                "tolerance = {tolerance} must be finite and non-negative"
+                "tolerance = {} must be finite and non-negative",
+                num(tolerance)
             )));
         }
         c.options.optim.max_iterations = max_iterations as usize;

@@ -9,7 +9,7 @@ use super::{
     copy_to_buffer, guard, guard_void, handle, new_handle, null_error, slice_arg, vm_status,
     write_out, write_sized,
 };
-use crate::error::Error;
+use crate::error::{Error, num};
 use crate::obstacles::Scene;
 use crate::obstacles::vcdpo::{PathInterpolant, PathOptions, PointCurve, curve_among_obstacles};
 
@@ -179,7 +179,8 @@ pub unsafe extern "C" fn vm_plan_path(
                     "the path found does not keep the clearance {} between its points \
                      (smallest point distance {}); more points (sample count) may resolve \
                      the obstacles",
-                    cfg.clearance, curve.report.min_node_distance
+                    num(cfg.clearance),
+                    num(curve.report.min_node_distance)
                 ),
             ));
         }

@@ -9,7 +9,7 @@ use super::{
     guard, guard_void, handle, handle_mut, new_handle, null_error, slice_arg, vm_body, vm_pose,
     vm_status, write_out, write_sized,
 };
-use crate::error::Error;
+use crate::error::{Error, num};
 use crate::obstacles::Scene;
 
 /// A set of fixed obstacles (closed triangle meshes in world coordinates).
@@ -184,11 +184,12 @@ unsafe fn pose_arg(pose: *const vm_pose) -> Result<(nalgebra::Matrix3<f64>, Vect
     let norm = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
     if (norm - 1.0).abs() > super::VM_QUATERNION_NORM_TOLERANCE {
         return Err(Error::invalid(format!(
-            "pose rotation ({}, {}, {}, {}) has norm {norm}, not 1 within {:e}",
-            q[0],
-            q[1],
-            q[2],
-            q[3],
+            "pose rotation ({}, {}, {}, {}) has norm {}, not 1 within {:e}",
+            num(q[0]),
+            num(q[1]),
+            num(q[2]),
+            num(q[3]),
+            num(norm),
             super::VM_QUATERNION_NORM_TOLERANCE
         )));
     }

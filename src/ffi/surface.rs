@@ -9,7 +9,7 @@ use super::{
     copy_to_buffer, guard, guard_void, handle, new_handle, null_error, slice_arg, vm_status,
     write_out, write_sized,
 };
-use crate::error::{Error, ErrorKind};
+use crate::error::{Error, ErrorKind, num};
 use crate::optimize::EnergyKind;
 use crate::surfaces::{
     CurveOptions, ImplicitSurface, InitialCurve, MeshSurface, Sphere, Surface, SurfaceCurve,
@@ -221,7 +221,9 @@ impl CCallback {
                 ErrorKind::Cancelled,
                 format!(
                     "the implicit surface callback returned {status} at ({}, {}, {})",
-                    p[0], p[1], p[2]
+                    num(p[0]),
+                    num(p[1]),
+                    num(p[2])
                 ),
             ));
         }

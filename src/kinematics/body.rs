@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use nalgebra::{Matrix3, SymmetricEigen, UnitQuaternion, Vector3};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, num};
 use crate::motion::discretize::MAX_COORDINATE;
 use crate::obstacles::{BodyShape, MeshShape, PointShape};
 
@@ -163,7 +163,9 @@ impl Body {
             if !p.iter().all(|c| c.is_finite()) {
                 return Err(Error::invalid(format!(
                     "points[{i}] = ({}, {}, {}) is not finite",
-                    p[0], p[1], p[2]
+                    num(p[0]),
+                    num(p[1]),
+                    num(p[2])
                 )));
             }
             if p.iter().any(|c| c.abs() > MAX_COORDINATE) {
@@ -177,8 +179,9 @@ impl Body {
             for (i, &wi) in w.iter().enumerate() {
                 if !(0.0..=MAX_COORDINATE).contains(&wi) {
                     return Err(Error::invalid(format!(
-                        "weights[{i}] = {wi} must be finite, non-negative and at most \
-                         {MAX_COORDINATE:e}"
+                        "weights[{i}] = {} must be finite, non-negative and at most \
+                         {MAX_COORDINATE:e}",
+                        num(wi)
                     )));
                 }
             }
@@ -187,7 +190,8 @@ impl Body {
         let mass: f64 = (0..points.len()).map(weight).sum();
         if !(mass > 0.0) || !mass.is_finite() {
             return Err(Error::invalid(format!(
-                "weights: total weight {mass} must be positive and finite"
+                "weights: total weight {} must be positive and finite",
+                num(mass)
             )));
         }
         let mut com = Vector3::zeros();

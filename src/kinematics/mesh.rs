@@ -4,7 +4,7 @@ use std::collections::HashMap;
 
 use nalgebra::Vector3;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, num};
 use crate::motion::discretize::MAX_COORDINATE;
 
 /// Checks that a triangle mesh bounds a solid: a closed, consistently oriented surface
@@ -49,7 +49,9 @@ pub fn validate_closed_surface(
         if !v.iter().all(|c| c.is_finite()) {
             return Err(Error::mesh(format!(
                 "{what}: vertex {i} = ({}, {}, {}) is not finite",
-                v[0], v[1], v[2]
+                num(v[0]),
+                num(v[1]),
+                num(v[2])
             )));
         }
         if v.iter().any(|c| c.abs() > MAX_COORDINATE) {

@@ -7,7 +7,7 @@
 //! (banded, cyclically banded for cyclic motions) matrix over the nodes and `G` the per-node
 //! metric. `Q = D ⊗ G` in the thesis' notation.
 
-use crate::error::{Error, ErrorKind, Result, try_vec};
+use crate::error::{Error, ErrorKind, Result, num, try_vec};
 
 /// Which functional to discretise.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -270,7 +270,8 @@ impl EnergyOperator {
     pub fn add_data(&mut self, nodes: &[usize], weight: f64) -> Result<()> {
         if !(weight > 0.0) || !weight.is_finite() {
             return Err(Error::invalid(format!(
-                "data weight {weight} must be finite and positive"
+                "data weight {} must be finite and positive",
+                num(weight)
             )));
         }
         if self.data.is_empty() {

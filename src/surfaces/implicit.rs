@@ -1,7 +1,7 @@
 //! Implicit surfaces `F(x) = 0` given by a function returning `F` and `∇F`.
 
 use super::{Surface, SurfaceFailure, V3, dot, norm, scale, sub};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, num};
 
 /// `F` and `∇F` at a point, or an error that aborts the computation (for example a failing
 /// user callback; `ErrorKind::Cancelled` by convention).
@@ -41,7 +41,8 @@ impl ImplicitSurface {
     pub fn new(f: Box<ImplicitFn>, scale: f64) -> Result<ImplicitSurface> {
         if !(scale > 0.0) || !scale.is_finite() {
             return Err(Error::invalid(format!(
-                "implicit surface scale = {scale} must be positive and finite"
+                "implicit surface scale = {} must be positive and finite",
+                num(scale)
             )));
         }
         Ok(ImplicitSurface { f, scale })
@@ -54,7 +55,12 @@ impl ImplicitSurface {
             return Err(SurfaceFailure::Fatal(Error::invalid(format!(
                 "the implicit function returned a non-finite value or gradient at ({}, {}, {}): \
                  F = {v}, ∇F = ({}, {}, {})",
-                x[0], x[1], x[2], g[0], g[1], g[2]
+                num(x[0]),
+                num(x[1]),
+                num(x[2]),
+                num(g[0]),
+                num(g[1]),
+                num(g[2])
             ))));
         }
         Ok((v, g))
@@ -69,7 +75,9 @@ impl ImplicitSurface {
             if !(gg > 0.0) {
                 return Err(SurfaceFailure::Ambiguous(format!(
                     "the gradient of F vanishes at ({}, {}, {})",
-                    x[0], x[1], x[2]
+                    num(x[0]),
+                    num(x[1]),
+                    num(x[2])
                 )));
             }
             let d = f.abs() / gg.sqrt();
@@ -109,7 +117,9 @@ impl Surface for ImplicitSurface {
             if d > IMPLICIT_ACCEPT * self.scale {
                 return Err(SurfaceFailure::Ambiguous(format!(
                     "Newton steps from ({}, {}, {}) did not reach F = 0 (|F|/|∇F| = {d:e})",
-                    y[0], y[1], y[2]
+                    num(y[0]),
+                    num(y[1]),
+                    num(y[2])
                 )));
             }
             let r = sub(y, &xs);
@@ -123,7 +133,9 @@ impl Surface for ImplicitSurface {
         Err(SurfaceFailure::Ambiguous(format!(
             "the closest point to ({}, {}, {}) did not converge (far from the surface or near its \
              medial axis)",
-            y[0], y[1], y[2]
+            num(y[0]),
+            num(y[1]),
+            num(y[2])
         )))
     }
 
@@ -133,7 +145,9 @@ impl Surface for ImplicitSurface {
         if !(l > 0.0) {
             return Err(SurfaceFailure::Ambiguous(format!(
                 "the gradient of F vanishes at ({}, {}, {})",
-                x[0], x[1], x[2]
+                num(x[0]),
+                num(x[1]),
+                num(x[2])
             )));
         }
         Ok(scale(&g, 1.0 / l))

@@ -30,7 +30,7 @@ use parry3d_f64::query::PointQueryWithLocation;
 use parry3d_f64::shape::TriMesh;
 
 use super::{Surface, SurfaceFailure, V3, add, cross, dist, dot, norm, scale, sub};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, num};
 use crate::kinematics::mesh::validate_closed_surface;
 
 /// A closed, consistently oriented triangle mesh.
@@ -148,7 +148,9 @@ impl MeshSurface {
         if !y.iter().all(|c| c.is_finite()) {
             return Err(SurfaceFailure::Ambiguous(format!(
                 "({}, {}, {}) is not finite",
-                y[0], y[1], y[2]
+                num(y[0]),
+                num(y[1]),
+                num(y[2])
             )));
         }
         let p = Vector::new(y[0], y[1], y[2]);

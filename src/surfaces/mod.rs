@@ -33,7 +33,7 @@ pub use implicit::{ImplicitFn, ImplicitSurface};
 pub use mesh::MeshSurface;
 pub use sphere::Sphere;
 
-use crate::error::{Error, ErrorKind, Result};
+use crate::error::{Error, ErrorKind, Result, num};
 use crate::motion::discretize::{MAX_COORDINATE, MAX_SAMPLE_COUNT, layout, unit_times};
 use crate::optimize::{
     EnergyKind, EnergyOperator, IterationInfo, Manifold, OptimOptions, manifold::ProjectionFailure,
@@ -311,7 +311,8 @@ fn energy_in_unit_time(energy: EnergyKind, span: f64) -> Result<(EnergyKind, f64
         EnergyKind::Tension(w) => {
             if !(w >= 0.0) || !w.is_finite() {
                 return Err(Error::invalid(format!(
-                    "tension weight = {w} must be finite and non-negative"
+                    "tension weight = {} must be finite and non-negative",
+                    num(w)
                 )));
             }
             (
@@ -339,7 +340,9 @@ fn snap_points(surface: &dyn Surface, points: &[V3], what: &str) -> Result<Vec<V
         if !p.iter().all(|c| c.is_finite() && c.abs() <= MAX_COORDINATE) {
             return Err(Error::invalid(format!(
                 "{what}[{i}] = ({}, {}, {}) is not finite or exceeds {MAX_COORDINATE:e}",
-                p[0], p[1], p[2]
+                num(p[0]),
+                num(p[1]),
+                num(p[2])
             )));
         }
         let q = match surface.project(p) {
@@ -348,7 +351,9 @@ fn snap_points(surface: &dyn Surface, points: &[V3], what: &str) -> Result<Vec<V
             Err(SurfaceFailure::Ambiguous(m)) => {
                 return Err(Error::invalid(format!(
                     "{what}[{i}] = ({}, {}, {}) cannot be projected onto the surface: {m}",
-                    p[0], p[1], p[2]
+                    num(p[0]),
+                    num(p[1]),
+                    num(p[2])
                 )));
             }
         };
@@ -357,7 +362,9 @@ fn snap_points(surface: &dyn Surface, points: &[V3], what: &str) -> Result<Vec<V
             return Err(Error::invalid(format!(
                 "{what}[{i}] = ({}, {}, {}) lies {d:.3e} from the surface; points must lie on \
                  it within {ON_SURFACE_TOLERANCE:e} × its scale = {tol:.3e}",
-                p[0], p[1], p[2]
+                num(p[0]),
+                num(p[1]),
+                num(p[2])
             )));
         }
         out[i] = q;
@@ -394,9 +401,9 @@ fn point_params(
                         "parameters[{}] = {} and parameters[{}] = {} must be finite and \
                          strictly increasing",
                         i,
-                        w[0],
+                        num(w[0]),
                         i + 1,
-                        w[1]
+                        num(w[1])
                     )));
                 }
             }

@@ -1,7 +1,7 @@
 //! The round sphere, the built-in analytic surface.
 
 use super::{Surface, SurfaceFailure, V3, add, norm, scale as vscale, sub};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, num};
 use crate::motion::discretize::MAX_COORDINATE;
 
 /// The sphere `‖x − c‖ = r`. Projection: `c + r (y − c)/‖y − c‖`, undefined at the centre.
@@ -20,12 +20,15 @@ impl Sphere {
         {
             return Err(Error::invalid(format!(
                 "sphere centre ({}, {}, {}) must be finite and within {MAX_COORDINATE:e}",
-                center[0], center[1], center[2]
+                num(center[0]),
+                num(center[1]),
+                num(center[2])
             )));
         }
         if !(radius > 0.0) || !(radius <= MAX_COORDINATE) {
             return Err(Error::invalid(format!(
-                "sphere radius = {radius} must be positive, finite and at most {MAX_COORDINATE:e}"
+                "sphere radius = {} must be positive, finite and at most {MAX_COORDINATE:e}",
+                num(radius)
             )));
         }
         Ok(Sphere { center, radius })
@@ -53,7 +56,9 @@ impl Surface for Sphere {
             return Err(SurfaceFailure::Ambiguous(format!(
                 "({}, {}, {}) is within {CENTRE_MARGIN:e} radii of the sphere's centre, where \
                  the closest point is not unique",
-                y[0], y[1], y[2]
+                num(y[0]),
+                num(y[1]),
+                num(y[2])
             )));
         }
         Ok(add(&self.center, &vscale(&d, self.radius / l)))
