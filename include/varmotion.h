@@ -268,6 +268,20 @@
 #define VM_GLTF_GHOST_KEYS 1
 
 /**
+ * Largest mesh file (OBJ, STL, PLY) the library reads, in bytes (1 GiB):
+ * `vm_body_from_file`, `vm_scene_add_obstacle_file` and the mesh files of scene files refuse
+ * larger ones with `VM_ERR_LIMIT`. Files without a size (devices, pipes; e.g. a link to
+ * /dev/zero) are read up to this many bytes and one more, then refused.
+ */
+#define VM_MAX_MESH_FILE_BYTES 1073741824
+
+/**
+ * Largest JSON scene file `vm_scene_file_load` reads, in bytes (64 MiB; larger files and
+ * endless ones are `VM_ERR_LIMIT`, as for `VM_MAX_MESH_FILE_BYTES`).
+ */
+#define VM_MAX_SCENE_FILE_BYTES 67108864
+
+/**
  * `vm_report.start`: the optimisation started from the curve scheme's motion (CMD).
  */
 #define VM_START_SCHEME 0
@@ -295,6 +309,18 @@
  * stopped at its `max_distance`).
  */
 #define VM_NO_OBSTACLE UINT32_MAX
+
+/**
+ * `vm_scene_file_load_ex` / `vm_scene_file_parse_ex` flag: confine the mesh paths of the
+ * scene file to its directory, for services that solve scene files they did not write. A
+ * mesh path that is absolute, has a `..` component, or resolves (following symbolic links)
+ * to a file outside the scene file's directory is `VM_ERR_INVALID_ARGUMENT`, the message
+ * naming its JSON path (`obstacles[1].mesh`) and the mesh path. The path's form is checked
+ * when the scene file is read; where it leads is checked then (when the file exists) and
+ * again whenever the mesh is read (`vm_scene_file_body`, `_scene`, `_solve`), which then read
+ * the resolved file. Without this flag a scene file may name any file the process can read.
+ */
+#define VM_SCENE_FILE_CONFINE_MESHES 1
 
 /**
  * Start polygon of `vm_surface_curve`: the projected Euclidean spline unless it leaves the
@@ -973,7 +999,7 @@ typedef struct vm_surface_report {
 
 /**
  * Mesh content problem: non-finite vertex, index out of range, open or inconsistently
- * oriented surface, zero volume.
+ * oriented surface, components nested with the same orientation, zero volume.
  */
 #define VM_ERR_INVALID_MESH 3
 
@@ -1035,7 +1061,8 @@ const char *vm_version(void);
 
 /**
  * A human-readable message for the last failed call on the calling thread, or "" when the
- * last call succeeded. Never NULL. The string is owned by the library and stays valid until
+ * last call succeeded (also when a callback that ran during it, such as a progress callback,
+ * made library calls that failed). Never NULL. The string is owned by the library and stays valid until
  * the next `vm_` call on the same thread.
  */
 const char *vm_last_error_message(void);
@@ -1052,14 +1079,18 @@ const char *vm_status_name(vm_status status);
  * - `vertices`: `3 * vertex_count` doubles (x, y, z per vertex) in body coordinates.
  * - `triangles`: `3 * triangle_count` zero-based vertex indices. The mesh must be closed and
  *   consistently oriented (every edge shared by exactly two triangles, used in opposite
- *   directions); outward or inward orientation are both accepted.
+ *   directions); outward or inward orientation are both accepted. Several connected
+ *   components may form one solid: separate pieces, or a hollow solid whose inner shell
+ *   faces the other way; components nested (or overlapping) with the same orientation are
+ *   refused (they would count the volume between them twice).
  * - `out_body`: receives a new handle owned by the caller (release with `vm_body_free`);
  *   set to NULL on failure.
  *
  * The arrays are read during the call only (not retained).
  * Returns `VM_OK`, `VM_ERR_NULL` (any pointer NULL), `VM_ERR_INVALID_MESH` (zero counts,
  * non-finite vertex, index out of range, repeated index in a triangle, open or inconsistently
- * oriented surface, zero volume), `VM_ERR_INVALID_ARGUMENT` (counts whose ×3 overflows),
+ * oriented surface, components nested with the same orientation, zero volume, a needle or
+ * flat sliver whose smallest second moment is below 1e-12 of the largest), `VM_ERR_INVALID_ARGUMENT` (counts whose ×3 overflows),
  * `VM_ERR_INTERNAL`.
  */
 vm_status vm_body_from_mesh(const double *vertices,
@@ -1195,7 +1226,9 @@ vm_status vm_config_set_bspline(struct vm_config *config,
 /**
  * Sets the tension σ ≥ 0 (in 1/time) of `VM_SCHEME_TENSION`: on every key interval the
  * curve solves `x⁽⁴⁾ = σ² ẍ`; σ = 0 is the cubic spline, large σ approaches the key polygon.
- * With σ² = w it is the Euclidean counterpart of `VM_ENERGY_TENSION` with weight w.
+ * With σ² = w it is the Euclidean counterpart of `VM_ENERGY_TENSION` with weight w. Any
+ * finite σ is accepted: where σ times the key-time span exceeds 1e100 the curve is the key
+ * polygon to rounding, and such values are taken as 1e100 (so no size overflows).
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (negative or non-finite).
  */
@@ -1207,7 +1240,8 @@ vm_status vm_config_set_spline_tension(struct vm_config *config,
  * resets every key's ν to 0 (the cubic spline); `count = 1` gives all keys `nu[0]`;
  * otherwise `nu` holds one value per key and `vm_solve` requires `count = key_count`. The
  * second derivative jumps by `ν_i` times the velocity at key i; large ν approaches the key
- * polygon. The values are copied.
+ * polygon (any finite ν is accepted: where ν times the key-time span exceeds 1e100 it is
+ * taken as 1e100, a zero velocity at the key to rounding). The values are copied.
  *
  * Returns `VM_OK`, `VM_ERR_NULL` (`nu` NULL with `count > 0`), `VM_ERR_INVALID_ARGUMENT`
  * (a negative or non-finite value, named by index; the configuration is then unchanged),
@@ -1308,7 +1342,8 @@ vm_status vm_config_set_progress(struct vm_config *config,
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (path not UTF-8, unknown
  * extension, file missing or unreadable), `VM_ERR_INVALID_MESH` (malformed file, face with
  * fewer than 3 corners, index out of range, open or inconsistently oriented surface, zero
- * volume), `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+ * volume), `VM_ERR_LIMIT` (a file over `VM_MAX_MESH_FILE_BYTES`, naming the path and the
+ * limit), `VM_ERR_INTERNAL`.
  */
 vm_status vm_body_from_file(const char *path,
                             struct vm_body **out_body);
@@ -1320,8 +1355,8 @@ vm_status vm_body_from_file(const char *path,
  *
  * Returns `VM_OK`, `VM_ERR_NULL` (`scene` or `path`), `VM_ERR_INVALID_ARGUMENT` (path not
  * UTF-8, unknown extension, file missing or unreadable), `VM_ERR_INVALID_MESH` (message
- * names the file and the obstacle id), `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`. On failure the
- * scene is unchanged.
+ * names the file and the obstacle id), `VM_ERR_LIMIT` (a file over
+ * `VM_MAX_MESH_FILE_BYTES`), `VM_ERR_INTERNAL`. On failure the scene is unchanged.
  */
 vm_status vm_scene_add_obstacle_file(struct vm_scene *scene,
                                      const char *path,
@@ -1698,7 +1733,7 @@ vm_status vm_scene_new(struct vm_scene **out_scene);
  *
  * Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_MESH` (message names the obstacle id:
  * zero counts, non-finite vertex, index out of range, repeated index, open or inconsistently
- * oriented surface, zero volume), `VM_ERR_INVALID_ARGUMENT` (count overflow),
+ * oriented surface, components nested with the same orientation, zero volume), `VM_ERR_INVALID_ARGUMENT` (count overflow),
  * `VM_ERR_LIMIT`.
  */
 vm_status vm_scene_add_obstacle(struct vm_scene *scene,
@@ -1790,7 +1825,9 @@ void vm_scene_free(struct vm_scene *scene);
  * Reads and checks a JSON scene file (format: docs/scene-format.md; the same reader as the
  * Rust `varmotion::io::scene_file::SceneFile::load` and the `solve` example). Mesh files the
  * scene names are not read here but by `vm_scene_file_body`, `vm_scene_file_scene` and
- * `vm_scene_file_solve`, relative to the scene file's directory.
+ * `vm_scene_file_solve`, relative to the scene file's directory. A scene file may name any
+ * mesh file (absolute paths, `..`, links): `vm_scene_file_load_ex` with
+ * `VM_SCENE_FILE_CONFINE_MESHES` confines them to its directory.
  *
  * - `path`: NUL-terminated UTF-8 file path.
  * - `out_file`: receives a new handle owned by the caller (release with
@@ -1800,10 +1837,23 @@ void vm_scene_free(struct vm_scene *scene);
  * `VM_ERR_INVALID_ARGUMENT` (path not UTF-8; file missing or unreadable: "cannot read the
  * file"; invalid JSON, naming the line and column; an unknown key, a missing value, a value of
  * the wrong type or out of range, naming its JSON path such as `keys[1].rotation`),
+ * `VM_ERR_LIMIT` (a file over `VM_MAX_SCENE_FILE_BYTES`, naming the path and the limit),
  * `VM_ERR_INTERNAL`.
  */
 vm_status vm_scene_file_load(const char *path,
                              struct vm_scene_file **out_file);
+
+/**
+ * `vm_scene_file_load` with `flags`: 0 (the same as `vm_scene_file_load`) or
+ * `VM_SCENE_FILE_CONFINE_MESHES`.
+ *
+ * Returns the statuses of `vm_scene_file_load`; `VM_ERR_INVALID_ARGUMENT` also for an unknown
+ * flag bit and, with `VM_SCENE_FILE_CONFINE_MESHES`, for a mesh path that is absolute, has a
+ * `..` component or resolves outside the scene file's directory.
+ */
+vm_status vm_scene_file_load_ex(const char *path,
+                                uint32_t flags,
+                                struct vm_scene_file **out_file);
 
 /**
  * `vm_scene_file_load` for a scene document held in memory.
@@ -1820,6 +1870,19 @@ vm_status vm_scene_file_load(const char *path,
 vm_status vm_scene_file_parse(const char *json,
                               const char *path,
                               struct vm_scene_file **out_file);
+
+/**
+ * `vm_scene_file_parse` with `flags`: 0 (the same as `vm_scene_file_parse`) or
+ * `VM_SCENE_FILE_CONFINE_MESHES`, which confines mesh paths to the directory of `path` (the
+ * current directory when `path` is NULL or has no directory part).
+ *
+ * Returns the statuses of `vm_scene_file_parse`; `VM_ERR_INVALID_ARGUMENT` also for an
+ * unknown flag bit and for mesh paths the flag refuses (see `VM_SCENE_FILE_CONFINE_MESHES`).
+ */
+vm_status vm_scene_file_parse_ex(const char *json,
+                                 const char *path,
+                                 uint32_t flags,
+                                 struct vm_scene_file **out_file);
 
 /**
  * Releases a scene file. NULL is a no-op. Handles built from it (body, scene, config,
@@ -1889,7 +1952,8 @@ vm_status vm_scene_file_key_times(const struct vm_scene_file *file,
  *
  * Error messages start with the scene file's path and `body:`. Returns `VM_OK`,
  * `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (mesh file missing or unreadable, unknown
- * extension), `VM_ERR_INVALID_MESH`, `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+ * extension), `VM_ERR_INVALID_MESH`, `VM_ERR_LIMIT` (e.g. a mesh file over
+ * `VM_MAX_MESH_FILE_BYTES`), `VM_ERR_INTERNAL`.
  */
 vm_status vm_scene_file_body(const struct vm_scene_file *file,
                              struct vm_body **out_body);
@@ -1905,7 +1969,8 @@ vm_status vm_scene_file_body(const struct vm_scene_file *file,
  *
  * Error messages start with the scene file's path and `obstacles[i]:`. Returns `VM_OK`,
  * `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (mesh file missing or unreadable, unknown
- * extension), `VM_ERR_INVALID_MESH`, `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+ * extension), `VM_ERR_INVALID_MESH`, `VM_ERR_LIMIT` (e.g. a mesh file over
+ * `VM_MAX_MESH_FILE_BYTES`), `VM_ERR_INTERNAL`.
  */
 vm_status vm_scene_file_scene(const struct vm_scene_file *file,
                               struct vm_scene **out_scene);
@@ -1940,11 +2005,16 @@ vm_status vm_scene_file_config(const struct vm_scene_file *file,
  *   NULL on failure. Draw it with `vm_motion_write_gltf` and the scene of
  *   `vm_scene_file_scene`.
  *
+ * Every error message starts with the scene file's path; those of the solve (`vm_solve`'s)
+ * add the JSON path they concern where they name a key, the key times, the sample count or
+ * an obstacle, e.g. `pillars.json: keys[2]: key 2 penetrates obstacle 1: ...` or
+ * `s.json: keys[3].time: key_times must increase strictly: ...`.
+ *
  * Returns `VM_OK`, `VM_ERR_NULL` (`file` or `out_motion`), the errors of
- * `vm_scene_file_body` and `vm_scene_file_scene` (messages naming the scene file),
- * `VM_ERR_INVALID_ARGUMENT` (a config whose cyclic flag differs from the file's, and the
- * errors of `vm_solve`), `VM_ERR_KEY_COLLISION`, `VM_ERR_INFEASIBLE`, `VM_ERR_CANCELLED`,
- * `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
+ * `vm_scene_file_body` and `vm_scene_file_scene` (messages naming the scene file and `body`
+ * or `obstacles[i]`), `VM_ERR_INVALID_ARGUMENT` (a config whose cyclic flag differs from the
+ * file's, and the errors of `vm_solve`), `VM_ERR_KEY_COLLISION`, `VM_ERR_INFEASIBLE`,
+ * `VM_ERR_CANCELLED`, `VM_ERR_LIMIT`, `VM_ERR_INTERNAL`.
  */
 vm_status vm_scene_file_solve(const struct vm_scene_file *file,
                               const struct vm_config *config,

@@ -554,3 +554,124 @@ fn shared_real_meshes_load_or_are_rejected_as_open() {
     }
     assert!(closed >= 1 && open >= 1, "closed {closed}, open {open}");
 }
+
+/// The tetrahedron (0,0,0), (1,0,0), (0,1,0), (0,0,1) as OBJ text, outward oriented, with
+/// `extra` lines after its four faces.
+fn tetra_obj(extra: &str) -> String {
+    format!("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n{extra}")
+}
+
+#[test]
+fn obj_faces_with_fewer_than_three_corners_are_rejected_naming_the_line() {
+    // tobj reads an `f` line of one or two corners as a point or a line, which were dropped
+    // without a word (PLY rejects such faces; the header says VM_ERR_INVALID_MESH).
+    let dir = temp_dir("short-faces");
+    for (extra, line, corners) in [
+        ("f 1 2\n", 9, 2),
+        ("# x\nf 3\n", 10, 1),
+        ("f\t2/1  4/1\r\n", 9, 2),
+    ] {
+        let p = dir.join("short.obj");
+        std::fs::write(&p, tetra_obj(extra)).unwrap();
+        let e = err_of(Body::from_file(&p));
+        assert_eq!(e.kind, ErrorKind::InvalidMesh, "{}", e.message);
+        assert!(
+            e.message.contains("short.obj")
+                && e.message.contains(&format!("line {line}"))
+                && e.message.contains(&format!("{corners} corner")),
+            "{extra:?}: {}",
+            e.message
+        );
+        let e = err_of(read_mesh(&p));
+        assert_eq!(e.kind, ErrorKind::InvalidMesh, "{}", e.message);
+    }
+    // Points and polylines stay ignored, also a polyline of three or more vertices (which
+    // tobj would otherwise read as a triangle), and the tetrahedron keeps its volume 1/6.
+    let p = dir.join("ok.obj");
+    std::fs::write(&p, tetra_obj("p 1\nl 1 2\nl 1 2 3\nl 4 3 2 1\n")).unwrap();
+    let m = read_mesh(&p).unwrap();
+    assert_eq!(m.triangles.len(), 4, "{:?}", m.triangles);
+    let b = Body::from_file(&p).unwrap();
+    assert!((b.mass_properties().mass - 1.0 / 6.0).abs() < 1e-15);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn endless_and_oversized_mesh_and_scene_files_are_limit_errors_naming_the_path_and_the_cap() {
+    // A mesh path linked to /dev/zero was read until 4 GB were allocated. Files are read up
+    // to a documented cap (+1 byte, so an endless file stops there): VM_ERR_LIMIT.
+    use varmotion::io::scene_file::SceneFile;
+    use varmotion::io::{MAX_MESH_FILE_BYTES, MAX_SCENE_FILE_BYTES};
+    let dir = temp_dir("limits");
+    let check = |e: varmotion::Error, path: &Path, cap: u64| {
+        assert_eq!(e.kind, ErrorKind::Limit, "{}", e.message);
+        assert!(
+            e.message.contains(&path.display().to_string()) && e.message.contains(&cap.to_string()),
+            "{}",
+            e.message
+        );
+    };
+    // Regular files over the cap (sparse: nothing is written or read).
+    let big_mesh = dir.join("big.stl");
+    std::fs::File::create(&big_mesh)
+        .unwrap()
+        .set_len(MAX_MESH_FILE_BYTES + 1)
+        .unwrap();
+    check(err_of(read_mesh(&big_mesh)), &big_mesh, MAX_MESH_FILE_BYTES);
+    check(
+        err_of(Body::from_file(&big_mesh)),
+        &big_mesh,
+        MAX_MESH_FILE_BYTES,
+    );
+    let big_scene = dir.join("big.json");
+    std::fs::File::create(&big_scene)
+        .unwrap()
+        .set_len(MAX_SCENE_FILE_BYTES + 1)
+        .unwrap();
+    check(
+        err_of(SceneFile::load(&big_scene)),
+        &big_scene,
+        MAX_SCENE_FILE_BYTES,
+    );
+    // Endless files: links to /dev/zero (skipped where there is none).
+    if Path::new("/dev/zero").exists() {
+        let zero_scene = dir.join("zero.json");
+        std::os::unix::fs::symlink("/dev/zero", &zero_scene).unwrap();
+        check(
+            err_of(SceneFile::load(&zero_scene)),
+            &zero_scene,
+            MAX_SCENE_FILE_BYTES,
+        );
+        let zero_mesh = dir.join("zero.obj");
+        std::os::unix::fs::symlink("/dev/zero", &zero_mesh).unwrap();
+        let mut scene = Scene::new();
+        check(
+            err_of(scene.add_obstacle_file(&zero_mesh)),
+            &zero_mesh,
+            MAX_MESH_FILE_BYTES,
+        );
+        assert!(scene.is_empty());
+        // Named by a scene file: the scene file and `body` prefix the same error.
+        let doc = dir.join("scene.json");
+        std::fs::write(
+            &doc,
+            r#"{"body": {"mesh": "zero.obj"}, "keys": [{}, {"translation": [1, 0, 0]}]}"#,
+        )
+        .unwrap();
+        let e = err_of(SceneFile::load(&doc).unwrap().build_body());
+        check(e.clone(), &zero_mesh, MAX_MESH_FILE_BYTES);
+        assert!(
+            e.message.starts_with(&format!("{}: body: ", doc.display())),
+            "{}",
+            e.message
+        );
+    } else {
+        println!("/dev/zero is absent: the endless-file cases are skipped");
+    }
+    // A small file still loads: the known mesh as OBJ.
+    let (v, t) = known_mesh();
+    let ok = dir.join("ok.obj");
+    write_obj(&ok, &v, &t);
+    assert!(Body::from_file(&ok).is_ok());
+    std::fs::remove_dir_all(&dir).ok();
+}

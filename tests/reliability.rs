@@ -995,3 +995,683 @@ fn time_units_do_not_change_the_motion() {
         }
     }
 }
+
+/// What a progress callback saw: how often it ran and whether the message of its own failing
+/// call was set while it ran.
+#[derive(Default)]
+struct CallbackLog {
+    calls: u32,
+    saw_its_error: bool,
+}
+
+/// A progress callback that makes a failing library call (a NULL config) on every iterate.
+unsafe extern "C" fn failing_call_in_callback(
+    user_data: *mut std::ffi::c_void,
+    _: *const vm_progress,
+) -> i32 {
+    // SAFETY: user_data is the test's CallbackLog, alive for the solve.
+    let log = unsafe { &mut *(user_data as *mut CallbackLog) };
+    log.calls += 1;
+    // SAFETY: NULL config on purpose (VM_ERR_NULL, nothing dereferenced).
+    let s = unsafe { vm_config_set_method(ptr::null_mut(), VM_METHOD_VMD) };
+    log.saw_its_error |= s == VM_ERR_NULL && message().contains("config");
+    0
+}
+
+#[test]
+fn a_success_clears_the_messages_of_failing_calls_made_by_its_callback() {
+    // The header: vm_last_error_message() is "" after a successful call. A progress callback
+    // that called a failing vm_ function left that call's message behind vm_solve's VM_OK.
+    let fx = Fixture::new();
+    let mut log = CallbackLog::default();
+    // SAFETY: live handles; the log outlives every solve below; handles freed here.
+    unsafe {
+        let mut cfg = ptr::null_mut();
+        assert_eq!(vm_config_new(&mut cfg), VM_OK);
+        assert_eq!(vm_config_set_method(cfg, VM_METHOD_VMD), VM_OK);
+        assert_eq!(
+            vm_config_set_progress(
+                cfg,
+                Some(failing_call_in_callback),
+                &mut log as *mut CallbackLog as *mut std::ffi::c_void
+            ),
+            VM_OK
+        );
+        let mut m = ptr::null_mut();
+        let s = vm_solve(
+            fx.body,
+            ptr::null(),
+            fx.keys.as_ptr(),
+            ptr::null(),
+            fx.keys.len(),
+            cfg,
+            &mut m,
+        );
+        assert_eq!(s, VM_OK, "{}", message());
+        assert!(
+            log.calls > 0 && log.saw_its_error,
+            "the callback did not run"
+        );
+        assert_eq!(message(), "", "vm_solve succeeded but left a message");
+        vm_motion_free(m);
+        vm_config_free(cfg);
+
+        // The same through a scene file solve, whose config carries the callback.
+        let doc = c"{\"body\": {\"box\": {\"size\": [1, 0.5, 0.25]}}, \"method\": \"vmd\",
+                    \"keys\": [{}, {\"translation\": [2, 0, 0]}, {\"translation\": [3, 1, 0]}]}";
+        let mut file = ptr::null_mut();
+        assert_eq!(
+            vm_scene_file_parse(doc.as_ptr(), ptr::null(), &mut file),
+            VM_OK
+        );
+        let mut cfg = ptr::null_mut();
+        assert_eq!(vm_scene_file_config(file, &mut cfg), VM_OK);
+        log = CallbackLog::default();
+        assert_eq!(
+            vm_config_set_progress(
+                cfg,
+                Some(failing_call_in_callback),
+                &mut log as *mut CallbackLog as *mut std::ffi::c_void
+            ),
+            VM_OK
+        );
+        let mut m = ptr::null_mut();
+        assert_eq!(
+            vm_scene_file_solve(file, cfg, &mut m),
+            VM_OK,
+            "{}",
+            message()
+        );
+        assert!(
+            log.calls > 0 && log.saw_its_error,
+            "the callback did not run"
+        );
+        assert_eq!(
+            message(),
+            "",
+            "vm_scene_file_solve succeeded but left a message"
+        );
+        vm_motion_free(m);
+        vm_config_free(cfg);
+        vm_scene_file_free(file);
+    }
+}
+
+#[test]
+fn needle_and_sliver_meshes_are_invalid_meshes_and_flat_point_sets_invalid_arguments() {
+    // A mesh that encloses a volume (above the zero-volume test) but is so thin that its
+    // smallest second moment vanishes to rounding: it was VM_ERR_INVALID_ARGUMENT with the
+    // point-set message; a mesh content problem is VM_ERR_INVALID_MESH.
+    let body_of = |a: f64, b: f64, c: f64| {
+        let (v, f) = box_mesh(a, b, c, [0.3, -0.2, 0.1]);
+        let v: Vec<f64> = v.iter().flatten().copied().collect();
+        let f: Vec<u32> = f.iter().flatten().copied().collect();
+        let mut body = std::ptr::dangling_mut::<vm_body>();
+        // SAFETY: local arrays of 8 vertices and 12 triangles; the body is freed here.
+        let s = unsafe { vm_body_from_mesh(v.as_ptr(), 8, f.as_ptr(), 12, &mut body) };
+        let msg = message();
+        // SAFETY: NULL or a live handle created above.
+        unsafe { vm_body_free(body) };
+        (s, body.is_null(), msg)
+    };
+    for (what, a, b, c) in [
+        ("flat sliver", 0.5, 0.5, 5e-9),
+        ("needle", 0.5, 2.5e-7, 2.5e-7),
+    ] {
+        let (s, null, msg) = body_of(a, b, c);
+        assert_eq!(s, VM_ERR_INVALID_MESH, "{what}: {msg}");
+        assert!(null, "{what}: out-handle not NULL");
+        assert!(
+            msg.contains("body mesh") && msg.contains("needle or a flat sliver"),
+            "{what}: {msg}"
+        );
+    }
+    // Thin but resolvable (smallest moment 1e-10 of the largest): a body.
+    let (s, _, msg) = body_of(0.5, 0.5, 5e-6);
+    assert_eq!(s, VM_OK, "{msg}");
+    // The corners of the sliver as weighted points: still VM_ERR_INVALID_ARGUMENT.
+    let (v, _) = box_mesh(0.5, 0.5, 5e-9, [0.3, -0.2, 0.1]);
+    let p: Vec<f64> = v.iter().flatten().copied().collect();
+    let mut body = std::ptr::dangling_mut::<vm_body>();
+    // SAFETY: 8 local points; nothing is created on failure.
+    let s = unsafe { vm_body_from_points(p.as_ptr(), 8, ptr::null(), &mut body) };
+    assert_eq!(s, VM_ERR_INVALID_ARGUMENT, "{}", message());
+    assert!(
+        body.is_null() && message().contains("coplanar"),
+        "{}",
+        message()
+    );
+}
+
+#[test]
+fn nested_shells_of_one_orientation_are_invalid_meshes_and_hollow_solids_are_accepted() {
+    // Two nested shells facing the same way were accepted with the volume between them
+    // counted twice; a hollow solid (inner shell inward) must stay accepted.
+    use varmotion::kinematics::Body;
+    use varmotion::obstacles::Scene;
+    use varmotion::shapes::{Mesh, box_mesh, icosphere, merge};
+    let flip = |m: &Mesh| -> Mesh {
+        (
+            m.0.clone(),
+            m.1.iter().map(|t| [t[0], t[2], t[1]]).collect(),
+        )
+    };
+    let mass = |m: &Mesh| Body::from_mesh(&m.0, &m.1).unwrap().mass_properties().mass;
+    for offset in [[0.0; 3], [3e6, -1e6, 2e6]] {
+        let at = |c: [f64; 3]| [c[0] + offset[0], c[1] + offset[1], c[2] + offset[2]];
+        let outer = icosphere([2.0; 3], at([0.0; 3]), 2, |_| 1.0);
+        let inner = box_mesh([0.6, 0.5, 0.4], at([0.3, -0.2, 0.1]), 2);
+        let island = icosphere([0.2; 3], at([0.3, -0.2, 0.1]), 1, |_| 1.0);
+        let apart = box_mesh([0.5; 3], at([5.0, 0.0, 0.0]), 1);
+        let overlapping = box_mesh([0.5; 3], at([2.2, 0.0, 0.0]), 1);
+        let rejected: [(&str, Mesh, &str); 5] = [
+            (
+                "nested, both outward",
+                merge(&[outer.clone(), inner.clone()]),
+                "nested with the same orientation",
+            ),
+            (
+                "nested, both inward",
+                flip(&merge(&[outer.clone(), inner.clone()])),
+                "nested with the same orientation",
+            ),
+            (
+                "the inner shell first",
+                merge(&[inner.clone(), outer.clone()]),
+                "nested with the same orientation",
+            ),
+            (
+                "overlapping",
+                merge(&[outer.clone(), overlapping.clone()]),
+                "overlap",
+            ),
+            (
+                "an inverted shell beside the solid",
+                merge(&[outer.clone(), flip(&apart)]),
+                "inverted shell",
+            ),
+        ];
+        for (what, m, needle) in &rejected {
+            let e = Body::from_mesh(&m.0, &m.1).unwrap_err();
+            assert_eq!(
+                e.kind,
+                varmotion::ErrorKind::InvalidMesh,
+                "{what}: {}",
+                e.message
+            );
+            assert!(e.message.contains(needle), "{what}: {}", e.message);
+            let e = Scene::new().add_obstacle(&m.0, &m.1).unwrap_err();
+            assert_eq!(
+                e.kind,
+                varmotion::ErrorKind::InvalidMesh,
+                "{what}: {}",
+                e.message
+            );
+            assert!(e.message.contains("obstacle 0"), "{what}: {}", e.message);
+        }
+        // Solids of several shells: the volume is what each shell adds or takes away.
+        let (vo, vi, vs, va) = (mass(&outer), mass(&inner), mass(&island), mass(&apart));
+        let accepted: [(&str, Mesh, f64); 5] = [
+            ("hollow", merge(&[outer.clone(), flip(&inner)]), vo - vi),
+            (
+                "hollow, inner shell first",
+                merge(&[flip(&inner), outer.clone()]),
+                vo - vi,
+            ),
+            (
+                "hollow, all inward",
+                merge(&[flip(&outer), inner.clone()]),
+                vo - vi,
+            ),
+            (
+                "an island in the cavity",
+                merge(&[outer.clone(), flip(&inner), island.clone()]),
+                vo - vi + vs,
+            ),
+            (
+                "two solids apart",
+                merge(&[outer.clone(), apart.clone()]),
+                vo + va,
+            ),
+        ];
+        for (what, m, volume) in &accepted {
+            let b = Body::from_mesh(&m.0, &m.1).unwrap_or_else(|e| panic!("{what}: {}", e.message));
+            let got = b.mass_properties().mass;
+            assert!(
+                (got - volume).abs() <= 1e-9 * volume,
+                "{what}: volume {got}, expected {volume}"
+            );
+            Scene::new()
+                .add_obstacle(&m.0, &m.1)
+                .unwrap_or_else(|e| panic!("{what}: {}", e.message));
+        }
+    }
+    // Through the C ABI: the nested pair is VM_ERR_INVALID_MESH, out-handle NULL.
+    let m = merge(&[
+        icosphere([2.0; 3], [0.0; 3], 1, |_| 1.0),
+        box_mesh([0.5; 3], [0.0; 3], 1),
+    ]);
+    let v: Vec<f64> = m.0.iter().flatten().copied().collect();
+    let f: Vec<u32> = m.1.iter().flatten().copied().collect();
+    let mut body = std::ptr::dangling_mut::<vm_body>();
+    // SAFETY: local arrays of the counts passed; nothing is created on failure.
+    let s = unsafe { vm_body_from_mesh(v.as_ptr(), m.0.len(), f.as_ptr(), m.1.len(), &mut body) };
+    assert_eq!(s, VM_ERR_INVALID_MESH, "{}", message());
+    assert!(
+        body.is_null() && message().contains("nested"),
+        "{}",
+        message()
+    );
+}
+
+/// Scene documents whose solve fails, with the status and the start of the message
+/// (after the file's name) that `vm_scene_file_solve` and `SceneFile::solve` must give.
+fn failing_scene_solves() -> Vec<(&'static str, String, vm_status, &'static str)> {
+    let body = r#""body": {"box": {"size": [1, 0.5, 0.25]}}"#;
+    let line = |k: f64| format!(r#"{{"translation": [{k}, 0, 0]}}"#);
+    vec![
+        (
+            "a key inside an obstacle",
+            format!(
+                r#"{{{body}, "obstacles": [{{"box": {{"size": [1, 1, 1], "center": [5, 0, 0]}}}},
+                   {{"box": {{"size": [1, 1, 1]}}}}], "keys": [{}, {{}}, {}]}}"#,
+                line(-3.0),
+                line(3.0)
+            ),
+            VM_ERR_KEY_COLLISION,
+            "keys[1]: key 1 penetrates obstacle 1",
+        ),
+        (
+            "times not increasing",
+            format!(
+                r#"{{{body}, "keys": [{{"time": 0}}, {{"translation": [1, 0, 0], "time": 1}},
+                   {{"translation": [2, 0, 0], "time": 1}}]}}"#
+            ),
+            VM_ERR_INVALID_ARGUMENT,
+            "keys[2].time: key_times must increase strictly",
+        ),
+        (
+            "a period ending too early",
+            format!(
+                r#"{{{body}, "cyclic": true, "period_end": 1, "keys": [{{"time": 0}},
+                   {{"translation": [1, 0, 0], "time": 1}}, {{"translation": [2, 0, 0], "time": 2}}]}}"#
+            ),
+            VM_ERR_INVALID_ARGUMENT,
+            "period_end: key_times must increase strictly",
+        ),
+        (
+            "a key interval too short",
+            format!(
+                r#"{{{body}, "keys": [{{"time": 0}}, {{"translation": [1, 0, 0], "time": 1e-14}},
+                   {{"translation": [2, 0, 0], "time": 1}}]}}"#
+            ),
+            VM_ERR_INVALID_ARGUMENT,
+            "keys[1].time: key interval 0 lasts",
+        ),
+        (
+            "the same pose twice without times",
+            format!(
+                r#"{{{body}, "keys": [{{}}, {}, {}]}}"#,
+                line(1.0),
+                line(1.0)
+            ),
+            VM_ERR_INVALID_ARGUMENT,
+            "keys[2]: keys 1 and 2 are the same pose",
+        ),
+        (
+            "too few samples",
+            format!(
+                r#"{{{body}, "samples": 3, "keys": [{{}}, {}, {}, {}]}}"#,
+                line(1.0),
+                line(2.0),
+                line(3.0)
+            ),
+            VM_ERR_INVALID_ARGUMENT,
+            "samples: sample_count = 3 is too small",
+        ),
+        (
+            "CMD through a wall",
+            format!(
+                r#"{{{body}, "method": "cmd", "obstacles": [{{"box": {{"size": [0.5, 3, 3]}}}}],
+                   "keys": [{}, {}]}}"#,
+                line(-3.0),
+                line(3.0)
+            ),
+            VM_ERR_INFEASIBLE,
+            "obstacles[0]: the unconstrained CMD motion comes to signed distance",
+        ),
+        (
+            "E3 with two keys (no JSON path: the file's name only)",
+            format!(
+                r#"{{{body}, "energy": "e3", "keys": [{{}}, {}]}}"#,
+                line(1.0)
+            ),
+            VM_ERR_INVALID_ARGUMENT,
+            "2 keys are too few for this energy",
+        ),
+    ]
+}
+
+#[test]
+fn scene_file_solve_errors_name_the_file_and_the_json_path() {
+    // The solve stage's errors (vm_solve's messages) did not name the scene file, nor the
+    // key or obstacle of the file they concern.
+    use varmotion::io::scene_file::SceneFile;
+    let dir = std::env::temp_dir().join(format!("varmotion-solve-errors-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (i, (what, doc, status, expected)) in failing_scene_solves().into_iter().enumerate() {
+        let path = dir.join(format!("s{i}.json"));
+        std::fs::write(&path, &doc).unwrap();
+        let want = format!("{}: {expected}", path.display());
+        // Rust (the solve example's path).
+        let e = SceneFile::load(&path)
+            .unwrap()
+            .solve(&mut |_| true)
+            .expect_err(what);
+        assert!(e.message.starts_with(&want), "{what}: {}", e.message);
+        // C.
+        let c_path = std::ffi::CString::new(path.display().to_string()).unwrap();
+        let mut file = ptr::null_mut();
+        let mut m = std::ptr::dangling_mut::<vm_motion>();
+        // SAFETY: NUL-terminated path, writable out-pointers; the file handle is freed here.
+        unsafe {
+            assert_eq!(
+                vm_scene_file_load(c_path.as_ptr(), &mut file),
+                VM_OK,
+                "{what}"
+            );
+            assert_eq!(
+                vm_scene_file_solve(file, ptr::null(), &mut m),
+                status,
+                "{what}"
+            );
+            assert!(m.is_null());
+            vm_scene_file_free(file);
+        }
+        assert!(message().starts_with(&want), "{what}: {}", message());
+        // The solver's own message follows unchanged: no prefix twice.
+        assert_eq!(message().matches(&path.display().to_string()).count(), 1);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A closed box as OBJ text (half-extents 0.5, 0.3, 0.2 about the origin).
+fn box_obj() -> String {
+    let (v, f) = box_mesh(0.5, 0.3, 0.2, [0.0; 3]);
+    let mut s = String::new();
+    for p in &v {
+        s += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+    }
+    for t in &f {
+        s += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    s
+}
+
+#[test]
+fn confined_scene_files_refuse_mesh_paths_leaving_their_directory() {
+    // Scene files may name any mesh file (absolute paths, `..`, links); a service solving
+    // uploaded scene files confines them to the scene's directory.
+    use std::ffi::CString;
+    use varmotion::io::scene_file::{SceneFile, SceneFileOptions};
+    let tmp = std::env::temp_dir().join(format!("varmotion-confine-{}", std::process::id()));
+    let root = tmp.join("upload");
+    std::fs::create_dir_all(root.join("sub")).unwrap();
+    std::fs::write(root.join("sub/part.obj"), box_obj()).unwrap();
+    std::fs::write(tmp.join("outside.obj"), box_obj()).unwrap();
+    std::os::unix::fs::symlink("../outside.obj", root.join("escape.obj")).unwrap();
+    std::os::unix::fs::symlink("sub/part.obj", root.join("inside.obj")).unwrap();
+    let confined = SceneFileOptions {
+        confine_meshes: true,
+    };
+    let inside_abs = std::fs::canonicalize(root.join("sub/part.obj")).unwrap();
+    let doc = |body: &str, obstacle: &str| {
+        format!(
+            r#"{{"body": {{"mesh": "{body}"}}, "obstacles": [{{"box": {{"size": [1, 1, 1],
+               "center": [0, 5, 0]}}}}, {{"mesh": "{obstacle}"}}],
+               "keys": [{{"translation": [0, -5, 0]}}, {{"translation": [2, -5, 0]}}]}}"#
+        )
+    };
+    let scene = root.join("scene.json");
+    let far = "sub/part.obj"; // an allowed path for the other shape
+    let refused = [
+        (inside_abs.display().to_string(), "is absolute"),
+        ("../outside.obj".to_string(), "has a \"..\" component"),
+        ("sub/../sub/part.obj".to_string(), "has a \"..\" component"),
+        (
+            "escape.obj".to_string(),
+            "outside the scene file's directory",
+        ),
+    ];
+    for (path, why) in &refused {
+        for (at, text) in [
+            ("body.mesh", doc(path, far)),
+            ("obstacles[1].mesh", doc(far, path)),
+        ] {
+            std::fs::write(&scene, &text).unwrap();
+            let e = SceneFile::load_with(&scene, &confined).unwrap_err();
+            assert_eq!(
+                e.kind,
+                varmotion::ErrorKind::InvalidArgument,
+                "{}",
+                e.message
+            );
+            let want = format!("{}: {at}: ", scene.display());
+            assert!(
+                e.message.starts_with(&want) && e.message.contains(why),
+                "{path}: {}",
+                e.message
+            );
+            assert!(
+                e.message.contains(path.trim_start_matches("../")),
+                "{}",
+                e.message
+            );
+            // Not confined: the same file loads and its meshes are read.
+            let f = SceneFile::load(&scene).unwrap();
+            f.build_body().unwrap();
+            assert_eq!(f.build_scene().unwrap().len(), 2);
+        }
+    }
+    // The escaping link names where it leads.
+    std::fs::write(&scene, doc("escape.obj", far)).unwrap();
+    let e = SceneFile::load_with(&scene, &confined).unwrap_err();
+    let outside = std::fs::canonicalize(tmp.join("outside.obj")).unwrap();
+    assert!(
+        e.message.contains(&outside.display().to_string()),
+        "{}",
+        e.message
+    );
+    // Allowed: a relative path into a subdirectory, a link that stays inside.
+    for body in ["sub/part.obj", "./sub/part.obj", "inside.obj"] {
+        std::fs::write(&scene, doc(body, "inside.obj")).unwrap();
+        let f = SceneFile::load_with(&scene, &confined).unwrap();
+        let solved = f.solve(&mut |_| true).unwrap();
+        assert!((solved.body.mass_properties().mass - 0.24).abs() < 1e-12);
+        assert_eq!(solved.scene.len(), 2);
+    }
+    // Checked again when the mesh is read: a link re-pointed after loading is refused.
+    std::os::unix::fs::symlink("sub/part.obj", root.join("moving.obj")).unwrap();
+    std::fs::write(&scene, doc("moving.obj", far)).unwrap();
+    let f = SceneFile::load_with(&scene, &confined).unwrap();
+    std::fs::remove_file(root.join("moving.obj")).unwrap();
+    std::os::unix::fs::symlink("../outside.obj", root.join("moving.obj")).unwrap();
+    let e = f.build_body().unwrap_err();
+    assert!(
+        e.message
+            .starts_with(&format!("{}: body: the mesh path", scene.display()))
+            && e.message.contains("outside the scene file's directory"),
+        "{}",
+        e.message
+    );
+    // A missing file is the reader's usual error, confined or not.
+    std::fs::write(&scene, doc("sub/none.obj", far)).unwrap();
+    let e = SceneFile::load_with(&scene, &confined)
+        .unwrap()
+        .build_body()
+        .unwrap_err();
+    assert!(e.message.contains("cannot read the file"), "{}", e.message);
+
+    // C: vm_scene_file_load_ex / _parse_ex with VM_SCENE_FILE_CONFINE_MESHES.
+    std::fs::write(&scene, doc("escape.obj", far)).unwrap();
+    let c_scene = CString::new(scene.display().to_string()).unwrap();
+    // SAFETY: NUL-terminated strings, writable out-pointers; handles freed here.
+    unsafe {
+        let mut f = std::ptr::dangling_mut::<vm_scene_file>();
+        let s = vm_scene_file_load_ex(c_scene.as_ptr(), VM_SCENE_FILE_CONFINE_MESHES, &mut f);
+        assert_eq!(s, VM_ERR_INVALID_ARGUMENT, "{}", message());
+        assert!(
+            f.is_null() && message().contains("body.mesh: the mesh path"),
+            "{}",
+            message()
+        );
+        let s = vm_scene_file_load_ex(c_scene.as_ptr(), 2, &mut f);
+        assert_eq!(s, VM_ERR_INVALID_ARGUMENT);
+        assert!(
+            f.is_null() && message().contains("flags = 0x2"),
+            "{}",
+            message()
+        );
+        assert_eq!(vm_scene_file_load_ex(c_scene.as_ptr(), 0, &mut f), VM_OK);
+        vm_scene_file_free(f);
+        let text = CString::new(doc("/etc/hosts.obj", far)).unwrap();
+        let s = vm_scene_file_parse_ex(
+            text.as_ptr(),
+            ptr::null(),
+            VM_SCENE_FILE_CONFINE_MESHES,
+            &mut f,
+        );
+        assert_eq!(s, VM_ERR_INVALID_ARGUMENT);
+        assert!(
+            message()
+                .starts_with("(scene): body.mesh: the mesh path \"/etc/hosts.obj\" is absolute"),
+            "{}",
+            message()
+        );
+    }
+    std::fs::remove_dir_all(&tmp).ok();
+}
+
+/// The longest run of digits in `s`.
+fn longest_digit_run(s: &str) -> usize {
+    s.split(|c: char| !c.is_ascii_digit())
+        .map(str::len)
+        .max()
+        .unwrap_or(0)
+}
+
+#[test]
+fn messages_print_huge_and_tiny_values_in_exponent_form() {
+    // Rust's `{}` of an f64 writes every digit: a tension weight of -1e300 was quoted as a
+    // 301-digit integer. Values a caller gives are printed through error::num.
+    let fx = Fixture::new();
+    let mut rows = Vec::new();
+    let huge = -1.5e300;
+    // SAFETY (whole block): live handles of the fixture, local arrays of the counts passed,
+    // out-pointers to locals; everything created is freed.
+    unsafe {
+        check(
+            &mut rows,
+            "tension weight",
+            vm_config_set_energy(fx.cfg, VM_ENERGY_TENSION, huge),
+            VM_ERR_INVALID_ARGUMENT,
+            "-1.5e300",
+        );
+        check(
+            &mut rows,
+            "smoothing weight",
+            vm_config_set_energy(fx.cfg, VM_ENERGY_SMOOTHING, huge),
+            VM_ERR_INVALID_ARGUMENT,
+            "-1.5e300",
+        );
+        check(
+            &mut rows,
+            "spline tension",
+            vm_config_set_spline_tension(fx.cfg, huge),
+            VM_ERR_INVALID_ARGUMENT,
+            "-1.5e300",
+        );
+        check(
+            &mut rows,
+            "nu",
+            vm_config_set_nu(fx.cfg, &huge, 1),
+            VM_ERR_INVALID_ARGUMENT,
+            "nu[0] = -1.5e300",
+        );
+        check(
+            &mut rows,
+            "clearance",
+            vm_config_set_clearance(fx.cfg, huge),
+            VM_ERR_INVALID_ARGUMENT,
+            "-1.5e300",
+        );
+        check(
+            &mut rows,
+            "tolerance",
+            vm_config_set_iterations(fx.cfg, 10, -2e-300),
+            VM_ERR_INVALID_ARGUMENT,
+            "-2e-300",
+        );
+        let mut body = ptr::null_mut();
+        let mut pts: Vec<f64> = fx.v.clone();
+        let w = [1.0, 1.0, -3e250, 1.0, 1.0, 1.0, 1.0, 1.0];
+        check(
+            &mut rows,
+            "points: weight",
+            vm_body_from_points(pts.as_ptr(), 8, w.as_ptr(), &mut body),
+            VM_ERR_INVALID_ARGUMENT,
+            "weights[2] = -3e250",
+        );
+        pts[3] = 1e300;
+        pts[4] = f64::NAN;
+        check(
+            &mut rows,
+            "points: non-finite",
+            vm_body_from_points(pts.as_ptr(), 8, ptr::null(), &mut body),
+            VM_ERR_INVALID_ARGUMENT,
+            "(1e300, NaN",
+        );
+        check(
+            &mut rows,
+            "mesh: non-finite",
+            vm_body_from_mesh(pts.as_ptr(), 8, fx.f.as_ptr(), 12, &mut body),
+            VM_ERR_INVALID_MESH,
+            "(1e300, NaN",
+        );
+        let mut scene = ptr::null_mut();
+        assert_eq!(vm_scene_new(&mut scene), VM_OK);
+        let pose = vm_pose {
+            rotation: [1e100, 0.0, 0.0, 0.0],
+            translation: [0.0; 3],
+        };
+        let mut d = 0.0;
+        check(
+            &mut rows,
+            "distance: quaternion norm",
+            vm_scene_distance(scene, fx.body, &pose, &mut d),
+            VM_ERR_INVALID_ARGUMENT,
+            "(1e100, 0, 0, 0) has norm 1e100",
+        );
+        vm_scene_free(scene);
+        let mut surface = ptr::null_mut();
+        check(
+            &mut rows,
+            "sphere radius",
+            vm_surface_new_sphere([0.0; 3].as_ptr(), 4e300, &mut surface),
+            VM_ERR_INVALID_ARGUMENT,
+            "4e300",
+        );
+        check(
+            &mut rows,
+            "sphere centre",
+            vm_surface_new_sphere([2e200, 0.0, 0.0].as_ptr(), 1.0, &mut surface),
+            VM_ERR_INVALID_ARGUMENT,
+            "(2e200, 0, 0)",
+        );
+    }
+    let failed: Vec<&String> = rows
+        .iter()
+        .filter(|r| r.starts_with("FAIL") || longest_digit_run(r) > 20)
+        .collect();
+    assert!(failed.is_empty(), "{}", rows.join("\n"));
+}

@@ -29,7 +29,7 @@ pub use nu::NuSpline;
 pub use subdivision::SubdivisionCurve;
 pub use tension::TensionSpline;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, num};
 
 /// A curve in `R^dim` produced by a linear scheme.
 pub trait Curve: std::fmt::Debug + Send + Sync {
@@ -58,6 +58,13 @@ pub const MAX_BSPLINE_DEGREE: usize = 4;
 pub const MAX_SUBDIVISION_ROUNDS: u32 = 20;
 /// Default number of variational subdivision rounds (the thesis' Remark 4.8 uses 5).
 pub const DEFAULT_SUBDIVISION_ROUNDS: u32 = 5;
+
+/// Spline tension σ and ν (in 1/parameter unit) beyond which the curve is the polygon of its
+/// control values to rounding (its distance from the polygon is of order 1/σ relative): larger
+/// values, including the +∞ that σ or ν times a long key-time span overflows to, are taken as
+/// this one. (At σ ≈ 1e308 the spline's second derivatives overflowed and CMD's poses became
+/// NaN; ν = +∞ was refused as an internal error.)
+pub const SATURATED_TENSION: f64 = 1e100;
 
 /// A linear curve scheme for CMD.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -142,7 +149,8 @@ impl Scheme {
             Scheme::Tension { tension } => {
                 if !(*tension >= 0.0) || !tension.is_finite() {
                     return Err(Error::invalid(format!(
-                        "spline tension = {tension} must be finite and non-negative"
+                        "spline tension = {} must be finite and non-negative",
+                        num(*tension)
                     )));
                 }
             }
@@ -157,7 +165,8 @@ impl Scheme {
                 for (i, &v) in nu.iter().enumerate() {
                     if !(v >= 0.0) || !v.is_finite() {
                         return Err(Error::invalid(format!(
-                            "nu[{i}] = {v} must be finite and non-negative"
+                            "nu[{i}] = {} must be finite and non-negative",
+                            num(v)
                         )));
                     }
                 }

@@ -4,7 +4,7 @@ use std::ffi::c_void;
 
 use super::{guard, guard_void, handle_mut, new_handle, vm_status};
 use crate::curves::{DEFAULT_SUBDIVISION_ROUNDS, KnotKind, MAX_SUBDIVISION_ROUNDS, Scheme};
-use crate::error::{Error, ErrorKind};
+use crate::error::{Error, ErrorKind, num};
 use crate::motion::{Method, SolveOptions};
 use crate::optimize::{EnergyKind, StepRule};
 
@@ -239,7 +239,8 @@ pub unsafe extern "C" fn vm_config_set_energy(
             VM_ENERGY_TENSION => {
                 if !(weight >= 0.0) || !weight.is_finite() {
                     return Err(Error::invalid(format!(
-                        "tension weight = {weight} must be finite and non-negative"
+                        "tension weight = {} must be finite and non-negative",
+                        num(weight)
                     )));
                 }
                 EnergyKind::Tension(weight)
@@ -247,7 +248,8 @@ pub unsafe extern "C" fn vm_config_set_energy(
             VM_ENERGY_SMOOTHING => {
                 if !(weight > 0.0) || !weight.is_finite() {
                     return Err(Error::invalid(format!(
-                        "smoothing weight = {weight} must be finite and positive"
+                        "smoothing weight = {} must be finite and positive",
+                        num(weight)
                     )));
                 }
                 EnergyKind::Smoothing(weight)
@@ -373,7 +375,9 @@ pub unsafe extern "C" fn vm_config_set_bspline(
 
 /// Sets the tension σ ≥ 0 (in 1/time) of `VM_SCHEME_TENSION`: on every key interval the
 /// curve solves `x⁽⁴⁾ = σ² ẍ`; σ = 0 is the cubic spline, large σ approaches the key polygon.
-/// With σ² = w it is the Euclidean counterpart of `VM_ENERGY_TENSION` with weight w.
+/// With σ² = w it is the Euclidean counterpart of `VM_ENERGY_TENSION` with weight w. Any
+/// finite σ is accepted: where σ times the key-time span exceeds 1e100 the curve is the key
+/// polygon to rounding, and such values are taken as 1e100 (so no size overflows).
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL`, `VM_ERR_INVALID_ARGUMENT` (negative or non-finite).
 #[unsafe(no_mangle)]
@@ -384,7 +388,8 @@ pub unsafe extern "C" fn vm_config_set_spline_tension(
     with_config(config, |c| {
         if !(tension >= 0.0) || !tension.is_finite() {
             return Err(Error::invalid(format!(
-                "spline tension = {tension} must be finite and non-negative"
+                "spline tension = {} must be finite and non-negative",
+                num(tension)
             )));
         }
         c.spline_tension = tension;
@@ -397,7 +402,8 @@ pub unsafe extern "C" fn vm_config_set_spline_tension(
 /// resets every key's ν to 0 (the cubic spline); `count = 1` gives all keys `nu[0]`;
 /// otherwise `nu` holds one value per key and `vm_solve` requires `count = key_count`. The
 /// second derivative jumps by `ν_i` times the velocity at key i; large ν approaches the key
-/// polygon. The values are copied.
+/// polygon (any finite ν is accepted: where ν times the key-time span exceeds 1e100 it is
+/// taken as 1e100, a zero velocity at the key to rounding). The values are copied.
 ///
 /// Returns `VM_OK`, `VM_ERR_NULL` (`nu` NULL with `count > 0`), `VM_ERR_INVALID_ARGUMENT`
 /// (a negative or non-finite value, named by index; the configuration is then unchanged),
@@ -428,7 +434,8 @@ pub unsafe extern "C" fn vm_config_set_nu(
         for (i, &v) in values.iter().enumerate() {
             if !(v >= 0.0) || !v.is_finite() {
                 return Err(Error::invalid(format!(
-                    "nu[{i}] = {v} must be finite and non-negative"
+                    "nu[{i}] = {} must be finite and non-negative",
+                    num(v)
                 )));
             }
         }
@@ -508,7 +515,8 @@ pub unsafe extern "C" fn vm_config_set_clearance(
     with_config(config, |c| {
         if !(clearance >= 0.0) || !clearance.is_finite() {
             return Err(Error::invalid(format!(
-                "clearance = {clearance} must be finite and non-negative"
+                "clearance = {} must be finite and non-negative",
+                num(clearance)
             )));
         }
         c.clearance = clearance;
@@ -532,7 +540,8 @@ pub unsafe extern "C" fn vm_config_set_iterations(
     with_config(config, |c| {
         if !(tolerance >= 0.0) || !tolerance.is_finite() {
             return Err(Error::invalid(format!(
-                "tolerance = {tolerance} must be finite and non-negative"
+                "tolerance = {} must be finite and non-negative",
+                num(tolerance)
             )));
         }
         c.options.optim.max_iterations = max_iterations as usize;

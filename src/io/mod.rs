@@ -20,6 +20,9 @@
 //! - The result is validated like any mesh handed to [`Body::from_mesh`] or
 //!   [`Scene::add_obstacle`]: open or inconsistently oriented surfaces are rejected with the
 //!   validator's message, prefixed with the file name.
+//! - **Size.** Files over [`MAX_MESH_FILE_BYTES`] (1 GiB) are [`ErrorKind::Limit`]; files
+//!   without a size (devices, pipes) are read up to that many bytes and one more, so an
+//!   endless one (a link to `/dev/zero`) stops there.
 
 pub mod scene_file;
 
@@ -72,13 +75,77 @@ pub struct MeshData {
     pub triangles: Vec<[u32; 3]>,
 }
 
+/// Largest mesh file the readers take (1 GiB; `VM_MAX_MESH_FILE_BYTES` in the C header):
+/// larger files, and endless ones such as a link to `/dev/zero`, are [`ErrorKind::Limit`].
+pub const MAX_MESH_FILE_BYTES: u64 = 1 << 30;
+
+/// Largest JSON scene file [`scene_file::SceneFile::load`] takes (64 MiB;
+/// `VM_MAX_SCENE_FILE_BYTES`).
+pub const MAX_SCENE_FILE_BYTES: u64 = 64 << 20;
+
+/// Reads a whole file of at most `cap` bytes: a larger one is [`ErrorKind::Limit`] naming the
+/// path and the cap (`cap_name` is its constant in the C header), found from the file's size
+/// when it has one, and otherwise (devices, pipes, files that grow) after reading `cap + 1`
+/// bytes, so an endless file stops there. A missing or unreadable file is
+/// [`ErrorKind::InvalidArgument`] naming the path.
+pub(crate) fn read_capped(path: &Path, cap: u64, cap_name: &str) -> Result<Vec<u8>> {
+    read_capped_at(path, path, cap, cap_name)
+}
+
+/// [`read_capped`] of the file at `open`, named `path` in messages.
+fn read_capped_at(path: &Path, open: &Path, cap: u64, cap_name: &str) -> Result<Vec<u8>> {
+    let unreadable = |e: std::io::Error| {
+        Error::invalid(format!("{}: cannot read the file: {e}", path.display()))
+    };
+    let too_large = || {
+        Error::new(
+            ErrorKind::Limit,
+            format!(
+                "{}: the file is larger than the limit of {cap} bytes ({cap_name})",
+                path.display()
+            ),
+        )
+    };
+    let file = std::fs::File::open(open).map_err(unreadable)?;
+    let size = file
+        .metadata()
+        .ok()
+        .filter(|m| m.is_file())
+        .map(|m| m.len());
+    if size.is_some_and(|n| n > cap) {
+        return Err(too_large());
+    }
+    let mut bytes = Vec::new();
+    if let Some(n) = size {
+        // A regular file: one allocation of its size (it may still grow while being read).
+        bytes.try_reserve_exact(n as usize + 1).map_err(|_| {
+            Error::new(
+                ErrorKind::Limit,
+                format!("{}: cannot allocate {n} bytes", path.display()),
+            )
+        })?;
+    }
+    file.take(cap + 1)
+        .read_to_end(&mut bytes)
+        .map_err(unreadable)?;
+    if bytes.len() as u64 > cap {
+        return Err(too_large());
+    }
+    Ok(bytes)
+}
+
 /// Reads a mesh file (format by extension). A missing or unreadable file is
-/// [`ErrorKind::InvalidArgument`]; malformed content is [`ErrorKind::InvalidMesh`]; both
-/// messages name the file.
+/// [`ErrorKind::InvalidArgument`]; malformed content is [`ErrorKind::InvalidMesh`]; a file
+/// over [`MAX_MESH_FILE_BYTES`] is [`ErrorKind::Limit`]; every message names the file.
 pub fn read_mesh(path: &Path) -> Result<MeshData> {
+    read_mesh_at(path, path)
+}
+
+/// [`read_mesh`] of the file at `open` (e.g. where `path` resolves to), with the format and
+/// the messages of `path`.
+pub(crate) fn read_mesh_at(path: &Path, open: &Path) -> Result<MeshData> {
     let format = MeshFormat::from_path(path)?;
-    let bytes = std::fs::read(path)
-        .map_err(|e| Error::invalid(format!("{}: cannot read the file: {e}", path.display())))?;
+    let bytes = read_capped_at(path, open, MAX_MESH_FILE_BYTES, "VM_MAX_MESH_FILE_BYTES")?;
     read_mesh_bytes(&bytes, format, &path.display().to_string())
 }
 
@@ -197,7 +264,75 @@ impl LineCounter<'_> {
     }
 }
 
+/// What [`obj_scan`] found before the OBJ text goes to tobj.
+struct ObjScan {
+    /// 1-based line and corner count of the first `f` line with fewer than 3 corners.
+    short_face: Option<(usize, usize)>,
+    /// Whether some line is an `l` (polyline) element.
+    has_lines: bool,
+}
+
+/// The first token of an OBJ line and the number of tokens after it (`\r` counts as white
+/// space, as for tobj, which splits the line on Unicode white space).
+fn obj_statement(line: &[u8]) -> (&[u8], usize) {
+    let mut tokens = line
+        .split(|b| b.is_ascii_whitespace())
+        .filter(|t| !t.is_empty());
+    let first = tokens.next().unwrap_or(b"");
+    (first, tokens.count())
+}
+
+/// Scans OBJ text for what tobj would accept silently: faces of one or two corners (it reads
+/// them as points and lines, which are then dropped) and polylines (it reads an `l` line of
+/// three or more vertices as a polygon face).
+fn obj_scan(bytes: &[u8]) -> ObjScan {
+    let mut scan = ObjScan {
+        short_face: None,
+        has_lines: false,
+    };
+    for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        match obj_statement(line) {
+            (b"f", n) if n < 3 => {
+                scan.short_face = Some((i + 1, n));
+                return scan;
+            }
+            (b"l", _) => scan.has_lines = true,
+            _ => {}
+        }
+    }
+    scan
+}
+
+/// The OBJ text with every `l` line turned into a comment (same line numbers).
+fn obj_without_lines(bytes: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(bytes.len() + 1024);
+    for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        if i > 0 {
+            out.push(b'\n');
+        }
+        if obj_statement(line).0 == b"l" {
+            out.extend_from_slice(b"# ");
+        }
+        out.extend_from_slice(line);
+    }
+    out
+}
+
 fn read_obj(bytes: &[u8], name: &str) -> Result<MeshData> {
+    let scan = obj_scan(bytes);
+    if let Some((line, corners)) = scan.short_face {
+        return Err(Error::mesh(format!(
+            "{name}: line {line}: OBJ face with {corners} corner{}; a face needs at least 3",
+            if corners == 1 { "" } else { "s" }
+        )));
+    }
+    let filtered;
+    let bytes = if scan.has_lines {
+        filtered = obj_without_lines(bytes);
+        &filtered[..]
+    } else {
+        bytes
+    };
     let options = tobj::LoadOptions {
         single_index: false,
         triangulate: true,

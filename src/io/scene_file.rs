@@ -15,11 +15,14 @@
 //! }
 //! ```
 //!
-//! Unknown keys are errors (a misspelt option must not be silently ignored). Mesh paths are
+//! Unknown keys are errors (a misspelt option must not be silently ignored), and so are keys
+//! repeated within an object (JSON readers differ on which one counts). Mesh paths are
 //! relative to the scene file's directory. Every error names the file and the JSON path of
 //! the offending value (`keys[2].rotation`).
 
-use std::path::{Path, PathBuf};
+use std::cell::RefCell;
+use std::collections::HashSet;
+use std::path::{Component, Path, PathBuf};
 
 use nalgebra::{Unit, UnitQuaternion, Vector3};
 use serde_json::{Map, Value};
@@ -31,7 +34,7 @@ use crate::motion::{Method, Motion, SolveOptions};
 use crate::obstacles::{SceneMethod, SceneOptions, SceneReport, solve_in_scene};
 use crate::optimize::{EnergyKind, IterationInfo};
 
-use super::read_mesh;
+use super::{MAX_SCENE_FILE_BYTES, read_capped, read_mesh, read_mesh_at};
 
 /// The scene format version this library reads (`"version": 1`).
 const SCENE_FORMAT_VERSION: u64 = 1;
@@ -146,14 +149,82 @@ pub enum ShapeSpec {
 }
 
 impl ShapeSpec {
-    fn mesh(&self) -> Result<MeshArrays> {
+    /// The shape's mesh; a mesh file of a confined scene file (`root`: the scene file's
+    /// directory) is read at the path it resolves to, after checking that it lies inside.
+    fn mesh(&self, root: Option<&Path>) -> Result<MeshArrays> {
         match self {
             ShapeSpec::Mesh(p) => {
-                let m = read_mesh(p)?;
+                let m = match root {
+                    None => read_mesh(p)?,
+                    Some(root) => match std::fs::canonicalize(p) {
+                        // Missing or unreadable: the reader says so, as without confinement.
+                        Err(_) => read_mesh(p)?,
+                        Ok(resolved) => {
+                            check_inside(root, p, &resolved).map_err(Error::invalid)?;
+                            read_mesh_at(p, &resolved)?
+                        }
+                    },
+                };
                 Ok((m.vertices, m.triangles))
             }
             ShapeSpec::Box(b) => Ok(b.mesh()),
         }
+    }
+}
+
+/// Options of [`SceneFile::load_with`] and [`SceneFile::parse_with`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SceneFileOptions {
+    /// Confine mesh paths to the scene file's directory (for services that solve uploaded
+    /// scene files; C: `VM_SCENE_FILE_CONFINE_MESHES`): a mesh path that is absolute, has a
+    /// `..` component, or resolves (following symbolic links) to a file outside the directory
+    /// is [`ErrorKind::InvalidArgument`](crate::ErrorKind::InvalidArgument) naming its JSON
+    /// path and the mesh path. The path's form is checked when the scene file is read; where
+    /// it leads is checked then (if the file exists) and again when the mesh is read, which
+    /// then reads the resolved path. Without it a scene file may name any file the process
+    /// can read (absolute paths, `..`, links).
+    pub confine_meshes: bool,
+}
+
+/// Why a mesh path written in a confined scene file is refused by its form alone, or `None`.
+fn confinement_lexical(raw: &str) -> Option<&'static str> {
+    let p = Path::new(raw);
+    if p.has_root() || p.is_absolute() || p.components().any(|c| matches!(c, Component::Prefix(_)))
+    {
+        return Some("is absolute");
+    }
+    if p.components().any(|c| matches!(c, Component::ParentDir)) {
+        return Some("has a \"..\" component");
+    }
+    None
+}
+
+/// Checks that `resolved` (the canonical form of the mesh path `path`) lies inside the
+/// directory `root`; the error text names both.
+fn check_inside(root: &Path, path: &Path, resolved: &Path) -> std::result::Result<(), String> {
+    // A scene named without a directory part anchors its meshes at the current directory.
+    let root = if root.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        root
+    };
+    let dir = std::fs::canonicalize(root).map_err(|e| {
+        format!(
+            "the scene file's directory {} cannot be resolved ({e}), so the mesh path cannot be \
+             confined to it",
+            root.display()
+        )
+    })?;
+    if resolved.starts_with(&dir) {
+        Ok(())
+    } else {
+        Err(format!(
+            "the mesh path {} resolves to {}, outside the scene file's directory {} (mesh paths \
+             are confined to it)",
+            path.display(),
+            resolved.display(),
+            dir.display()
+        ))
     }
 }
 
@@ -179,6 +250,9 @@ pub struct SceneFile {
     pub options: SolveOptions,
     /// Clearance margin against the obstacles.
     pub clearance: f64,
+    /// With [`SceneFileOptions::confine_meshes`]: the directory mesh files must lie in (the
+    /// scene file's), checked again when they are read; `None`: mesh paths are not confined.
+    pub mesh_root: Option<PathBuf>,
 }
 
 /// Everything [`SceneFile::solve`] built and computed.
@@ -196,6 +270,7 @@ pub struct SolvedScene {
 
 struct Ctx<'a> {
     file: &'a str,
+    confine_meshes: bool,
 }
 
 impl Ctx<'_> {
@@ -295,10 +370,26 @@ impl Ctx<'_> {
         let m = self.object(v, at, &["mesh", "box"])?;
         match (m.get("mesh"), m.get("box")) {
             (Some(p), None) => {
+                let at = format!("{at}.mesh");
                 let p = p
                     .as_str()
-                    .ok_or_else(|| self.err(&format!("{at}.mesh"), "expected a file path"))?;
-                Ok(ShapeSpec::Mesh(dir.join(p)))
+                    .ok_or_else(|| self.err(&at, "expected a file path"))?;
+                let joined = dir.join(p);
+                if self.confine_meshes {
+                    if let Some(why) = confinement_lexical(p) {
+                        return Err(self.err(
+                            &at,
+                            format!(
+                                "the mesh path \"{p}\" {why}; mesh paths are confined to the \
+                                 scene file's directory"
+                            ),
+                        ));
+                    }
+                    if let Ok(resolved) = std::fs::canonicalize(&joined) {
+                        check_inside(dir, &joined, &resolved).map_err(|m| self.err(&at, m))?;
+                    }
+                }
+                Ok(ShapeSpec::Mesh(joined))
             }
             (None, Some(b)) => {
                 let at = format!("{at}.box");
@@ -330,6 +421,132 @@ impl Ctx<'_> {
     }
 }
 
+/// A walk over a JSON document that stops at the first key repeated within one object (in
+/// document order: at the repeated key's second occurrence), recording its JSON path and the
+/// key. `serde_json::Value` keeps the last of repeated keys without a word.
+struct DuplicateKeys<'a> {
+    /// The JSON path of the value being read (`""` for the document).
+    path: String,
+    /// The first duplicate found: the key's JSON path and the key.
+    found: &'a RefCell<Option<(String, String)>>,
+}
+
+impl<'de> serde::de::DeserializeSeed<'de> for DuplicateKeys<'_> {
+    type Value = ();
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> std::result::Result<(), D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for DuplicateKeys<'_> {
+    type Value = ();
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a JSON value")
+    }
+    fn visit_bool<E>(self, _: bool) -> std::result::Result<(), E> {
+        Ok(())
+    }
+    fn visit_i64<E>(self, _: i64) -> std::result::Result<(), E> {
+        Ok(())
+    }
+    fn visit_u64<E>(self, _: u64) -> std::result::Result<(), E> {
+        Ok(())
+    }
+    fn visit_f64<E>(self, _: f64) -> std::result::Result<(), E> {
+        Ok(())
+    }
+    fn visit_str<E>(self, _: &str) -> std::result::Result<(), E> {
+        Ok(())
+    }
+    fn visit_unit<E>(self) -> std::result::Result<(), E> {
+        Ok(())
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(
+        self,
+        mut seq: A,
+    ) -> std::result::Result<(), A::Error> {
+        let mut i = 0usize;
+        while seq
+            .next_element_seed(DuplicateKeys {
+                path: format!("{}[{i}]", self.path),
+                found: self.found,
+            })?
+            .is_some()
+        {
+            i += 1;
+        }
+        Ok(())
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(
+        self,
+        mut map: A,
+    ) -> std::result::Result<(), A::Error> {
+        let mut seen = HashSet::new();
+        while let Some(key) = map.next_key::<String>()? {
+            let path = if self.path.is_empty() {
+                key.clone()
+            } else {
+                format!("{}.{key}", self.path)
+            };
+            if seen.contains(&key) {
+                *self.found.borrow_mut() = Some((path, key));
+                return Err(serde::de::Error::custom("duplicate key"));
+            }
+            map.next_value_seed(DuplicateKeys {
+                path,
+                found: self.found,
+            })?;
+            seen.insert(key);
+        }
+        Ok(())
+    }
+}
+
+/// The JSON path and the key of the first key repeated within an object of `text` (valid
+/// JSON), or `None`.
+fn first_duplicate_key(text: &str) -> Option<(String, String)> {
+    use serde::de::DeserializeSeed;
+    let found = RefCell::new(None);
+    let mut de = serde_json::Deserializer::from_str(text);
+    let _ = DuplicateKeys {
+        path: String::new(),
+        found: &found,
+    }
+    .deserialize(&mut de);
+    found.into_inner()
+}
+
+/// The text after the first occurrence of `word` in `message` that starts a word (at the
+/// start or after a character that is not alphanumeric).
+fn word_at<'m>(message: &'m str, word: &str) -> Option<&'m str> {
+    let mut from = 0;
+    while let Some(k) = message[from..].find(word) {
+        let at = from + k;
+        let starts_word = message[..at]
+            .chars()
+            .next_back()
+            .is_none_or(|c| !c.is_alphanumeric() && c != '_');
+        if starts_word {
+            return Some(&message[at + word.len()..]);
+        }
+        from = at + word.len();
+    }
+    None
+}
+
+/// The decimal index at the start of `text`.
+fn leading_index(text: &str) -> Option<usize> {
+    let end = text
+        .find(|c: char| !c.is_ascii_digit())
+        .unwrap_or(text.len());
+    text[..end].parse().ok()
+}
+
+/// The index written right after the first word `word` of `message` (`key 2 ...`).
+fn index_after(message: &str, word: &str) -> Option<usize> {
+    word_at(message, word).and_then(leading_index)
+}
+
 fn parse_energy(ctx: &Ctx, name: &str, weight: Option<f64>) -> Result<EnergyKind> {
     let e = match name.to_ascii_lowercase().as_str() {
         "e1" => EnergyKind::E1,
@@ -353,19 +570,41 @@ fn parse_energy(ctx: &Ctx, name: &str, weight: Option<f64>) -> Result<EnergyKind
 
 impl SceneFile {
     /// Reads and checks a scene file (not the meshes it names: [`SceneFile::solve`] reads
-    /// them). Errors are [`ErrorKind::InvalidArgument`](crate::ErrorKind::InvalidArgument) naming the file and the JSON path.
+    /// them). Errors are [`ErrorKind::InvalidArgument`](crate::ErrorKind::InvalidArgument)
+    /// naming the file and the JSON path; a file over
+    /// [`MAX_SCENE_FILE_BYTES`](super::MAX_SCENE_FILE_BYTES) is
+    /// [`ErrorKind::Limit`](crate::ErrorKind::Limit).
     pub fn load(path: impl AsRef<Path>) -> Result<SceneFile> {
+        Self::load_with(path, &SceneFileOptions::default())
+    }
+
+    /// [`SceneFile::load`] with options (e.g. mesh paths confined to the file's directory).
+    pub fn load_with(path: impl AsRef<Path>, options: &SceneFileOptions) -> Result<SceneFile> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            Error::invalid(format!("{}: cannot read the file: {e}", path.display()))
+        let bytes = read_capped(path, MAX_SCENE_FILE_BYTES, "VM_MAX_SCENE_FILE_BYTES")?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            Error::invalid(format!(
+                "{}: cannot read the file: it is not valid UTF-8 ({})",
+                path.display(),
+                e.utf8_error()
+            ))
         })?;
-        Self::parse(&text, path)
+        Self::parse_with(&text, path, options)
     }
 
     /// Parses scene JSON; `path` names it in messages and anchors relative mesh paths.
     pub fn parse(text: &str, path: &Path) -> Result<SceneFile> {
+        Self::parse_with(text, path, &SceneFileOptions::default())
+    }
+
+    /// [`SceneFile::parse`] with options; with `confine_meshes` mesh paths are confined to
+    /// the directory of `path` (the current directory when it has none).
+    pub fn parse_with(text: &str, path: &Path, options: &SceneFileOptions) -> Result<SceneFile> {
         let file = path.display().to_string();
-        let ctx = Ctx { file: &file };
+        let ctx = Ctx {
+            file: &file,
+            confine_meshes: options.confine_meshes,
+        };
         let dir = path.parent().unwrap_or(Path::new("."));
         let doc: Value = serde_json::from_str(text).map_err(|e| {
             Error::invalid(format!(
@@ -374,6 +613,12 @@ impl SceneFile {
                 e.column()
             ))
         })?;
+        if let Some((at, key)) = first_duplicate_key(text) {
+            return Err(ctx.err(
+                &at,
+                format!("duplicate key \"{key}\": a key may appear only once in an object"),
+            ));
+        }
         let top = ctx.object(
             &doc,
             "(top level)",
@@ -535,6 +780,7 @@ impl SceneFile {
                     ctx.err("samples", format!("expected an integer ≥ 2, got {v}"))
                 })? as usize),
             };
+        let options_confine = options.confine_meshes;
         let options = SolveOptions {
             energy,
             cyclic,
@@ -551,6 +797,7 @@ impl SceneFile {
             method,
             options,
             clearance,
+            mesh_root: options_confine.then(|| dir.to_path_buf()),
         })
     }
 
@@ -559,7 +806,7 @@ impl SceneFile {
     pub fn build_body(&self) -> Result<Body> {
         let file = self.path.display().to_string();
         let prefix = |e: Error| Error::new(e.kind, format!("{file}: body: {}", e.message));
-        let (bv, bt) = self.body.mesh().map_err(prefix)?;
+        let (bv, bt) = self.body.mesh(self.mesh_root.as_deref()).map_err(prefix)?;
         Body::from_mesh(&bv, &bt).map_err(prefix)
     }
 
@@ -571,15 +818,65 @@ impl SceneFile {
         for (i, o) in self.obstacles.iter().enumerate() {
             let prefix =
                 |e: Error| Error::new(e.kind, format!("{file}: obstacles[{i}]: {}", e.message));
-            let (v, t) = o.mesh().map_err(prefix)?;
+            let (v, t) = o.mesh(self.mesh_root.as_deref()).map_err(prefix)?;
             scene.add_obstacle(&v, &t).map_err(prefix)?;
         }
         Ok(scene)
     }
 
+    /// The JSON path an error of the solve stage concerns, found from the solver's message:
+    /// `keys[i]` for a key (`key 2 penetrates obstacle 1 ...`, `keys 1 and 2 are the same
+    /// pose`: the second), `keys[i].time` or `period_end` for key times (`... but
+    /// key_times[i] = ...`, `key interval i lasts ...`: its end), `samples` for the sample
+    /// count, `obstacles[i]` for an obstacle when no key is named; `None` otherwise.
+    pub fn solve_error_path(&self, message: &str) -> Option<String> {
+        let nk = self.quaternions.len();
+        let time_of = |i: usize| match &self.times {
+            Some(_) if i == nk && self.options.cyclic => Some("period_end".to_string()),
+            Some(_) if i < nk => Some(format!("keys[{i}].time")),
+            None if i < nk => Some(format!("keys[{i}]")),
+            _ => None,
+        };
+        if message.starts_with("sample_count") {
+            return Some("samples".into());
+        }
+        if let Some(i) = index_after(message, "but key_times[") {
+            return time_of(i);
+        }
+        if let Some(rest) = word_at(message, "keys ")
+            && let Some(after) = rest.split_once(" and ")
+            && let Some(j) = leading_index(after.1)
+        {
+            return (j < nk).then(|| format!("keys[{j}]"));
+        }
+        if let Some(i) = index_after(message, "key interval ") {
+            return time_of(i + 1);
+        }
+        if let Some(i) = index_after(message, "key ") {
+            return (i < nk).then(|| format!("keys[{i}]"));
+        }
+        if let Some(i) = index_after(message, "obstacle ") {
+            return (i < self.obstacles.len()).then(|| format!("obstacles[{i}]"));
+        }
+        None
+    }
+
+    /// An error of the solve stage with the scene file's name and, where it concerns a key,
+    /// the key times, the sample count or an obstacle, its JSON path in front
+    /// ([`SceneFile::solve_error_path`]): `pillars.json: keys[2]: key 2 penetrates ...`.
+    pub fn solve_error(&self, e: Error) -> Error {
+        let file = self.path.display();
+        let message = match self.solve_error_path(&e.message) {
+            Some(at) => format!("{file}: {at}: {}", e.message),
+            None => format!("{file}: {}", e.message),
+        };
+        Error::new(e.kind, message)
+    }
+
     /// Builds the body and the obstacles ([`SceneFile::build_body`],
     /// [`SceneFile::build_scene`]) and solves with [`solve_in_scene`]. `progress` is the
-    /// optimiser's callback (`false` cancels).
+    /// optimiser's callback (`false` cancels). Errors name the scene file and, from the
+    /// solve, the JSON path they concern ([`SceneFile::solve_error`]).
     pub fn solve(&self, progress: &mut dyn FnMut(&IterationInfo) -> bool) -> Result<SolvedScene> {
         let body = self.build_body()?;
         let scene = self.build_scene()?;
@@ -600,7 +897,8 @@ impl SceneFile {
             &options,
             &scene_opts,
             progress,
-        )?;
+        )
+        .map_err(|e| self.solve_error(e))?;
         Ok(SolvedScene {
             body,
             scene,

@@ -174,6 +174,47 @@ static void test_body_from_mesh(void) {
     EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, NULL, body, vm_body_from_mesh(box_v, 4, flat, 4, &body));
   }
 
+  /* Closed, of positive volume, but a flat sliver (1 x 1 x 1e-8) or a needle
+   * (1 x 5e-7 x 5e-7): its mass is coplanar or collinear to rounding, a mesh problem. */
+  {
+    static const double origin[3] = {0.0, 0.0, 0.0};
+    vm_test_box(0.5, 0.5, 5e-9, origin, v, t);
+    EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, "sliver", body,
+                    vm_body_from_mesh(v, VM_BOX_VERTICES, t, VM_BOX_TRIANGLES, &body));
+    vm_test_box(0.5, 2.5e-7, 2.5e-7, origin, v, t);
+    EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, "needle", body,
+                    vm_body_from_mesh(v, VM_BOX_VERTICES, t, VM_BOX_TRIANGLES, &body));
+  }
+
+  /* Two nested boxes facing the same way: VM_ERR_INVALID_MESH; with the inner one
+   * reversed (a hollow box) a body of the volume between them. */
+  {
+    static const double origin[3] = {0.0, 0.0, 0.0};
+    double nv[6 * VM_BOX_VERTICES];
+    uint32_t nt[6 * VM_BOX_TRIANGLES];
+    vm_mass_properties mp;
+    int k;
+    vm_test_box(1.0, 1.0, 1.0, origin, nv, nt);
+    vm_test_box(0.5, 0.5, 0.5, origin, nv + 3 * VM_BOX_VERTICES, nt + 3 * VM_BOX_TRIANGLES);
+    for (k = 3 * VM_BOX_TRIANGLES; k < 6 * VM_BOX_TRIANGLES; ++k) {
+      nt[k] += VM_BOX_VERTICES;
+    }
+    EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, "nested with the same orientation", body,
+                    vm_body_from_mesh(nv, 2 * VM_BOX_VERTICES, nt, 2 * VM_BOX_TRIANGLES, &body));
+    for (k = 3 * VM_BOX_TRIANGLES; k < 6 * VM_BOX_TRIANGLES; k += 3) {
+      uint32_t tmp = nt[k + 1];
+      nt[k + 1] = nt[k + 2];
+      nt[k + 2] = tmp;
+    }
+    EXPECT(VM_OK, NULL,
+           vm_body_from_mesh(nv, 2 * VM_BOX_VERTICES, nt, 2 * VM_BOX_TRIANGLES, &body));
+    mp.struct_size = sizeof mp;
+    EXPECT(VM_OK, NULL, vm_body_mass_properties(body, &mp));
+    CHECK_NEAR_CASE(mp.mass, 8.0 - 1.0, 1e-12);
+    vm_body_free(body);
+    body = NULL;
+  }
+
   /* Zero counts are mesh problems. */
   EXPECT_OUT_NULL(VM_ERR_INVALID_MESH, NULL, body,
                   vm_body_from_mesh(box_v, 0, box_t, VM_BOX_TRIANGLES, &body));
@@ -354,6 +395,17 @@ static int32_t cancel_at_once(void *user_data, const vm_progress *p) {
 static int32_t cancel_at_third(void *user_data, const vm_progress *p) {
   (void)p;
   return ++*(int *)user_data >= 3 ? -1 : 0;
+}
+
+/* A callback that makes a failing library call (NULL config) on every iterate and counts
+ * the iterates whose call set its message. */
+static int32_t failing_call_in_callback(void *user_data, const vm_progress *p) {
+  (void)p;
+  if (vm_config_set_method(NULL, VM_METHOD_VMD) == VM_ERR_NULL &&
+      strstr(vm_last_error_message(), "config") != NULL) {
+    ++*(int *)user_data;
+  }
+  return 0;
 }
 
 static void test_solve(const vm_body *body, vm_config *cfg) {
@@ -574,6 +626,20 @@ static void test_solve(const vm_body *body, vm_config *cfg) {
   }
   EXPECT(VM_OK, NULL, vm_config_set_progress(cfg, NULL, NULL));
   EXPECT(VM_OK, NULL, vm_config_set_iterations(cfg, 200, 1e-9));
+
+  /* A successful solve leaves the message empty even when its callback's calls failed
+   * (EXPECT checks that a VM_OK comes with ""). */
+  calls = 0;
+  EXPECT(VM_OK, NULL, vm_config_set_progress(cfg, failing_call_in_callback, &calls));
+  EXPECT(VM_OK, NULL, vm_solve(body, NULL, keys, times, 5, cfg, &m));
+  ++cases;
+  if (calls == 0) {
+    ++failed_cases;
+    printf("FAIL the callback's failing call did not run or set no message\n");
+  }
+  vm_motion_free(m);
+  m = NULL;
+  EXPECT(VM_OK, NULL, vm_config_set_progress(cfg, NULL, NULL));
 
   /* A failed setter leaves the previous value: the method stays CMD. */
   EXPECT(VM_OK, NULL, vm_config_set_method(cfg, VM_METHOD_CMD));

@@ -374,6 +374,12 @@ ERRORS: List[Tuple[str, Any, str]] = [
     ("samples", bad(samples=1), "samples: expected an integer ≥ 2, got 1"),
     ("samples float", bad(samples=50.0), "samples: expected an integer ≥ 2, got 50.0"),
     ("samples negative", bad(samples=-3), "samples: expected an integer ≥ 2, got -3"),
+    # Keys repeated within an object (serde_json and json.loads keep the last one): the first
+    # repeat in document order, by its JSON path.
+    ("duplicate top key", '{"body": {"box": {"size": [1, 1, 1]}}, "keys": [{}, {"translation": [1, 0, 0]}], "energy": "e3", "energy": "e2"}', 'energy: duplicate key "energy": a key may appear only once in an object'),
+    ("duplicate key time", '{"body": {"box": {"size": [1, 1, 1]}}, "keys": [{}, {"time": 1, "time": 2}]}', 'keys[1].time: duplicate key "time": a key may appear only once in an object'),
+    ("duplicate escaped", '{"body": {"box": {"size": [1, 1, 1], "s\\u0069ze": [2, 2, 2]}}, "keys": []}', 'body.box.size: duplicate key "size": a key may appear only once in an object'),
+    ("duplicate first in order", '{"body": {"box": {"size": [1, 1, 1]}}, "obstacles": [{"box": {"size": [1, 1, 1], "center": [3, 0, 0], "center": [4, 0, 0]}}], "samples": 9, "samples": 11}', 'obstacles[0].box.center: duplicate key "center": a key may appear only once in an object'),
 ]
 
 
@@ -438,3 +444,159 @@ def test_parse_scene_from_a_string() -> None:
     assert (s.energy, s.method, s.clearance, s.cyclic) == ("e2", "auto", 0.0, False)
     with pytest.raises(vm.InvalidArgumentError, match=r"inline.json: keys\[1\]: "):
         vm.parse_scene(json.dumps(bad(keys=[{}, {"pose": 1}])), "inline.json")
+
+
+def test_endless_and_oversized_scene_files_raise_limit_errors(tmp_path: Path) -> None:
+    """A scene file linked to /dev/zero was read without end; files over the 64 MiB of
+    VM_MAX_SCENE_FILE_BYTES are refused, with the Rust reader's message."""
+    from varmotion._scenefile import MAX_SCENE_FILE_BYTES
+
+    assert MAX_SCENE_FILE_BYTES == 64 << 20
+    big = tmp_path / "big.json"
+    with open(big, "wb") as f:
+        f.truncate(MAX_SCENE_FILE_BYTES + 1)  # sparse: nothing is written or read
+    paths = [big]
+    if os.path.exists("/dev/zero"):
+        (tmp_path / "zero.json").symlink_to("/dev/zero")
+        paths.append(tmp_path / "zero.json")
+    for path in paths:
+        with pytest.raises(vm.LimitError) as raised:
+            vm.load_scene(path)
+        assert raised.value.message == (
+            f"{path}: the file is larger than the limit of {MAX_SCENE_FILE_BYTES} bytes "
+            "(VM_MAX_SCENE_FILE_BYTES)"
+        )
+    # A mesh file the scene names is read by the library, with its own limit (1 GiB).
+    if os.path.exists("/dev/zero"):
+        (tmp_path / "zero.obj").symlink_to("/dev/zero")
+        doc = {"body": {"mesh": "zero.obj"}, "keys": TWO_KEYS}
+        with pytest.raises(vm.LimitError) as raised:
+            vm.load_scene(write(tmp_path / "scene.json", doc))
+        assert raised.value.message.startswith(f"{tmp_path / 'scene.json'}: body: ")
+        assert "1073741824" in raised.value.message
+
+
+SOLVE_BODY = {"box": {"size": [1, 0.5, 0.25]}}
+# (name, document, error class, expected message after "FILE: "): solve-stage errors name the
+# scene file and the JSON path they concern, as the Rust reader (the CLI) does.
+SOLVE_ERRORS: List[Tuple[str, Dict[str, Any], Any, str]] = [
+    (
+        "key collision",
+        {
+            "body": SOLVE_BODY,
+            "obstacles": [{"box": {"size": [1, 1, 1], "center": [5, 0, 0]}}, {"box": {"size": [1, 1, 1]}}],
+            "keys": [{"translation": [-3, 0, 0]}, {}, {"translation": [3, 0, 0]}],
+        },
+        vm.KeyCollisionError,
+        "keys[1]: key 1 penetrates obstacle 1",
+    ),
+    (
+        "times",
+        {"body": SOLVE_BODY, "keys": [{"time": 0}, {"translation": [1, 0, 0], "time": 1}, {"translation": [2, 0, 0], "time": 1}]},
+        vm.InvalidArgumentError,
+        "keys[2].time: key_times must increase strictly",
+    ),
+    (
+        "period end",
+        {"body": SOLVE_BODY, "cyclic": True, "period_end": 1, "keys": [{"time": 0}, {"translation": [1, 0, 0], "time": 1}, {"translation": [2, 0, 0], "time": 2}]},
+        vm.InvalidArgumentError,
+        "period_end: key_times must increase strictly",
+    ),
+    (
+        "same pose",
+        {"body": SOLVE_BODY, "keys": [{}, {"translation": [1, 0, 0]}, {"translation": [1, 0, 0]}]},
+        vm.InvalidArgumentError,
+        "keys[2]: keys 1 and 2 are the same pose",
+    ),
+    (
+        "samples",
+        {"body": SOLVE_BODY, "samples": 3, "keys": [{}, {"translation": [1, 0, 0]}, {"translation": [2, 0, 0]}, {"translation": [3, 0, 0]}]},
+        vm.InvalidArgumentError,
+        "samples: sample_count = 3 is too small",
+    ),
+    (
+        "cmd through a wall",
+        {"body": SOLVE_BODY, "method": "cmd", "obstacles": [{"box": {"size": [0.5, 3, 3]}}], "keys": [{"translation": [-3, 0, 0]}, {"translation": [3, 0, 0]}]},
+        vm.InfeasibleError,
+        "obstacles[0]: the unconstrained CMD motion comes to signed distance",
+    ),
+    (
+        "e3 with two keys",
+        {"body": SOLVE_BODY, "energy": "e3", "keys": [{}, {"translation": [1, 0, 0]}]},
+        vm.InvalidArgumentError,
+        "2 keys are too few for this energy",
+    ),
+]
+
+
+@pytest.mark.parametrize("name, doc, error, expected", SOLVE_ERRORS, ids=[e[0] for e in SOLVE_ERRORS])
+def test_solve_errors_name_the_scene_and_the_json_path(
+    name: str, doc: Dict[str, Any], error: Any, expected: str, cli: Path, tmp_path: Path
+) -> None:
+    path = write(tmp_path / "fails.json", doc)
+    with pytest.raises(error) as raised:
+        vm.load_scene(path).solve()
+    message = raised.value.message
+    assert message.startswith(f"{path}: {expected}"), message
+    # Word for word the CLI's (the Rust reader's) message.
+    code, stderr = run_cli(cli, path, tmp_path / "fails.out.json")
+    assert code == 1, stderr
+    line = stderr.strip().splitlines()[-1]
+    assert line.split("): ", 1)[1] == message
+
+
+def test_confine_meshes_refuses_paths_leaving_the_scene_directory(cli: Path, tmp_path: Path) -> None:
+    """Scene files may name any mesh file; ``confine_meshes=True`` (the C library's
+    VM_SCENE_FILE_CONFINE_MESHES, the CLI's --confine-meshes) refuses absolute paths, ``..``
+    and links leading out of the scene's directory, with the Rust reader's messages."""
+    root = tmp_path / "upload"
+    (root / "sub").mkdir(parents=True)
+    write(root / "sub" / "part.obj", OBJ_BOX)
+    write(tmp_path / "outside.obj", OBJ_BOX)
+    (root / "escape.obj").symlink_to("../outside.obj")
+    (root / "inside.obj").symlink_to("sub/part.obj")
+    part = str((root / "sub" / "part.obj").resolve())
+    refused = [
+        (part, "is absolute"),
+        ("../outside.obj", 'has a ".." component'),
+        ("sub/../sub/part.obj", 'has a ".." component'),
+        ("escape.obj", "outside the scene file's directory"),
+    ]
+    for mesh, why in refused:
+        for at, doc in [
+            ("body.mesh", {"body": {"mesh": mesh}, "keys": TWO_KEYS}),
+            ("obstacles[0].mesh", {"body": {"box": {"size": [1, 1, 1]}}, "obstacles": [{"mesh": mesh}], "keys": [{"translation": [0, -9, 0]}, {"translation": [3, -9, 0]}]}),
+        ]:
+            path = write(root / "scene.json", doc)
+            with pytest.raises(vm.InvalidArgumentError) as raised:
+                vm.load_scene(path, confine_meshes=True)
+            message = raised.value.message
+            assert message.startswith(f"{path}: {at}: ") and why in message, message
+            assert mesh in message, message
+            # The Rust reader's message, word for word.
+            code, stderr = run_cli_with(cli, path, tmp_path / "out.json", "--confine-meshes")
+            assert code == 1 and stderr.strip().splitlines()[-1] == f"error (invalid argument): {message}"
+            with pytest.raises(vm.InvalidArgumentError):
+                vm.parse_scene(path.read_text(), path, confine_meshes=True)
+            # Not confined: read as before.
+            assert len(vm.load_scene(path).scene) == len(doc.get("obstacles", []))
+    escape = vm.MeshShape(str(root / "escape.obj"))
+    with pytest.raises(vm.InvalidArgumentError, match=str((tmp_path / "outside.obj").resolve())):
+        vm.load_scene(write(root / "scene.json", {"body": {"mesh": "escape.obj"}, "keys": TWO_KEYS}), confine_meshes=True)
+    assert vm.load_scene(root / "scene.json").body_shape == escape
+    # Allowed: relative paths into a subdirectory, a link that stays inside.
+    for mesh in ["sub/part.obj", "./sub/part.obj", "inside.obj"]:
+        path = write(root / "scene.json", {"body": {"mesh": mesh}, "keys": TWO_KEYS})
+        s = vm.load_scene(path, confine_meshes=True)
+        assert math.isclose(s.body.mass_properties().mass, 1 * 0.6 * 0.8, rel_tol=1e-12)
+        assert run_cli_with(cli, path, tmp_path / "out.json", "--confine-meshes")[0] == 0
+
+
+def run_cli_with(cli: Path, scene: Path, out: Path, *options: str) -> Tuple[int, str]:
+    result = subprocess.run(
+        [str(cli), str(scene), "--out", str(out), "--quiet", *options],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    return result.returncode, result.stderr

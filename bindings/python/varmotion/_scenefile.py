@@ -23,13 +23,14 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
 from dataclasses import dataclass
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Type, Union, cast
 
 import numpy as np
 
 from ._body import Body
-from ._errors import VM_ERR_INVALID_ARGUMENT, VarmotionError
+from ._errors import VM_ERR_INVALID_ARGUMENT, VM_ERR_LIMIT, VarmotionError
 from ._lib import make_error
 from ._motion import Motion
 from ._paths import PathLike
@@ -39,6 +40,11 @@ __all__ = ["BoxShape", "MeshShape", "SceneFile", "load_scene", "parse_scene"]
 
 #: The scene format version this reader understands (``"version": 1``).
 SCENE_FORMAT_VERSION = 1
+
+#: Largest scene file :func:`load_scene` reads, in bytes (64 MiB, the C header's
+#: ``VM_MAX_SCENE_FILE_BYTES``): larger ones, and endless ones such as a link to
+#: ``/dev/zero``, raise :class:`~varmotion.LimitError`.
+MAX_SCENE_FILE_BYTES = 64 << 20
 
 _TOP_KEYS = (
     "version",
@@ -213,19 +219,115 @@ class SceneFile:
     def solve(self, **overrides: Any) -> Motion:
         """Solves the scene as the command line does: :func:`varmotion.solve` with
         :meth:`solve_arguments`, updated by ``overrides`` (e.g. ``method="vmd"``,
-        ``progress=callback``). Raises what :func:`varmotion.solve` raises."""
+        ``progress=callback``). Raises what :func:`varmotion.solve` raises, with the scene
+        file's path and, where the error concerns a key, the key times, the sample count or
+        an obstacle, its JSON path in front (as the Rust reader):
+        ``pillars.json: keys[2]: key 2 penetrates obstacle 1: ...``."""
         from ._solve import solve
 
         arguments = self.solve_arguments()
         arguments.update(overrides)
-        return solve(**arguments)
+        try:
+            return solve(**arguments)
+        except VarmotionError as exc:
+            at = self.solve_error_path(exc.message)
+            prefix = self.path if at is None else f"{self.path}: {at}"
+            raise _prefixed(exc, prefix) from None
+
+    def solve_error_path(self, message: str) -> Optional[str]:
+        """The JSON path an error message of the solve concerns (the Rust reader's
+        ``SceneFile::solve_error_path``): ``keys[i]`` for a key (``keys i and j`` name the
+        second), ``keys[i].time`` or ``period_end`` for key times, ``samples`` for the sample
+        count, ``obstacles[i]`` for an obstacle when no key is named; ``None`` otherwise."""
+        nk = len(self.quaternions)
+
+        def time_of(i: int) -> Optional[str]:
+            if self.times is None:
+                return f"keys[{i}]" if i < nk else None
+            if i == nk and self.cyclic:
+                return "period_end"
+            return f"keys[{i}].time" if i < nk else None
+
+        if message.startswith("sample_count"):
+            return "samples"
+        i = _index_after(message, "but key_times[")
+        if i is not None:
+            return time_of(i)
+        rest = _word_at(message, "keys ")
+        if rest is not None:
+            _, found, after = rest.partition(" and ")
+            j = _leading_index(after) if found else None
+            if j is not None:
+                return f"keys[{j}]" if j < nk else None
+        i = _index_after(message, "key interval ")
+        if i is not None:
+            return time_of(i + 1)
+        i = _index_after(message, "key ")
+        if i is not None:
+            return f"keys[{i}]" if i < nk else None
+        i = _index_after(message, "obstacle ")
+        if i is not None:
+            return f"obstacles[{i}]" if i < len(self.obstacle_shapes) else None
+        return None
+
+
+def _word_at(message: str, word: str) -> Optional[str]:
+    """The text after the first occurrence of ``word`` that starts a word."""
+    start = 0
+    while True:
+        at = message.find(word, start)
+        if at < 0:
+            return None
+        if at == 0 or not (message[at - 1].isalnum() or message[at - 1] == "_"):
+            return message[at + len(word) :]
+        start = at + len(word)
+
+
+def _leading_index(text: str) -> Optional[int]:
+    digits = ""
+    for c in text:
+        if not "0" <= c <= "9":
+            break
+        digits += c
+    return int(digits) if digits else None
+
+
+def _index_after(message: str, word: str) -> Optional[int]:
+    rest = _word_at(message, word)
+    return None if rest is None else _leading_index(rest)
+
+
+def _confinement_lexical(raw: str) -> Optional[str]:
+    """Why a mesh path of a confined scene file is refused by its form alone (the Rust
+    reader's rules), or ``None``."""
+    if os.path.isabs(raw):
+        return "is absolute"
+    if ".." in raw.split("/"):
+        return 'has a ".." component'
+    return None
+
+
+def _outside(directory: str, joined: str) -> Optional[str]:
+    """The message when the existing file ``joined`` resolves (following links) outside the
+    scene file's ``directory``; ``None`` when it lies inside or does not exist."""
+    if not os.path.exists(joined):
+        return None
+    root = os.path.realpath(directory or ".")
+    resolved = os.path.realpath(joined)
+    if resolved == root or resolved.startswith(root.rstrip("/") + "/"):
+        return None
+    return (
+        f"the mesh path {joined} resolves to {resolved}, outside the scene file's directory "
+        f"{root} (mesh paths are confined to it)"
+    )
 
 
 class _Context:
     """Error messages naming the file and the JSON path (``keys[2].rotation``)."""
 
-    def __init__(self, file: str) -> None:
+    def __init__(self, file: str, confine_meshes: bool = False) -> None:
         self.file = file
+        self.confine_meshes = confine_meshes
 
     def err(self, at: str, message: str) -> VarmotionError:
         return make_error(VM_ERR_INVALID_ARGUMENT, f"{self.file}: {at}: {message}")
@@ -295,7 +397,19 @@ class _Context:
             p = m["mesh"]
             if not isinstance(p, str):
                 raise self.err(f"{at}.mesh", "expected a file path")
-            return MeshShape(os.path.join(directory, p))
+            joined = os.path.join(directory, p)
+            if self.confine_meshes:
+                why = _confinement_lexical(p)
+                if why is not None:
+                    raise self.err(
+                        f"{at}.mesh",
+                        f'the mesh path "{p}" {why}; mesh paths are confined to the scene '
+                        "file's directory",
+                    )
+                outside = _outside(directory, joined)
+                if outside is not None:
+                    raise self.err(f"{at}.mesh", outside)
+            return MeshShape(joined)
         if "box" in m and "mesh" not in m:
             at = f"{at}.box"
             b = self.object(m["box"], at, ("size", "center", "rotation"))
@@ -368,12 +482,35 @@ def _integer(text: str) -> Union[int, float]:
     return n if -(2**63) <= n < 2**64 else _finite_float(text)
 
 
+class _Pairs(list):  # type: ignore[type-arg]
+    """A JSON object as its (key, value) pairs in document order, repeated keys kept."""
+
+
+def _objects(value: Any, path: str, ctx: "_Context") -> Any:
+    """The decoded document with its objects as dicts, refusing the first key repeated
+    within an object in document order (as the Rust reader finds it) with its JSON path."""
+    if isinstance(value, _Pairs):
+        out: Dict[str, Any] = {}
+        for key, item in value:
+            at = f"{path}.{key}" if path else key
+            if key in out:
+                raise ctx.err(
+                    at, f'duplicate key "{key}": a key may appear only once in an object'
+                )
+            out[key] = _objects(item, at, ctx)
+        return out
+    if isinstance(value, list):
+        return [_objects(item, f"{path}[{i}]", ctx) for i, item in enumerate(value)]
+    return value
+
+
 def _decode(text: str, file: str) -> Any:
-    """Strict JSON: no ``NaN``/``Infinity`` and no number that overflows a double (the Rust
-    reader rejects both)."""
+    """Strict JSON: no ``NaN``/``Infinity``, no number that overflows a double and no key
+    repeated within an object (the Rust reader rejects all three)."""
     try:
-        return json.loads(
+        pairs = json.loads(
             text,
+            object_pairs_hook=_Pairs,
             parse_constant=_reject_constant,
             parse_float=_finite_float,
             parse_int=_integer,
@@ -385,13 +522,14 @@ def _decode(text: str, file: str) -> Any:
         ) from None
     except ValueError as exc:
         raise make_error(VM_ERR_INVALID_ARGUMENT, f"{file}: invalid JSON: {exc}") from None
+    return _objects(pairs, "", _Context(file))
 
 
-def _parse(text: str, path: PathLike) -> Dict[str, Any]:
+def _parse(text: str, path: PathLike, confine_meshes: bool = False) -> Dict[str, Any]:
     """Checks a scene document; returns the fields of a :class:`SceneFile` except the body
     and the scene (which need the meshes)."""
     file = os.fspath(path)
-    ctx = _Context(file)
+    ctx = _Context(file, confine_meshes)
     directory = os.path.dirname(file)
     top = ctx.object(_decode(text, file), "(top level)", _TOP_KEYS)
     if "version" in top:
@@ -504,6 +642,7 @@ def _parse(text: str, path: PathLike) -> Dict[str, Any]:
         samples = n
     return {
         "path": file,
+        "confine_meshes": confine_meshes,
         "description": description,
         "body_shape": body_shape,
         "obstacle_shapes": obstacle_shapes,
@@ -523,12 +662,23 @@ def _prefixed(exc: VarmotionError, prefix: str) -> VarmotionError:
     return make_error(exc.status, f"{prefix}: {exc.message}")
 
 
+def _mesh_file(shape: MeshShape, file: str, confine_meshes: bool) -> str:
+    """The mesh file of a shape, checked again just before it is read in a confined scene
+    file (the Rust reader checks where it leads then too)."""
+    if confine_meshes:
+        outside = _outside(os.path.dirname(file), shape.path)
+        if outside is not None:
+            raise make_error(VM_ERR_INVALID_ARGUMENT, outside)
+    return shape.path
+
+
 def _build(fields: Dict[str, Any]) -> SceneFile:
     file = fields["path"]
+    confine_meshes = fields.pop("confine_meshes")
     shape = fields["body_shape"]
     try:
         if isinstance(shape, MeshShape):
-            body = _BODY.from_file(shape.path)
+            body = _BODY.from_file(_mesh_file(shape, file, confine_meshes))
         else:
             body = _BODY.from_mesh(*shape.mesh())
     except VarmotionError as exc:
@@ -537,7 +687,7 @@ def _build(fields: Dict[str, Any]) -> SceneFile:
     for i, obstacle in enumerate(fields["obstacle_shapes"]):
         try:
             if isinstance(obstacle, MeshShape):
-                scene.add_obstacle_file(obstacle.path)
+                scene.add_obstacle_file(_mesh_file(obstacle, file, confine_meshes))
             else:
                 scene.add_obstacle(*obstacle.mesh())
         except VarmotionError as exc:
@@ -545,15 +695,25 @@ def _build(fields: Dict[str, Any]) -> SceneFile:
     return SceneFile(body=body, scene=scene, **fields)
 
 
-def parse_scene(text: str, path: PathLike = "(scene)") -> SceneFile:
+def parse_scene(
+    text: str, path: PathLike = "(scene)", *, confine_meshes: bool = False
+) -> SceneFile:
     """:func:`load_scene` for a document in a string; ``path`` names it in messages and
-    anchors relative mesh paths (its directory)."""
-    return _build(_parse(text, path))
+    anchors relative mesh paths (its directory; with ``confine_meshes`` they must stay in
+    it)."""
+    return _build(_parse(text, path, confine_meshes))
 
 
-def load_scene(path: PathLike) -> SceneFile:
+def load_scene(path: PathLike, *, confine_meshes: bool = False) -> SceneFile:
     """Reads a JSON scene file (format: ``docs/scene-format.md``) and builds its body and
     obstacles (reading the mesh files it names, relative to the scene file's directory).
+
+    A scene file may name any mesh file the process can read (absolute paths, ``..``,
+    links). ``confine_meshes=True`` (for scene files from elsewhere, e.g. uploaded to a
+    service) refuses a mesh path that is absolute, has a ``..`` component or resolves,
+    following symbolic links, to a file outside the scene file's directory
+    (:class:`~varmotion.InvalidArgumentError` naming its JSON path and the mesh path; the C
+    library's ``VM_SCENE_FILE_CONFINE_MESHES``).
 
     Returns:
         A :class:`SceneFile`; ``load_scene(path).solve()`` solves it like
@@ -566,13 +726,39 @@ def load_scene(path: PathLike) -> SceneFile:
             zero``); a mesh file that cannot be read.
         InvalidMeshError: an invalid body or obstacle mesh (the message names the file and
             ``body`` or ``obstacles[i]``).
+        LimitError: a scene file over :data:`MAX_SCENE_FILE_BYTES` or a mesh file over the
+            library's ``VM_MAX_MESH_FILE_BYTES`` (1 GiB), also endless ones (a link to
+            ``/dev/zero``).
     """
     file = os.fspath(path)
+    return parse_scene(_read_scene_text(file), file, confine_meshes=confine_meshes)
+
+
+def _read_scene_text(file: str) -> str:
+    """The UTF-8 text of a scene file of at most :data:`MAX_SCENE_FILE_BYTES` bytes (read
+    up to one byte more when the file has no size, so an endless one stops), with the Rust
+    reader's messages."""
+    too_large = make_error(
+        VM_ERR_LIMIT,
+        f"{file}: the file is larger than the limit of {MAX_SCENE_FILE_BYTES} bytes "
+        "(VM_MAX_SCENE_FILE_BYTES)",
+    )
     try:
-        with open(file, encoding="utf-8") as handle:
-            text = handle.read()
-    except (OSError, UnicodeDecodeError) as exc:
+        with open(file, "rb") as handle:
+            info = os.fstat(handle.fileno())
+            if stat.S_ISREG(info.st_mode) and info.st_size > MAX_SCENE_FILE_BYTES:
+                raise too_large
+            data = handle.read(MAX_SCENE_FILE_BYTES + 1)
+    except OSError as exc:
         raise make_error(
             VM_ERR_INVALID_ARGUMENT, f"{file}: cannot read the file: {exc}"
         ) from None
-    return parse_scene(text, file)
+    if len(data) > MAX_SCENE_FILE_BYTES:
+        raise too_large
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise make_error(
+            VM_ERR_INVALID_ARGUMENT,
+            f"{file}: cannot read the file: it is not valid UTF-8 ({exc})",
+        ) from None
