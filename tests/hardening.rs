@@ -567,3 +567,38 @@ fn far_from_the_origin_with_many_poses() {
     );
     assert!(min >= 0.02 - 1e-6, "{min}");
 }
+
+/// Messages of the solver core quote huge caller values in exponent form (a clearance of
+/// 1e300 used to be printed with 301 digits).
+#[test]
+fn core_messages_print_huge_values_short() {
+    let body = plank();
+    let scene = pillar_scene();
+    let (q, t) = keys3();
+    let so = SceneOptions {
+        clearance: 1e300,
+        ..Default::default()
+    };
+    let e = solve_in_scene(
+        &body,
+        &scene,
+        &q,
+        &t,
+        None,
+        &SolveOptions::default(),
+        &so,
+        &mut |_| true,
+    )
+    .unwrap_err();
+    assert_eq!(e.kind, ErrorKind::KeyCollision);
+    assert!(e.message.contains("1e300") && e.message.len() < 300, "{e}");
+    let m = solve(&body, &q, &t, None, &SolveOptions::default(), &mut |_| true).unwrap();
+    let e = m.sample(-1e300).unwrap_err();
+    assert!(e.message.contains("-1e300") && e.message.len() < 200, "{e}");
+    let opts = SolveOptions {
+        energy: EnergyKind::Tension(-1e300),
+        ..Default::default()
+    };
+    let e = solve(&body, &q, &t, None, &opts, &mut |_| true).unwrap_err();
+    assert!(e.message.contains("-1e300") && e.message.len() < 200, "{e}");
+}

@@ -135,14 +135,16 @@ pub fn key_times(
             for (i, &ti) in t.iter().enumerate() {
                 if !ti.is_finite() {
                     return Err(Error::invalid(format!(
-                        "key_times[{i}] = {ti} is not finite"
+                        "key_times[{i}] = {ti} is not finite",
+                        ti = crate::error::num(ti)
                     )));
                 }
                 if i > 0 && !(ti > t[i - 1]) {
                     return Err(Error::invalid(format!(
                         "key_times must increase strictly: key_times[{}] = {} but key_times[{i}] = {ti}",
                         i - 1,
-                        t[i - 1]
+                        t[i - 1],
+                        ti = crate::error::num(ti)
                     )));
                 }
             }
@@ -177,7 +179,8 @@ pub fn unit_times(times: &[f64]) -> Result<(f64, f64, Vec<f64>)> {
     let span = times[times.len() - 1] - t0;
     if !(span > 0.0) || !span.is_finite() {
         return Err(Error::invalid(format!(
-            "the key times span {span}, which is not a positive finite duration"
+            "the key times span {span}, which is not a positive finite duration",
+            span = crate::error::num(span)
         )));
     }
     let unit: Vec<f64> = times.iter().map(|t| (t - t0) / span).collect();

@@ -162,11 +162,15 @@ pub struct Motion {
 pub(crate) fn validate_energy(energy: EnergyKind) -> Result<()> {
     match energy {
         EnergyKind::Tension(w) if !(w >= 0.0) || !w.is_finite() => Err(Error::invalid(format!(
-            "tension weight {w} must be finite and non-negative"
+            "tension weight {w} must be finite and non-negative",
+            w = crate::error::num(w)
         ))),
-        EnergyKind::Smoothing(mu) if !(mu > 0.0) || !mu.is_finite() => Err(Error::invalid(
-            format!("smoothing weight {mu} must be finite and positive"),
-        )),
+        EnergyKind::Smoothing(mu) if !(mu > 0.0) || !mu.is_finite() => {
+            Err(Error::invalid(format!(
+                "smoothing weight {mu} must be finite and positive",
+                mu = crate::error::num(mu)
+            )))
+        }
         _ => Ok(()),
     }
 }
@@ -850,7 +854,10 @@ impl Motion {
     /// modulo the period. The quaternion's sign follows the output pose at or before `t`.
     pub fn sample(&self, t: f64) -> Result<([f64; 4], [f64; 3])> {
         if !t.is_finite() {
-            return Err(Error::invalid(format!("t = {t} is not finite")));
+            return Err(Error::invalid(format!(
+                "t = {t} is not finite",
+                t = crate::error::num(t)
+            )));
         }
         let n = self.poses.len();
         let (t0, tend) = (self.times[0], self.times[self.times.len() - 1]);
@@ -858,7 +865,10 @@ impl Motion {
             crate::curves::wrap(t, t0, tend)
         } else if t < t0 || t > tend {
             return Err(Error::invalid(format!(
-                "t = {t} is outside the motion's time range [{t0}, {tend}]"
+                "t = {t} is outside the motion's time range [{t0}, {tend}]",
+                t = crate::error::num(t),
+                t0 = crate::error::num(t0),
+                tend = crate::error::num(tend)
             )));
         } else {
             t
@@ -876,7 +886,10 @@ impl Motion {
     /// before `u`.
     pub(crate) fn sample_local(&self, u: f64) -> Result<([f64; 4], [f64; 3])> {
         if !u.is_finite() {
-            return Err(Error::invalid(format!("u = {u} is not finite")));
+            return Err(Error::invalid(format!(
+                "u = {u} is not finite",
+                u = crate::error::num(u)
+            )));
         }
         let u = u.clamp(0.0, 1.0);
         let t = self.user_time(u);

@@ -66,7 +66,9 @@ fn check_ball_keys(scene: &Scene, centers: &[V3], radius: f64, clearance: f64) -
                      enclosing-ball method cannot interpolate this key (the automatic and the \
                      full-shape method start from the narrow-passage planner instead)",
                     d.distance,
-                    radius + clearance
+                    radius + clearance,
+                    clearance = crate::error::num(clearance),
+                    radius = crate::error::num(radius)
                 ),
             ));
         }
@@ -175,7 +177,9 @@ pub(crate) fn enclosing_ball_with_field(
                  {}); with more output poses (sample count {n}) the path may resolve the \
                  obstacles",
                 radius + clearance,
-                path.min_node_distance
+                path.min_node_distance,
+                clearance = crate::error::num(clearance),
+                radius = crate::error::num(radius)
             ),
         ));
     }

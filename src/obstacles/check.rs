@@ -33,7 +33,8 @@ fn rotation(q: &[f64; 4]) -> nalgebra::Matrix3<f64> {
 pub(crate) fn check_clearance(clearance: f64) -> Result<()> {
     if !(clearance >= 0.0) || !clearance.is_finite() {
         return Err(Error::invalid(format!(
-            "clearance = {clearance} must be finite and non-negative"
+            "clearance = {clearance} must be finite and non-negative",
+            clearance = crate::error::num(clearance)
         )));
     }
     Ok(())
@@ -72,17 +73,21 @@ fn check_key_distances(
                 format!(
                     "key {i} penetrates obstacle {id}: signed distance {} (a point of the body or \
                      the obstacle lies {} deep inside the other; clearance {clearance})",
-                    d.distance, -d.distance
+                    d.distance,
+                    -d.distance,
+                    clearance = crate::error::num(clearance)
                 )
             } else if d.distance == 0.0 {
                 format!(
                     "key {i} touches obstacle {id} (distance 0), closer than the clearance \
-                     {clearance}"
+                     {clearance}",
+                    clearance = crate::error::num(clearance)
                 )
             } else {
                 format!(
                     "key {i} is {} from obstacle {id}, closer than the clearance {clearance}",
-                    d.distance
+                    d.distance,
+                    clearance = crate::error::num(clearance)
                 )
             };
             return Err(Error::new(ErrorKind::KeyCollision, message));
@@ -105,7 +110,10 @@ pub(crate) fn key_at_clearance(i: usize, id: Option<u32>, clearance: f64) -> Err
     let what = if clearance == 0.0 {
         "touches".to_string()
     } else {
-        format!("is exactly the clearance {clearance} from")
+        format!(
+            "is exactly the clearance {clearance} from",
+            clearance = crate::error::num(clearance)
+        )
     };
     Error::new(
         ErrorKind::Infeasible,
@@ -114,7 +122,8 @@ pub(crate) fn key_at_clearance(i: usize, id: Option<u32>, clearance: f64) -> Err
              are key collisions), but no motion leaving it can be certified to keep the \
              clearance {clearance}, by any method (the certificate needs the body strictly \
              farther than the clearance around every time); move the key off the obstacle by \
-             a small margin or lower the clearance"
+             a small margin or lower the clearance",
+            clearance = crate::error::num(clearance)
         ),
     )
 }
@@ -480,7 +489,9 @@ fn checked_clearance(
         return Err(Error::internal(format!(
             "the {what} motion comes to distance {} at t = {} (clearance {clearance}); please \
              report this input as a bug",
-            c.min_distance, c.time
+            c.min_distance,
+            c.time,
+            clearance = crate::error::num(clearance)
         )));
     }
     Ok(c)
@@ -698,7 +709,8 @@ pub fn solve_in_scene(
                  certified bound {}); no motion is returned",
                 method_name(report.method),
                 frame.offset,
-                cert.min_distance_lower_bound
+                cert.min_distance_lower_bound,
+                clearance = crate::error::num(clearance)
             ),
         ));
     }
@@ -827,6 +839,8 @@ fn solve_in_frame(
                     } else {
                         "VMD"
                     },
+                    clearance = crate::error::num(clearance),
+                    time = crate::error::num(time)
                 ),
             ));
         } else if scene_opts.method == SceneMethod::Unconstrained && c.min_distance >= clearance {
@@ -845,7 +859,8 @@ fn solve_in_frame(
                         "VMD"
                     },
                     c.min_distance,
-                    c.time
+                    c.time,
+                    clearance = crate::error::num(clearance)
                 ),
             ));
         }
@@ -977,8 +992,11 @@ fn solve_in_frame(
                     return Err(Error::new(
                         ErrorKind::Infeasible,
                         format!(
-                            "the enclosing-ball motion keeps the clearance {clearance} at the                              checked poses (smallest distance {}) but could not be certified                              between them; more output poses may help",
-                            c.min_distance
+                            "the enclosing-ball motion keeps the clearance {clearance} at the \
+                             checked poses (smallest distance {}) but could not be certified \
+                             between them; more output poses may help",
+                            c.min_distance,
+                            clearance = crate::error::num(clearance)
                         ),
                     ));
                 }

@@ -129,12 +129,14 @@ impl DistanceField {
     ) -> Result<DistanceField> {
         if !(clearance >= 0.0 && clearance.is_finite()) {
             return Err(Error::invalid(format!(
-                "distance field: clearance {clearance} must be finite and ≥ 0"
+                "distance field: clearance {clearance} must be finite and ≥ 0",
+                clearance = crate::error::num(clearance)
             )));
         }
         if !(radius >= 0.0 && radius.is_finite()) {
             return Err(Error::invalid(format!(
-                "distance field: radius {radius} must be finite and ≥ 0"
+                "distance field: radius {radius} must be finite and ≥ 0",
+                radius = crate::error::num(radius)
             )));
         }
         if resolution < 4 {

@@ -1296,7 +1296,8 @@ pub(crate) fn full_shape_with_field(
                  {clearance} between its poses (smallest sampled distance {}, {} failed \
                  intervals after {pads} paddings); no motion is returned",
                 cert.min_sampled_distance,
-                cert.failed.len()
+                cert.failed.len(),
+                clearance = crate::error::num(clearance)
             ),
         ));
     }

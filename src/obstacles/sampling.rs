@@ -307,7 +307,8 @@ fn check_options(o: &SamplingOptions) -> Result<()> {
     for (name, v) in [("slack", o.slack), ("step", o.step), ("spacing", o.spacing)] {
         if !pos(v) {
             return Err(Error::invalid(format!(
-                "sampling: {name} {v} must be finite and > 0"
+                "sampling: {name} {v} must be finite and > 0",
+                v = crate::error::num(v)
             )));
         }
     }

@@ -398,7 +398,8 @@ fn geodesic_starts(
                 e.kind,
                 format!(
                     "no path between key {iv} and key {target} keeps the clearance {c}: {}",
-                    e.message
+                    e.message,
+                    c = crate::error::num(c)
                 ),
             )
         })?;
@@ -672,12 +673,18 @@ impl PathInterpolant {
     /// wrap `t` modulo the period. Hits every point of the curve at its time.
     pub fn sample(&self, t: f64) -> Result<[f64; 3]> {
         if !t.is_finite() {
-            return Err(Error::invalid(format!("t = {t} is not finite")));
+            return Err(Error::invalid(format!(
+                "t = {t} is not finite",
+                t = crate::error::num(t)
+            )));
         }
         let (t0, t1) = self.spline.range();
         if !self.cyclic && (t < t0 || t > t1) {
             return Err(Error::invalid(format!(
-                "t = {t} is outside the path's time range [{t0}, {t1}]"
+                "t = {t} is outside the path's time range [{t0}, {t1}]",
+                t = crate::error::num(t),
+                t0 = crate::error::num(t0),
+                t1 = crate::error::num(t1)
             )));
         }
         let mut out = [0.0; 3];
@@ -752,7 +759,8 @@ pub fn curve_among_obstacles(
                 } else {
                     format!(
                         "point {i} is {} from obstacle {id}, closer than the clearance {c}",
-                        d.distance
+                        d.distance,
+                        c = crate::error::num(c)
                     )
                 },
             ));
