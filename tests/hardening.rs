@@ -602,3 +602,41 @@ fn core_messages_print_huge_values_short() {
     let e = solve(&body, &q, &t, None, &opts, &mut |_| true).unwrap_err();
     assert!(e.message.contains("-1e300") && e.message.len() < 200, "{e}");
 }
+
+/// A motion of (nearly) zero energy over a time span so short that the energy's scale to the
+/// caller's unit overflows (E2 ~ span⁻³): an energy of 0 or +∞ (the rounding of a constant
+/// motion times the overflowed scale), never NaN (0 · ∞; found by the fuzz target's new time
+/// cases: E3 over 6.25e-301 s).
+#[test]
+fn zero_energy_over_tiny_time_spans_is_zero() {
+    let body = plank();
+    let (q, t) = keys3();
+    for (energy, method) in [
+        (EnergyKind::E2, Method::Cmd),
+        (EnergyKind::E2, Method::Vmd),
+        (EnergyKind::E3, Method::Cmd),
+        (EnergyKind::E3, Method::Vmd),
+    ] {
+        let opts = SolveOptions {
+            energy,
+            method,
+            sample_count: Some(7),
+            ..Default::default()
+        };
+        let keys_q = [q[0]; 3];
+        let keys_t = [t[0]; 3];
+        let m = solve(
+            &body,
+            &keys_q,
+            &keys_t,
+            Some(&[0.0, 3e-301, 6.25e-301]),
+            &opts,
+            &mut |_| true,
+        )
+        .unwrap();
+        let r = m.report();
+        for e in [r.energy_initial, r.energy_final, r.energy_affine] {
+            assert!(e >= 0.0, "{energy:?} {method:?}: {r:?}");
+        }
+    }
+}

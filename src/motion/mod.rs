@@ -338,7 +338,7 @@ pub(crate) fn prepare_with(
             fixed[kn] = true;
         }
     }
-    let energy_initial = op.objective(&x, &g12, targets12.as_deref()) * energy_scale;
+    let energy_initial = caller_energy(op.objective(&x, &g12, targets12.as_deref()), energy_scale);
     let mut report = SolveReport {
         method: Some(opts.method),
         energy_initial,
@@ -375,7 +375,8 @@ pub(crate) fn prepare_with(
                     cp[kn * 12..(kn + 1) * 12].copy_from_slice(&keys[k].pose.to_vec12());
                 }
                 unconstrained_minimizer_with_targets(&cop, ct.as_deref(), &cfixed, &mut cp, 12)?;
-                report.energy_affine = cop.objective(&cp, &g12, ct.as_deref()) * energy_scale;
+                report.energy_affine =
+                    caller_energy(cop.objective(&cp, &g12, ct.as_deref()), energy_scale);
             }
             None => {
                 unconstrained_minimizer_with_targets(
@@ -385,7 +386,8 @@ pub(crate) fn prepare_with(
                     &mut p,
                     12,
                 )?;
-                report.energy_affine = op.objective(&p, &g12, targets12.as_deref()) * energy_scale;
+                report.energy_affine =
+                    caller_energy(op.objective(&p, &g12, targets12.as_deref()), energy_scale);
             }
         }
     }
@@ -470,6 +472,12 @@ impl Prepared {
     }
 }
 
+/// An energy `e` of the unit-time motion in the caller's time unit, `e · scale`: 0 stays 0
+/// when `scale` overflows to +∞ (a zero-energy motion over a time span of 1e-300).
+pub(crate) fn caller_energy(e: f64, scale: f64) -> f64 {
+    if e == 0.0 { 0.0 } else { e * scale }
+}
+
 /// The energy in unit time and the factor that converts its values back to the caller's
 /// time unit: with `u = span·u'`, k-th derivatives scale by `span^{-k}`, so `∫‖x⁽ᵏ⁾‖² du`
 /// scales by `span^{1−2k}`; weights in 1/time² (tension) and 1/time³ (smoothing) convert so
@@ -539,7 +547,7 @@ pub(crate) fn optimize_into_report(
 ) -> Result<()> {
     let mut scaled = |info: &IterationInfo| {
         progress(&IterationInfo {
-            energy: info.energy * energy_scale,
+            energy: caller_energy(info.energy, energy_scale),
             ..*info
         })
     };
@@ -550,8 +558,12 @@ pub(crate) fn optimize_into_report(
     report.residual = opt.residual;
     report.residual_floor = opt.residual_floor;
     report.backtracks = opt.backtracks;
-    report.energies = opt.energies.iter().map(|e| e * energy_scale).collect();
-    report.energy_final = e_final * energy_scale;
+    report.energies = opt
+        .energies
+        .iter()
+        .map(|&e| caller_energy(e, energy_scale))
+        .collect();
+    report.energy_final = caller_energy(e_final, energy_scale);
     Ok(())
 }
 
@@ -955,5 +967,20 @@ impl Motion {
     /// [`Motion::user_time`].
     pub(crate) fn node_times(&self) -> &[f64] {
         &self.knots
+    }
+}
+
+#[cfg(test)]
+mod energy_scale_tests {
+    use super::caller_energy;
+
+    #[test]
+    fn zero_energy_stays_zero_when_the_scale_overflows() {
+        // E3 over 6.25e-301 s: scale span⁻⁵ = +∞ (the fuzz target's case was 0 · ∞ = NaN).
+        let scale = 6.25e-301f64.powi(-5);
+        assert_eq!(scale, f64::INFINITY);
+        assert_eq!(caller_energy(0.0, scale), 0.0);
+        assert_eq!(caller_energy(1e-40, scale), f64::INFINITY);
+        assert_eq!(caller_energy(2.0, 3.0), 6.0);
     }
 }

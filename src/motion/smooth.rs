@@ -114,7 +114,8 @@ pub fn smooth(
     } else {
         None
     };
-    let energy_initial = op.objective(&x, &g12, targets.as_deref()) * energy_scale;
+    let energy_initial =
+        super::caller_energy(op.objective(&x, &g12, targets.as_deref()), energy_scale);
     let mut report = SolveReport {
         method: Some(Method::Vmd),
         energy_initial,
@@ -124,7 +125,8 @@ pub fn smooth(
     {
         let mut p = x.clone();
         unconstrained_minimizer_with_targets(&op, targets.as_deref(), fixed, &mut p, 12)?;
-        report.energy_affine = op.objective(&p, &g12, targets.as_deref()) * energy_scale;
+        report.energy_affine =
+            super::caller_energy(op.objective(&p, &g12, targets.as_deref()), energy_scale);
     }
     super::optimize_into_report(
         &op,

@@ -161,7 +161,7 @@ pub(crate) fn enclosing_ball_with_field(
     let mut path_cb = |info: &IterationInfo, rho: f64| {
         progress(
             &IterationInfo {
-                energy: info.energy * scale,
+                energy: crate::motion::caller_energy(info.energy, scale),
                 ..*info
             },
             rho,
@@ -208,8 +208,8 @@ pub(crate) fn enclosing_ball_with_field(
     )?;
     let rotation_seconds = t_rot.elapsed().as_secs_f64();
     // The rotation part is the same as VMD's: swap in the unconstrained barycenter energy.
-    let energy_unconstrained =
-        prep.report.energy_final + (path.energy_unconstrained - path.energy_final) * scale;
+    let energy_unconstrained = prep.report.energy_final
+        + crate::motion::caller_energy(path.energy_unconstrained - path.energy_final, scale);
     prep.report.iterations += path.iterations;
     prep.report.converged &= path.converged;
     let mut motion = prep.finish(body, opts.cyclic)?;

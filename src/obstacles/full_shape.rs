@@ -1108,7 +1108,7 @@ pub(crate) fn full_shape_with_field(
     let scale = prep.energy_scale;
     let g12 = crate::motion::metric12(&prep.w);
     let mut report = FullShapeReport {
-        energy_start: prep.op.objective(&prep.x, &g12, None) * scale,
+        energy_start: crate::motion::caller_energy(prep.op.objective(&prep.x, &g12, None), scale),
         ..Default::default()
     };
     let radius = body.mass_properties().bounding_radius;
@@ -1183,7 +1183,7 @@ pub(crate) fn full_shape_with_field(
         let mut cb = |info: &IterationInfo| {
             progress(&IterationInfo {
                 iteration: done + info.iteration,
-                energy: info.energy * scale,
+                energy: crate::motion::caller_energy(info.energy, scale),
                 blend_radius: rho,
                 ..*info
             })
@@ -1225,7 +1225,8 @@ pub(crate) fn full_shape_with_field(
                 attempt.x[12 * i..12 * i + 12].copy_from_slice(&x13[13 * i..13 * i + 12]);
             }
         }
-        attempt.report.energy_final = attempt.op.objective(&attempt.x, &g12, None) * scale;
+        attempt.report.energy_final =
+            crate::motion::caller_energy(attempt.op.objective(&attempt.x, &g12, None), scale);
         attempt.report.iterations = report.iterations;
         attempt.report.converged = report.converged;
         let m = attempt.finish(body, opts.cyclic)?;

@@ -840,15 +840,16 @@ pub fn curve_among_obstacles(
     let mut scaled = |info: &IterationInfo, rho: f64| {
         progress(
             &IterationInfo {
-                energy: info.energy * energy_scale,
+                energy: crate::motion::caller_energy(info.energy, energy_scale),
                 ..*info
             },
             rho,
         )
     };
     let (mut report, _) = optimize_path(&problem, opts, &mut x, &mut scaled)?;
-    report.energy_unconstrained *= energy_scale;
-    report.energy_final *= energy_scale;
+    report.energy_unconstrained =
+        crate::motion::caller_energy(report.energy_unconstrained, energy_scale);
+    report.energy_final = crate::motion::caller_energy(report.energy_final, energy_scale);
     let period_end = cyclic.then(|| user_times[user_times.len() - 1]);
     let nout = out.count;
     let mut pts = Vec::with_capacity(nout);

@@ -435,7 +435,7 @@ fn scaled_progress<'a>(
 ) -> impl FnMut(&IterationInfo) -> bool + 'a {
     move |info: &IterationInfo| {
         progress(&IterationInfo {
-            energy: info.energy * energy_scale,
+            energy: crate::motion::caller_energy(info.energy, energy_scale),
             ..*info
         })
     }
@@ -673,13 +673,17 @@ pub fn spline_on_surface(
         straightening_iterations: straightening,
         converged: r.converged,
         stalled: r.stalled,
-        energy_initial: r.energy_initial * energy_scale,
-        energy_final: r.energy_final * energy_scale,
-        energy_unconstrained: r.energy_unconstrained * energy_scale,
+        energy_initial: crate::motion::caller_energy(r.energy_initial, energy_scale),
+        energy_final: crate::motion::caller_energy(r.energy_final, energy_scale),
+        energy_unconstrained: crate::motion::caller_energy(r.energy_unconstrained, energy_scale),
         residual: r.residual,
         residual_floor: r.residual_floor,
         backtracks: r.backtracks,
-        energies: r.energies.iter().map(|e| e * energy_scale).collect(),
+        energies: r
+            .energies
+            .iter()
+            .map(|&e| crate::motion::caller_energy(e, energy_scale))
+            .collect(),
         seconds: start.elapsed().as_secs_f64(),
     };
     Ok(SurfaceCurve {
@@ -760,13 +764,17 @@ pub fn smooth_on_surface(
         straightening_iterations: 0,
         converged: r.converged,
         stalled: r.stalled,
-        energy_initial: r.energy_initial * energy_scale,
-        energy_final: r.energy_final * energy_scale,
-        energy_unconstrained: r.energy_unconstrained * energy_scale,
+        energy_initial: crate::motion::caller_energy(r.energy_initial, energy_scale),
+        energy_final: crate::motion::caller_energy(r.energy_final, energy_scale),
+        energy_unconstrained: crate::motion::caller_energy(r.energy_unconstrained, energy_scale),
         residual: r.residual,
         residual_floor: r.residual_floor,
         backtracks: r.backtracks,
-        energies: r.energies.iter().map(|e| e * energy_scale).collect(),
+        energies: r
+            .energies
+            .iter()
+            .map(|&e| crate::motion::caller_energy(e, energy_scale))
+            .collect(),
         seconds: start.elapsed().as_secs_f64(),
     };
     Ok(SurfaceCurve {
