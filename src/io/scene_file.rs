@@ -572,7 +572,7 @@ impl SceneFile {
     /// Reads and checks a scene file (not the meshes it names: [`SceneFile::solve`] reads
     /// them). Errors are [`ErrorKind::InvalidArgument`](crate::ErrorKind::InvalidArgument)
     /// naming the file and the JSON path; a file over
-    /// [`MAX_SCENE_FILE_BYTES`](super::MAX_SCENE_FILE_BYTES) is
+    /// [`MAX_SCENE_FILE_BYTES`] is
     /// [`ErrorKind::Limit`](crate::ErrorKind::Limit).
     pub fn load(path: impl AsRef<Path>) -> Result<SceneFile> {
         Self::load_with(path, &SceneFileOptions::default())
