@@ -934,6 +934,20 @@ impl Motion {
         Ok((q, tr))
     }
 
+    /// The barycenter path [`Motion::sample`] evaluates, as a point path for
+    /// [`crate::obstacles::vcdpo::certify_point_path`]: the translation part of the
+    /// interpolant's knot values (3 per knot; cyclic: without the period's end, which the knots
+    /// keep) and the local knots. In the principal frame a pose's translation is the
+    /// barycenter, and the projection onto the rigid poses does not move it.
+    pub(crate) fn barycenter_path(&self) -> (Vec<f64>, &[f64]) {
+        let n = self.knots.len() - usize::from(self.cyclic);
+        let mut x = Vec::with_capacity(3 * n);
+        for i in 0..n {
+            x.extend_from_slice(&self.spline.knot_value(i)[..3]);
+        }
+        (x, &self.knots)
+    }
+
     /// `(t0, span)`: the caller's time is `t0 + span·u` at local time `u`.
     pub(crate) fn time_frame(&self) -> (f64, f64) {
         (self.t0, self.span)

@@ -213,16 +213,9 @@ pub(crate) fn enclosing_ball_with_field(
     prep.report.iterations += path.iterations;
     prep.report.converged &= path.converged;
     let mut motion = prep.finish(body, opts.cyclic)?;
-    // Certify the interpolant of the output barycenters (what `Motion::sample` evaluates).
-    let mut bary = Vec::with_capacity(motion.pose_count() * 3);
-    for p in motion.principal_poses() {
-        bary.extend_from_slice(p.translation.as_slice());
-    }
-    let mut knots = motion.times().to_vec();
-    if let Some(end) = motion.period_end() {
-        knots.push(end);
-    }
-    let cert = certify_point_path(scene, &bary, &knots, opts.cyclic, radius + clearance)?;
+    // Certify the barycenter path `Motion::sample` evaluates.
+    let (bary, knots) = motion.barycenter_path();
+    let cert = certify_point_path(scene, &bary, knots, opts.cyclic, radius + clearance)?;
     motion.set_seconds(start.elapsed().as_secs_f64());
     Ok((
         motion,

@@ -674,21 +674,9 @@ pub fn solve_in_scene(
             None => (&world, 0.0, scene),
         };
         let radius = body.mass_properties().bounding_radius;
-        let mut bary = Vec::with_capacity(m.pose_count() * 3);
-        for p in m.principal_poses() {
-            bary.extend_from_slice(p.translation.as_slice());
-        }
-        let mut knots = m.times().to_vec();
-        if let Some(end) = m.period_end() {
-            knots.push(end);
-        }
-        let c = super::vcdpo::certify_point_path(
-            sc,
-            &bary,
-            &knots,
-            m.cyclic(),
-            radius + clearance + s,
-        )?;
+        let (bary, knots) = m.barycenter_path();
+        let c =
+            super::vcdpo::certify_point_path(sc, &bary, knots, m.cyclic(), radius + clearance + s)?;
         report.distance_seconds += t.elapsed().as_secs_f64();
         if c.certified {
             certified = true;
